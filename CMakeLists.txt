@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.22)
+project(defrecon VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(DEFRECON_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(DEFRECON_BUILD_TESTS "Build the unit and command-line tests" ON)
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d flann)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(Ceres REQUIRED)
+
+add_library(defrecon_warnings INTERFACE)
+target_compile_options(defrecon_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                                                   -Wnon-virtual-dtor)
+if(DEFRECON_WERROR)
+  target_compile_options(defrecon_warnings INTERFACE -Werror)
+endif()
+
+# Every executable lands here, so pipelines find them through one BIN folder.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+add_subdirectory(lib)
+add_subdirectory(tools)
+add_subdirectory(bench)
+if(DEFRECON_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+install(DIRECTORY schemas/ DESTINATION share/defrecon/schemas)
+install(DIRECTORY pipelines/ DESTINATION share/defrecon/pipelines)

@@ -1,0 +1,70 @@
+# defrecon: the two commands that do everything on a fresh Debian 12 machine are
+#   make demo   (install what is missing, build, run the pipelines on sample_data/)
+#   make test   (install what is missing, build, run the whole test suite)
+
+BUILD_DIR ?= build
+BUILD_TYPE ?= Release
+WERROR ?= OFF
+JOBS ?= 2
+PREFIX ?= /usr/local
+BIN := $(abspath $(BUILD_DIR))/bin
+DEMO_OUT ?= demo_out
+
+# Debian 12 packages the project builds, tests and runs with.
+DEB_PACKAGES := build-essential cmake pkg-config \
+  libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libopenmesh-dev \
+  libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
+  libgtest-dev colmap opencv-doc
+
+.PHONY: all deps build test demo install bench format clean
+
+all: build
+
+deps:
+	@missing=$$(for p in $(DEB_PACKAGES); do \
+	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; \
+	  done); \
+	if [ -z "$$missing" ]; then echo "deps: all Debian packages present"; \
+	elif [ "$$(id -u)" = 0 ]; then \
+	  echo "deps: installing $$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	else \
+	  echo "deps: missing packages; run as root:"; \
+	  echo "  apt-get update && apt-get install -y --no-install-recommends $$missing"; exit 1; \
+	fi
+
+$(BUILD_DIR)/CMakeCache.txt:
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DDEFRECON_WERROR=$(WERROR)
+
+build: deps $(BUILD_DIR)/CMakeCache.txt
+	cmake -S . -B $(BUILD_DIR) -DDEFRECON_WERROR=$(WERROR) > /dev/null
+	cmake --build $(BUILD_DIR) -j$(JOBS)
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
+
+demo: build
+	@rm -rf $(DEMO_OUT)
+	$(MAKE) --no-print-directory -f pipelines/ingest.mk OBJECTS=sample_data/objects \
+	  DB=$(DEMO_OUT)/objects.db WORK=$(DEMO_OUT)/work BIN=$(BIN) -j$(JOBS)
+	$(BIN)/objectdb --db $(DEMO_OUT)/objects.db list
+	@for o in $$($(BIN)/objectdb --db $(DEMO_OUT)/objects.db list --json | \
+	    sed -n 's/^ *"name": "\(.*\)",/\1/p'); do \
+	  $(BIN)/objectdb -q --db $(DEMO_OUT)/objects.db export $$o -o $(DEMO_OUT)/templates; done
+	@echo
+	@echo "demo: object database  $(DEMO_OUT)/objects.db  (objectdb --db $(DEMO_OUT)/objects.db list)"
+	@echo "demo: templates        $(DEMO_OUT)/templates/<name>.ply and textured <name>.obj"
+	@echo "demo: work folders     $(DEMO_OUT)/work/<name>/ (rectified.png, features.feat, template.json)"
+
+bench: build
+	cmake --build $(BUILD_DIR) -j$(JOBS) --target benchmarks
+	@for b in $(BUILD_DIR)/bench/bench_*; do [ -x $$b ] && $$b; done
+
+install: build
+	cmake --install $(BUILD_DIR) --prefix $(PREFIX)
+
+format:
+	find lib tools tests bench -name '*.h' -o -name '*.cc' | xargs clang-format -i
+
+clean:
+	rm -rf $(BUILD_DIR) $(DEMO_OUT)

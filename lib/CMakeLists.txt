@@ -1,0 +1,18 @@
+# Modules in dependency order: a module links only the ones above it.
+function(defrecon_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
+  add_library(defrecon_${name} STATIC ${M_SOURCES})
+  target_include_directories(defrecon_${name} PUBLIC ${PROJECT_SOURCE_DIR}/lib)
+  target_link_libraries(defrecon_${name} PUBLIC ${M_DEPS} PRIVATE defrecon_warnings)
+endfunction()
+
+add_subdirectory(util)
+add_subdirectory(geometry)
+add_subdirectory(features)
+add_subdirectory(objectdb)
+add_subdirectory(objects)
+foreach(later recognition synthesis warp sft)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${later}/CMakeLists.txt)
+    add_subdirectory(${later})
+  endif()
+endforeach()

@@ -1,0 +1,78 @@
+#include "features/sift_extractor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "util/error.h"
+
+namespace defrecon {
+
+cv::Mat ReadImage(const std::filesystem::path& path, bool grey) {
+  if (!std::filesystem::exists(path)) Fail(path.string(), "", "no such image file");
+  cv::Mat image;
+  try {
+    image = cv::imread(path.string(), grey ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
+  } catch (const cv::Exception&) {
+    image.release();
+  }
+  if (image.empty()) Fail(path.string(), "", "cannot decode as an image (empty or corrupt?)");
+  return image;
+}
+
+Descriptors RootSiftToBytes(const cv::Mat& sift) {
+  Descriptors out(sift.rows, kDescriptorDim);
+  for (int r = 0; r < sift.rows; ++r) {
+    const float* d = sift.ptr<float>(r);
+    double l1 = 0;
+    for (int k = 0; k < kDescriptorDim; ++k) l1 += std::abs(d[k]);
+    const double inv = l1 > 0 ? 1.0 / l1 : 0.0;
+    for (int k = 0; k < kDescriptorDim; ++k) {
+      const double v = 512.0 * std::sqrt(std::abs(d[k]) * inv);
+      out(r, k) = static_cast<uint8_t>(std::min(255.0, std::round(v)));
+    }
+  }
+  return out;
+}
+
+Features ExtractFeatures(const cv::Mat& image, const SiftOptions& options) {
+  if (image.empty()) Fail("", "image", "empty image");
+  cv::Mat grey = image;
+  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  if (image.channels() == 4) cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U);
+  double scale = 1.0;
+  const int longer = std::max(grey.cols, grey.rows);
+  if (options.max_image_size > 0 && longer > options.max_image_size) {
+    scale = static_cast<double>(options.max_image_size) / longer;
+    cv::resize(grey, grey, cv::Size(), scale, scale, cv::INTER_AREA);
+  }
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(std::max(0, options.max_features), 3,
+                                            options.contrast_threshold, options.edge_threshold);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+  Features f;
+  f.image_width = image.cols;
+  f.image_height = image.rows;
+  f.keypoints.resize(kps.size());
+  // OpenCV keypoints are in pixel-centre coordinates; undo the downscale about centres.
+  const double inv = 1.0 / scale;
+  for (size_t i = 0; i < kps.size(); ++i) {
+    Keypoint& k = f.keypoints[i];
+    k.x = static_cast<float>((kps[i].pt.x + 0.5) * inv - 0.5);
+    k.y = static_cast<float>((kps[i].pt.y + 0.5) * inv - 0.5);
+    k.scale = static_cast<float>(0.5 * kps[i].size * inv);
+    k.orientation = static_cast<float>(kps[i].angle * M_PI / 180.0);
+  }
+  f.descriptors = desc.empty() ? Descriptors(0, kDescriptorDim) : RootSiftToBytes(desc);
+  return f;
+}
+
+Features ExtractFeaturesFromFile(const std::filesystem::path& path, const SiftOptions& options) {
+  return ExtractFeatures(ReadImage(path, true), options);
+}
+
+}  // namespace defrecon

@@ -1,0 +1,33 @@
+#pragma once
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+#include "features/features.h"
+
+namespace defrecon {
+
+struct SiftOptions {
+  // Strongest features kept per image (0: all).
+  int max_features = 8000;
+  // Images whose longer side exceeds this are downscaled before detection; keypoints are
+  // reported in the original image's pixels.
+  int max_image_size = 3200;
+  double contrast_threshold = 0.02;
+  double edge_threshold = 10.0;
+};
+
+// One extractor for the database and the queries: OpenCV SIFT -> RootSIFT -> uint8.
+Features ExtractFeatures(const cv::Mat& image, const SiftOptions& options);
+
+// Loads the image (fails naming it when unreadable or empty) and extracts.
+Features ExtractFeaturesFromFile(const std::filesystem::path& path, const SiftOptions& options);
+
+// Reads an image as 8-bit grey or colour, failing with the path when it cannot.
+cv::Mat ReadImage(const std::filesystem::path& path, bool grey);
+
+// RootSIFT (Arandjelovic & Zisserman 2012): L1-normalise, square root, then 512 v rounded
+// and clipped to uint8, COLMAP's quantisation. `sift` is N x 128 CV_32F.
+Descriptors RootSiftToBytes(const cv::Mat& sift);
+
+}  // namespace defrecon

@@ -1,0 +1,126 @@
+#include "geometry/camera.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+#include "util/error.h"
+#include "util/files.h"
+
+namespace defrecon {
+
+Camera DefaultCamera(int width, int height) {
+  Camera c;
+  c.width = width;
+  c.height = height;
+  const double f = 1.2 * std::max(width, height);
+  c.K << f, 0, 0.5 * width, 0, f, 0.5 * height, 0, 0, 1;
+  c.source = "default";
+  return c;
+}
+
+Camera ReadOpenCvCamera(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  if (!fs::exists(path)) Fail(where, "", "no such file");
+  cv::FileStorage fsr;
+  try {
+    fsr.open(path.string(), cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    Fail(where, "", "not an OpenCV YAML/XML file");
+  }
+  if (!fsr.isOpened()) Fail(where, "", "cannot open as an OpenCV YAML/XML file");
+  Camera c;
+  cv::Mat k, d;
+  fsr["camera_matrix"] >> k;
+  if (k.rows != 3 || k.cols != 3) Fail(where, "camera_matrix", "expected a 3x3 matrix");
+  k.convertTo(k, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int col = 0; col < 3; ++col) c.K(r, col) = k.at<double>(r, col);
+  if (c.K(0, 0) <= 0 || c.K(1, 1) <= 0) Fail(where, "camera_matrix", "expected fx, fy > 0");
+  fsr["distortion_coefficients"] >> d;
+  if (!d.empty()) {
+    d.convertTo(d, CV_64F);
+    d = d.reshape(1, 1);
+    if (d.cols != 4 && d.cols != 5 && d.cols != 8 && d.cols != 12 && d.cols != 14)
+      Fail(where, "distortion_coefficients", "expected 4, 5, 8, 12 or 14 values");
+    c.distortion.assign(d.begin<double>(), d.end<double>());
+  }
+  const cv::FileNode w = fsr["image_width"], h = fsr["image_height"];
+  if (w.empty() || h.empty()) Fail(where, "image_width/image_height", "missing");
+  c.width = static_cast<int>(w);
+  c.height = static_cast<int>(h);
+  if (c.width <= 0 || c.height <= 0) Fail(where, "image_width/image_height", "expected > 0");
+  c.source = where;
+  return c;
+}
+
+void WriteOpenCvCamera(const std::filesystem::path& path, const Camera& camera) {
+  WriteAtomic(path, [&](const fs::path& tmp) {
+    cv::FileStorage out(tmp.string(), cv::FileStorage::WRITE);
+    if (!out.isOpened()) Fail(tmp.string(), "", "cannot open for writing");
+    out << "image_width" << camera.width;
+    out << "image_height" << camera.height;
+    cv::Mat k(3, 3, CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col) k.at<double>(r, col) = camera.K(r, col);
+    out << "camera_matrix" << k;
+    std::vector<double> d = camera.distortion;
+    if (d.empty()) d.assign(5, 0.0);
+    out << "distortion_coefficients" << cv::Mat(d).reshape(1, 1);
+    out.release();
+  });
+}
+
+Camera ResolveCamera(const std::filesystem::path& image, int width, int height,
+                     const std::filesystem::path& override_path, bool* is_default) {
+  *is_default = false;
+  std::vector<fs::path> candidates;
+  if (!override_path.empty()) {
+    candidates.push_back(override_path);
+  } else {
+    candidates.push_back(image.parent_path() / (image.stem().string() + ".camera.yml"));
+    candidates.push_back(image.parent_path() / "camera.yml");
+  }
+  for (const fs::path& p : candidates) {
+    if (!override_path.empty() || fs::exists(p)) {
+      Camera c = ReadOpenCvCamera(p);
+      if (c.width != width || c.height != height) {
+        Fail(p.string(), "image_width/image_height",
+             "expected " + std::to_string(width) + "x" + std::to_string(height) + " to match " +
+                 image.string() + ", got " + std::to_string(c.width) + "x" +
+                 std::to_string(c.height));
+      }
+      return c;
+    }
+  }
+  *is_default = true;
+  return DefaultCamera(width, height);
+}
+
+std::vector<Eigen::Vector2d> UndistortPixels(const Camera& camera,
+                                             const std::vector<Eigen::Vector2d>& pixels) {
+  bool any = false;
+  for (double v : camera.distortion) any = any || v != 0.0;
+  if (!any || pixels.empty()) return pixels;
+  std::vector<cv::Point2d> in(pixels.size()), out;
+  for (size_t i = 0; i < pixels.size(); ++i) in[i] = {pixels[i].x(), pixels[i].y()};
+  cv::Mat k(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r)
+    for (int col = 0; col < 3; ++col) k.at<double>(r, col) = camera.K(r, col);
+  cv::undistortPoints(in, out, k, camera.distortion, cv::noArray(), k);
+  std::vector<Eigen::Vector2d> result(out.size());
+  for (size_t i = 0; i < out.size(); ++i) result[i] = {out[i].x, out[i].y};
+  return result;
+}
+
+Eigen::Vector2d PixelToNormalized(const Camera& camera, const Eigen::Vector2d& pixel) {
+  const double y = (pixel.y() - camera.cy()) / camera.fy();
+  const double x = (pixel.x() - camera.cx() - camera.K(0, 1) * y) / camera.fx();
+  return {x, y};
+}
+
+Eigen::Vector2d Project(const Camera& camera, const Eigen::Vector3d& point) {
+  const Eigen::Vector3d p = camera.K * point;
+  return p.head<2>() / p.z();
+}
+
+}  // namespace defrecon

@@ -1,0 +1,395 @@
+#include "objectdb/object_database.h"
+
+#include <cstring>
+#include <ctime>
+
+#include "objectdb/schema_sql.h"
+#include "util/error.h"
+
+namespace defrecon {
+namespace {
+
+// Blob <-> array of trivially copyable elements, checked against the expected count.
+template <typename T>
+std::vector<T> FromBlob(const std::vector<unsigned char>& blob, size_t count,
+                        const std::string& where, const std::string& field) {
+  if (blob.size() != count * sizeof(T))
+    Fail(where, field,
+         "blob of " + std::to_string(blob.size()) + " bytes, expected " +
+             std::to_string(count * sizeof(T)) + " for " + std::to_string(count) + " items");
+  std::vector<T> out(count);
+  if (count) std::memcpy(static_cast<void*>(out.data()), blob.data(), blob.size());
+  return out;
+}
+
+template <typename T>
+void BindVector(SqliteStatement& s, int index, const std::vector<T>& v) {
+  s.BindBlob(index, v.data(), v.size() * sizeof(T));
+}
+
+void BindOptional(SqliteStatement& s, int index, const std::optional<double>& v) {
+  if (v) {
+    s.Bind(index, *v);
+  } else {
+    s.BindNull(index);
+  }
+}
+
+std::optional<double> OptionalDouble(const SqliteStatement& s, int column) {
+  if (s.IsNull(column)) return std::nullopt;
+  return s.Double(column);
+}
+
+int QueryInt(const SqliteConnection& db, const std::string& sql) {
+  SqliteStatement s(db, sql);
+  return s.Step() ? static_cast<int>(s.Int(0)) : 0;
+}
+
+constexpr const char* kRecordColumns =
+    "id, name, kind, material, deformation, stiffness, width_mm, height_mm, extent_mm, notes, "
+    "manifest, created_at";
+
+ObjectRecord RecordFromRow(const SqliteStatement& s, const std::string& where) {
+  ObjectRecord r;
+  r.id = s.Int(0);
+  r.name = s.Text(1);
+  r.kind = ParseObjectKind(s.Text(2), where + ": object " + r.name);
+  r.material = s.Text(3);
+  r.deformation = s.Text(4);
+  r.stiffness = OptionalDouble(s, 5);
+  r.width_mm = OptionalDouble(s, 6);
+  r.height_mm = OptionalDouble(s, 7);
+  r.extent_mm = OptionalDouble(s, 8);
+  r.notes = s.Text(9);
+  r.manifest = s.Text(10);
+  r.created_at = s.Text(11);
+  return r;
+}
+
+}  // namespace
+
+std::string ToString(ObjectKind kind) {
+  return kind == ObjectKind::kDevelopable ? "developable" : "non-developable";
+}
+
+ObjectKind ParseObjectKind(const std::string& text, const std::string& where) {
+  if (text == "developable") return ObjectKind::kDevelopable;
+  if (text == "non-developable") return ObjectKind::kNonDevelopable;
+  Fail(where, "kind", "expected \"developable\" or \"non-developable\", got \"" + text + "\"");
+}
+
+std::string UtcTimestamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buffer;
+}
+
+ObjectDatabase::ObjectDatabase(const std::filesystem::path& path, Mode mode) : path_(path) {
+  Open(mode, {}, kObjectDbSchemaVersion);
+}
+
+ObjectDatabase::ObjectDatabase(const std::filesystem::path& path, Mode mode,
+                               const std::vector<Migration>& migrations, int target_version)
+    : path_(path) {
+  Open(mode, migrations, target_version);
+}
+
+void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations,
+                          int target_version) {
+  const std::string where = path_.string();
+  const bool exists = std::filesystem::exists(path_);
+  if (!exists && mode != Mode::kCreate)
+    Fail(where, "", "no such database (create it with 'objectdb init')");
+  if (exists && std::filesystem::is_directory(path_))
+    Fail(where, "", "is a directory, expected a database file");
+  db_ = std::make_unique<SqliteConnection>(where, mode == Mode::kReadOnly);
+  // The first read of the header tells a SQLite file from anything else, without writing.
+  const int version = QueryInt(*db_, "PRAGMA user_version");
+  const int tables = QueryInt(*db_, "SELECT count(*) FROM sqlite_master");
+  if (version == 0) {
+    if (tables == 0 && mode == Mode::kCreate) {
+      SqliteTransaction t(*db_);
+      db_->Exec(kObjectDbSchemaSql);
+      t.Commit();
+    } else if (tables == 0) {
+      Fail(where, "", "empty database (initialise it with 'objectdb init')");
+    } else {
+      Fail(where, "schema version", "0: not a defrecon object database");
+    }
+  } else if (version > target_version) {
+    Fail(where, "schema version",
+         std::to_string(version) + " is newer than this defrecon reads (" +
+             std::to_string(target_version) + "); upgrade defrecon");
+  } else if (version < target_version) {
+    if (mode == Mode::kReadOnly)
+      Fail(where, "schema version",
+           std::to_string(version) + " is older than " + std::to_string(target_version) +
+               "; run 'objectdb upgrade' to migrate it");
+    const std::vector<Migration>& steps = migrations;
+    for (int v = version; v < target_version; ++v) {
+      const Migration* step = nullptr;
+      for (const Migration& m : steps)
+        if (m.from_version == v) step = &m;
+      if (!step)
+        Fail(where, "schema version",
+             "no migration from version " + std::to_string(v) + " to " + std::to_string(v + 1));
+      SqliteTransaction t(*db_);
+      db_->Exec(step->sql);
+      if (QueryInt(*db_, "PRAGMA user_version") != v + 1)
+        Fail(where, "schema version", "migration from " + std::to_string(v) + " did not set " +
+                                          std::to_string(v + 1));
+      t.Commit();
+    }
+  }
+  if (mode != Mode::kReadOnly) {
+    std::string journal;
+    {
+      SqliteStatement s(*db_, "PRAGMA journal_mode");
+      if (s.Step()) journal = s.Text(0);
+    }
+    if (journal != "wal") db_->Exec("PRAGMA journal_mode=WAL");
+  }
+  db_->Exec("PRAGMA foreign_keys=ON");
+}
+
+int ObjectDatabase::SchemaVersion() const { return QueryInt(*db_, "PRAGMA user_version"); }
+
+void ObjectDatabase::WriteTransaction(const std::function<void()>& body) {
+  SqliteTransaction t(*db_);
+  body();
+  t.Commit();
+}
+
+int64_t ObjectDatabase::PutObject(const ObjectEntry& e) {
+  const std::string where = path_.string();
+  const ObjectRecord& r = e.record;
+  const ObjectFeatures& f = e.features;
+  const size_t n = f.keypoints.size();
+  if (static_cast<size_t>(f.descriptors.rows()) != n || f.points.size() != n ||
+      f.locations.size() != n)
+    Fail(where, "object " + r.name, "features: keypoints, descriptors, points and locations differ in count");
+  if (e.mesh.uv.size() != e.mesh.vertices.size())
+    Fail(where, "object " + r.name, "mesh: uv and vertices differ in count");
+  if (!e.face_metric.empty() && e.face_metric.size() != e.mesh.faces.size())
+    Fail(where, "object " + r.name, "mesh: face_metric and faces differ in count");
+  int64_t id = 0;
+  WriteTransaction([&] {
+    SqliteStatement del(*db_, "DELETE FROM objects WHERE name = ?");
+    del.Bind(1, r.name).Run();
+    SqliteStatement ins(*db_,
+                        "INSERT INTO objects (name, kind, material, deformation, stiffness, "
+                        "width_mm, height_mm, extent_mm, notes, manifest, created_at) "
+                        "VALUES (?,?,?,?,?,?,?,?,?,?,?)");
+    ins.Bind(1, r.name).Bind(2, ToString(r.kind)).Bind(3, r.material).Bind(4, r.deformation);
+    BindOptional(ins, 5, r.stiffness);
+    BindOptional(ins, 6, r.width_mm);
+    BindOptional(ins, 7, r.height_mm);
+    BindOptional(ins, 8, r.extent_mm);
+    ins.Bind(9, r.notes).Bind(10, r.manifest);
+    ins.Bind(11, r.created_at.empty() ? UtcTimestamp() : r.created_at);
+    ins.Run();
+    id = sqlite3_last_insert_rowid(db_->handle());
+
+    SqliteStatement src(*db_, "INSERT INTO source_files (object_id, path, sha256) VALUES (?,?,?)");
+    for (const SourceFile& s : r.sources) {
+      src.Reset();
+      src.Bind(1, id).Bind(2, s.path).Bind(3, s.sha256).Run();
+    }
+
+    std::vector<int32_t> faces(n);
+    std::vector<Eigen::Vector3f> bary(n);
+    for (size_t i = 0; i < n; ++i) {
+      faces[i] = f.locations[i].face;
+      bary[i] = f.locations[i].barycentric;
+    }
+    SqliteStatement feat(*db_,
+                         "INSERT INTO features (object_id, count, keypoints, descriptors, points, "
+                         "faces, barycentric) VALUES (?,?,?,?,?,?,?)");
+    feat.Bind(1, id).Bind(2, static_cast<int64_t>(n));
+    BindVector(feat, 3, f.keypoints);
+    feat.BindBlob(4, f.descriptors.data(), static_cast<size_t>(f.descriptors.size()));
+    BindVector(feat, 5, f.points);
+    BindVector(feat, 6, faces);
+    BindVector(feat, 7, bary);
+    feat.Run();
+
+    SqliteStatement mesh(*db_,
+                         "INSERT INTO meshes (object_id, num_vertices, num_faces, vertices, uv, "
+                         "faces, face_metric) VALUES (?,?,?,?,?,?,?)");
+    mesh.Bind(1, id)
+        .Bind(2, static_cast<int64_t>(e.mesh.vertices.size()))
+        .Bind(3, static_cast<int64_t>(e.mesh.faces.size()));
+    BindVector(mesh, 4, e.mesh.vertices);
+    BindVector(mesh, 5, e.mesh.uv);
+    BindVector(mesh, 6, e.mesh.faces);
+    if (e.face_metric.empty()) {
+      mesh.BindNull(7);
+    } else {
+      BindVector(mesh, 7, e.face_metric);
+    }
+    mesh.Run();
+
+    if (e.texture) {
+      const ObjectTexture& t = *e.texture;
+      SqliteStatement tex(*db_,
+                          "INSERT INTO textures (object_id, format, width, height, px_per_mm, "
+                          "data) VALUES (?,?,?,?,?,?)");
+      tex.Bind(1, id).Bind(2, t.format).Bind(3, int64_t{t.width}).Bind(4, int64_t{t.height});
+      tex.Bind(5, t.px_per_mm);
+      BindVector(tex, 6, t.data);
+      tex.Run();
+    }
+  });
+  return id;
+}
+
+bool ObjectDatabase::RemoveObject(const std::string& name) {
+  bool removed = false;
+  WriteTransaction([&] {
+    SqliteStatement del(*db_, "DELETE FROM objects WHERE name = ?");
+    del.Bind(1, name).Run();
+    removed = sqlite3_changes(db_->handle()) > 0;
+  });
+  return removed;
+}
+
+void ObjectDatabase::LoadSources(ObjectRecord& record) const {
+  SqliteStatement s(*db_, "SELECT path, sha256 FROM source_files WHERE object_id = ? ORDER BY path");
+  s.Bind(1, record.id);
+  while (s.Step()) record.sources.push_back({s.Text(0), s.Text(1)});
+}
+
+std::vector<ObjectRecord> ObjectDatabase::ListObjects() const {
+  SqliteStatement s(*db_, std::string("SELECT ") + kRecordColumns + " FROM objects ORDER BY name");
+  std::vector<ObjectRecord> out;
+  while (s.Step()) out.push_back(RecordFromRow(s, path_.string()));
+  for (ObjectRecord& r : out) LoadSources(r);
+  return out;
+}
+
+std::optional<ObjectRecord> ObjectDatabase::FindObject(const std::string& name) const {
+  SqliteStatement s(*db_,
+                    std::string("SELECT ") + kRecordColumns + " FROM objects WHERE name = ?");
+  s.Bind(1, name);
+  if (!s.Step()) return std::nullopt;
+  ObjectRecord r = RecordFromRow(s, path_.string());
+  LoadSources(r);
+  return r;
+}
+
+ObjectRecord ObjectDatabase::GetObject(const std::string& name) const {
+  auto r = FindObject(name);
+  if (!r) Fail(path_.string(), "object " + name, "no such object ('objectdb list' shows them)");
+  return *r;
+}
+
+ObjectFeatures ObjectDatabase::LoadFeatures(int64_t object_id) const {
+  const std::string where = path_.string();
+  SqliteStatement s(*db_,
+                    "SELECT count, keypoints, descriptors, points, faces, barycentric FROM "
+                    "features WHERE object_id = ?");
+  s.Bind(1, object_id);
+  ObjectFeatures f;
+  if (!s.Step()) return f;
+  const size_t n = static_cast<size_t>(s.Int(0));
+  f.keypoints = FromBlob<Keypoint>(s.Blob(1), n, where, "features.keypoints");
+  const auto desc = FromBlob<uint8_t>(s.Blob(2), n * kDescriptorDim, where, "features.descriptors");
+  f.descriptors.resize(static_cast<Eigen::Index>(n), kDescriptorDim);
+  if (n) std::memcpy(f.descriptors.data(), desc.data(), desc.size());
+  f.points = FromBlob<Eigen::Vector3f>(s.Blob(3), n, where, "features.points");
+  const auto faces = FromBlob<int32_t>(s.Blob(4), n, where, "features.faces");
+  const auto bary = FromBlob<Eigen::Vector3f>(s.Blob(5), n, where, "features.barycentric");
+  f.locations.resize(n);
+  for (size_t i = 0; i < n; ++i) f.locations[i] = {faces[i], bary[i]};
+  return f;
+}
+
+TriMesh ObjectDatabase::LoadMesh(int64_t object_id,
+                                 std::vector<Eigen::Vector3f>* face_metric) const {
+  const std::string where = path_.string();
+  SqliteStatement s(*db_,
+                    "SELECT num_vertices, num_faces, vertices, uv, faces, face_metric FROM meshes "
+                    "WHERE object_id = ?");
+  s.Bind(1, object_id);
+  TriMesh m;
+  if (face_metric) face_metric->clear();
+  if (!s.Step()) return m;
+  const size_t nv = static_cast<size_t>(s.Int(0)), nf = static_cast<size_t>(s.Int(1));
+  m.vertices = FromBlob<Eigen::Vector3f>(s.Blob(2), nv, where, "meshes.vertices");
+  m.uv = FromBlob<Eigen::Vector2f>(s.Blob(3), nv, where, "meshes.uv");
+  m.faces = FromBlob<Eigen::Vector3i>(s.Blob(4), nf, where, "meshes.faces");
+  if (face_metric && !s.IsNull(5))
+    *face_metric = FromBlob<Eigen::Vector3f>(s.Blob(5), nf, where, "meshes.face_metric");
+  return m;
+}
+
+std::optional<ObjectTexture> ObjectDatabase::LoadTexture(int64_t object_id) const {
+  SqliteStatement s(*db_,
+                    "SELECT format, width, height, px_per_mm, data FROM textures WHERE "
+                    "object_id = ?");
+  s.Bind(1, object_id);
+  if (!s.Step()) return std::nullopt;
+  ObjectTexture t;
+  t.format = s.Text(0);
+  t.width = static_cast<int>(s.Int(1));
+  t.height = static_cast<int>(s.Int(2));
+  t.px_per_mm = s.Double(3);
+  t.data = s.Blob(4);
+  return t;
+}
+
+ObjectEntry ObjectDatabase::LoadEntry(const std::string& name) const {
+  ObjectEntry e;
+  e.record = GetObject(name);
+  e.features = LoadFeatures(e.record.id);
+  e.mesh = LoadMesh(e.record.id, &e.face_metric);
+  e.texture = LoadTexture(e.record.id);
+  return e;
+}
+
+std::vector<std::string> ObjectDatabase::Check() const {
+  std::vector<std::string> problems;
+  {
+    SqliteStatement s(*db_, "PRAGMA integrity_check");
+    while (s.Step())
+      if (s.Text(0) != "ok") problems.push_back("integrity: " + s.Text(0));
+  }
+  {
+    SqliteStatement s(*db_, "PRAGMA foreign_key_check");
+    while (s.Step()) problems.push_back("foreign key: table " + s.Text(0) + " row " + s.Text(1));
+  }
+  const int version = SchemaVersion();
+  if (version != kObjectDbSchemaVersion)
+    problems.push_back("schema version " + std::to_string(version) + ", expected " +
+                       std::to_string(kObjectDbSchemaVersion));
+  for (const ObjectRecord& r : ListObjects()) {
+    try {
+      std::vector<Eigen::Vector3f> metric;
+      const TriMesh m = LoadMesh(r.id, &metric);
+      const ObjectFeatures f = LoadFeatures(r.id);
+      if (m.vertices.empty()) problems.push_back("object " + r.name + ": no mesh");
+      if (f.size() == 0) problems.push_back("object " + r.name + ": no features");
+      const int nv = static_cast<int>(m.vertices.size());
+      for (const auto& face : m.faces) {
+        if (face.minCoeff() < 0 || face.maxCoeff() >= nv) {
+          problems.push_back("object " + r.name + ": mesh face index out of range");
+          break;
+        }
+      }
+      for (const SurfacePoint& p : f.locations) {
+        if (p.face < 0 || p.face >= static_cast<int>(m.faces.size())) {
+          problems.push_back("object " + r.name + ": feature face index out of range");
+          break;
+        }
+      }
+    } catch (const Error& e) {
+      problems.push_back("object " + r.name + ": " + e.what());
+    }
+  }
+  return problems;
+}
+
+}  // namespace defrecon

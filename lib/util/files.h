@@ -1,0 +1,40 @@
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace defrecon {
+
+namespace fs = std::filesystem;
+
+// Reads a whole file; fails with the path in the message.
+std::string ReadFile(const fs::path& path);
+std::vector<unsigned char> ReadBinaryFile(const fs::path& path);
+
+// Writes through a temporary sibling and renames, so a reader never sees a partial file and a
+// failure leaves the old file (if any) in place.
+void WriteFileAtomic(const fs::path& path, const std::string& contents);
+
+// The same for writers that need a path (OpenCV, PLY writers): `write` gets the temporary path.
+void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& tmp)>& write);
+
+// "<dir>/.<name>.tmp-<pid>-<n>": unique within the process, hidden, same filesystem.
+fs::path TemporarySibling(const fs::path& path);
+
+// The stem used for per-image output folders: "images/a.b.jpg" -> "a.b".
+std::string ImageStem(const fs::path& image);
+
+// The last component of a folder path, trailing slashes ignored ("a/b/" -> "b").
+std::string FolderName(const fs::path& dir);
+
+}  // namespace defrecon
+
+namespace defrecon {
+
+// Builds a directory's contents in a temporary sibling, then swaps it in place of `dir`, so
+// readers see either the old complete folder or the new one, never a half-written one.
+void ReplaceDirectory(const fs::path& dir, const std::function<void(const fs::path& tmp)>& build);
+
+}  // namespace defrecon

@@ -1,0 +1,47 @@
+#include "util/json_io.h"
+
+#include "util/error.h"
+
+namespace defrecon {
+
+Json ReadJsonFile(const fs::path& path) {
+  const std::string text = ReadFile(path);
+  try {
+    return Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    // Turn the byte offset into a line and column people can jump to.
+    size_t line = 1, col = 1;
+    for (size_t i = 0; i < e.byte && i < text.size(); ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    Fail(path.string(), "line " + std::to_string(line) + ", column " + std::to_string(col),
+         "invalid JSON");
+  }
+}
+
+void WriteJsonFile(const fs::path& path, const Json& value) {
+  WriteFileAtomic(path, value.dump(2) + "\n");
+}
+
+const Json& RequireField(const Json& object, const std::string& key, const std::string& where) {
+  auto it = object.find(key);
+  if (it == object.end()) Fail(where, key, "missing required field");
+  return *it;
+}
+
+double RequireNumber(const Json& value, const std::string& where, const std::string& field) {
+  if (!value.is_number()) Fail(where, field, "expected a number, got " + value.dump());
+  return value.get<double>();
+}
+
+std::string RequireString(const Json& value, const std::string& where, const std::string& field) {
+  if (!value.is_string()) Fail(where, field, "expected a string, got " + value.dump());
+  return value.get<std::string>();
+}
+
+}  // namespace defrecon

@@ -1,0 +1,23 @@
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "util/files.h"
+
+namespace defrecon {
+
+using Json = nlohmann::json;
+
+// Parses a JSON file; syntax errors name the file, line and column.
+Json ReadJsonFile(const fs::path& path);
+
+// Pretty-printed, written atomically.
+void WriteJsonFile(const fs::path& path, const Json& value);
+
+// Typed field access for validation: each names the file and the field in its error.
+// `field` is a JSON pointer-like dotted path used in messages ("camera.params").
+const Json& RequireField(const Json& object, const std::string& key, const std::string& where);
+double RequireNumber(const Json& value, const std::string& where, const std::string& field);
+std::string RequireString(const Json& value, const std::string& where, const std::string& field);
+
+}  // namespace defrecon

@@ -1,0 +1,14 @@
+# Thin executables: parse options, call lib/, write files.
+add_library(defrecon_toolkit STATIC common/tool_main.cc)
+target_include_directories(defrecon_toolkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(defrecon_toolkit PUBLIC defrecon_util CLI11::CLI11 PRIVATE defrecon_warnings)
+
+function(defrecon_tool name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE defrecon_toolkit ${ARGN} defrecon_warnings)
+  install(TARGETS ${name} RUNTIME DESTINATION bin)
+endfunction()
+
+defrecon_tool(objectdb defrecon_objects)
+defrecon_tool(sfm-template defrecon_objects)
+defrecon_tool(mesh-and-flatten defrecon_objects)

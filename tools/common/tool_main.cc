@@ -1,0 +1,49 @@
+#include "common/tool_main.h"
+
+#include <cstdio>
+
+#include "util/error.h"
+#include "util/parallel.h"
+#include "util/progress.h"
+#include "util/version.h"
+
+namespace defrecon {
+
+int RunTool(const std::string& name, const std::string& description, int argc, char** argv,
+            const std::function<void(CLI::App&)>& define, const std::function<int()>& run) {
+  CLI::App app(description, name);
+  CommonOptions common;
+  app.set_version_flag("--version", name + " (defrecon) " + kVersion);
+  app.add_flag("-q,--quiet", common.quiet, "Only errors on stderr (for scripts)");
+  app.add_option("-j,--threads", common.threads, "Worker threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  define(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  SetQuiet(common.quiet);
+  ThreadLimit limit(common.threads);
+  try {
+    return run();
+  } catch (const Error& e) {
+    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: internal error: %s\n", name.c_str(), e.what());
+    return 1;
+  }
+}
+
+void AddSiftOptions(CLI::App& app, SiftCliOptions& options) {
+  app.add_option("--max-features", options.max_features,
+                 "Strongest SIFT features kept per image (0: all)")
+      ->capture_default_str();
+  app.add_option("--max-image-size", options.max_image_size,
+                 "Downscale images whose longer side exceeds this before detection")
+      ->capture_default_str();
+}
+
+}  // namespace defrecon

@@ -1,0 +1,28 @@
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+
+namespace defrecon {
+
+// Options every tool has: --help, --version, -q/--quiet, -j/--threads.
+struct CommonOptions {
+  bool quiet = false;
+  int threads = 0;
+};
+
+// Parses, applies the common options, runs `run` and maps the outcome to an exit code:
+// its return value on success, 1 on defrecon::Error (message on stderr, prefixed with the
+// tool's name), 2 on a usage error. `define` adds the tool's own options and subcommands.
+int RunTool(const std::string& name, const std::string& description, int argc, char** argv,
+            const std::function<void(CLI::App&)>& define, const std::function<int()>& run);
+
+// The options a tool that reads images shares with the others that do.
+struct SiftCliOptions {
+  int max_features = 8000;
+  int max_image_size = 3200;
+};
+void AddSiftOptions(CLI::App& app, SiftCliOptions& options);
+
+}  // namespace defrecon

@@ -1,0 +1,118 @@
+// mesh-and-flatten: WORK/<name>/ -> the object's mesh T, parameterization P and located
+// features, written into the object database in one transaction per object.
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/tool_main.h"
+#include "features/feature_file.h"
+#include "objectdb/object_database.h"
+#include "objects/sheet_template.h"
+#include "objects/template_files.h"
+#include "util/error.h"
+#include "util/progress.h"
+
+using namespace defrecon;
+
+namespace {
+
+struct Options {
+  std::vector<std::string> templates;
+  std::string db;
+  double spacing_mm = 0;
+  int vertices = 400;
+};
+
+ObjectEntry BuildEntry(const fs::path& dir, const Options& o) {
+  const TemplateDescription t = ReadTemplateDescription(dir);
+  if (t.kind != ObjectKind::kDevelopable)
+    Fail((dir / "template.json").string(), "kind",
+         "non-developable templates are not supported yet; only \"developable\"");
+  const Features features = ReadFeatureFile(dir / t.features_file);
+  std::optional<ObjectTexture> texture;
+  if (!t.texture_file.empty()) {
+    const fs::path file = dir / t.texture_file;
+    ObjectTexture tex;
+    tex.data = ReadBinaryFile(file);
+    const cv::Mat image = cv::imdecode(tex.data, cv::IMREAD_UNCHANGED);
+    if (image.empty()) Fail(file.string(), "", "cannot decode the template image");
+    tex.format = file.extension() == ".jpg" ? "jpg" : "png";
+    tex.width = image.cols;
+    tex.height = image.rows;
+    tex.px_per_mm = t.px_per_mm;
+    texture = std::move(tex);
+  }
+  ObjectEntry e = MakeSheetEntry(t.record, {t.width_mm, t.height_mm}, features, t.px_per_mm,
+                                 o.spacing_mm, o.vertices, std::move(texture));
+  if (e.features.size() == 0)
+    Fail((dir / t.features_file).string(), "", "no feature lies on the sheet");
+  return e;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  return RunTool(
+      "mesh-and-flatten",
+      "Meshes each template built by sfm-template (WORK/<name>/), flattens it to its "
+      "parameterization, locates its features on the mesh, and writes the object into the "
+      "database, replacing an object of the same name atomically.",
+      argc, argv,
+      [&](CLI::App& app) {
+        app.add_option("templates", o.templates, "Template folders WORK/<name>/")
+            ->required()
+            ->check(CLI::ExistingDirectory);
+        app.add_option("--db", o.db, "Object database (created when missing)")->required();
+        app.add_option("--spacing-mm", o.spacing_mm,
+                       "Vertex spacing of a developable sheet's grid (0: from --vertices)")
+            ->capture_default_str();
+        app.add_option("--vertices", o.vertices, "Target vertex count of the mesh")
+            ->capture_default_str()
+            ->check(CLI::Range(4, 1000000));
+      },
+      [&]() {
+        Progress progress("mesh-and-flatten", o.templates.size());
+        std::vector<std::optional<ObjectEntry>> entries(o.templates.size());
+        std::vector<std::string> errors(o.templates.size());
+        tbb::parallel_for(size_t{0}, o.templates.size(), [&](size_t i) {
+          try {
+            entries[i] = BuildEntry(o.templates[i], o);
+          } catch (const std::exception& e) {
+            errors[i] = e.what();
+          }
+        });
+        // Opened only now, so a run whose templates all fail creates no database.
+        std::unique_ptr<ObjectDatabase> db;
+        if (std::any_of(entries.begin(), entries.end(), [](const auto& e) { return e.has_value(); }))
+          db = std::make_unique<ObjectDatabase>(o.db, ObjectDatabase::Mode::kCreate);
+        int failed = 0;
+        for (size_t i = 0; i < entries.size(); ++i) {
+          if (entries[i]) {
+            try {
+              db->PutObject(*entries[i]);
+              Info("mesh-and-flatten: " + entries[i]->record.name + ": " +
+                   std::to_string(entries[i]->mesh.NumVertices()) + " vertices, " +
+                   std::to_string(entries[i]->mesh.NumFaces()) + " faces, " +
+                   std::to_string(entries[i]->features.size()) + " features");
+            } catch (const std::exception& e) {
+              errors[i] = e.what();
+            }
+          }
+          if (!errors[i].empty()) {
+            std::fprintf(stderr, "mesh-and-flatten: error: %s\n", errors[i].c_str());
+            ++failed;
+          }
+          progress.Step();
+        }
+        progress.Done();
+        if (failed) {
+          std::fprintf(stderr, "mesh-and-flatten: %d of %zu template(s) failed\n", failed,
+                       o.templates.size());
+          return 1;
+        }
+        return 0;
+      });
+}
