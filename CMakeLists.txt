@@ -29,11 +29,33 @@ endif()
 # Every executable lands here, so pipelines find them through one BIN folder.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+if(DEFRECON_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# Unit tests live beside their code (lib/<module>/x_test.cc, COLMAP's habit); tool-level
+# tests in tests/. Each becomes one CTest entry per GoogleTest case.
+function(defrecon_test name)
+  if(NOT DEFRECON_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_DEPS} defrecon_testing GTest::gtest_main
+                                        defrecon_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "DEFRECON_BIN=${CMAKE_BINARY_DIR}/bin")
+endfunction()
+
+if(DEFRECON_BUILD_TESTS)
+  add_subdirectory(tests/support)
+endif()
 add_subdirectory(lib)
 add_subdirectory(tools)
 add_subdirectory(bench)
 if(DEFRECON_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 

@@ -1,0 +1,74 @@
+#include <gtest/gtest.h>
+
+#include "testing.h"
+#include "util/error.h"
+#include "util/files.h"
+#include "util/json_io.h"
+#include "util/sha256.h"
+
+namespace defrecon {
+namespace {
+
+TEST(Sha256, KnownVectors) {
+  // FIPS 180-2 examples, including the two-block padding case.
+  EXPECT_EQ(Sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(Sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(Sha256Hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(Sha256Hex(std::string(1000000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(Files, AtomicWriteReplacesAndLeavesNoTemporary) {
+  testing::TempDir dir;
+  const auto file = dir / "a.txt";
+  WriteFileAtomic(file, "one");
+  WriteFileAtomic(file, "two");
+  EXPECT_EQ(ReadFile(file), "two");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
+}
+
+TEST(Files, FailedWriteKeepsTheOldFile) {
+  testing::TempDir dir;
+  const auto file = dir / "a.txt";
+  WriteFileAtomic(file, "old");
+  EXPECT_THROW(WriteAtomic(file, [](const fs::path&) { throw Error("boom"); }), Error);
+  EXPECT_EQ(ReadFile(file), "old");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
+}
+
+TEST(Files, ReplaceDirectoryIsAllOrNothing) {
+  testing::TempDir dir;
+  const auto out = dir / "obj";
+  ReplaceDirectory(out, [](const fs::path& tmp) { WriteFileAtomic(tmp / "x", "1"); });
+  EXPECT_THROW(ReplaceDirectory(out,
+                                [](const fs::path& tmp) {
+                                  WriteFileAtomic(tmp / "x", "2");
+                                  throw Error("half way");
+                                }),
+               Error);
+  EXPECT_EQ(ReadFile(out / "x"), "1");
+  ReplaceDirectory(out, [](const fs::path& tmp) { WriteFileAtomic(tmp / "y", "3"); });
+  EXPECT_FALSE(fs::exists(out / "x"));
+  EXPECT_EQ(ReadFile(out / "y"), "3");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
+}
+
+TEST(Files, FolderNameIgnoresTrailingSlash) {
+  EXPECT_EQ(FolderName("a/b/"), "b");
+  EXPECT_EQ(FolderName("a/b"), "b");
+}
+
+TEST(Json, SyntaxErrorNamesFileLineAndColumn) {
+  testing::TempDir dir;
+  WriteFileAtomic(dir / "bad.json", "{\n  \"a\": 1,\n  \"b\": ]\n}\n");
+  try {
+    ReadJsonFile(dir / "bad.json");
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.json: line 3"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace defrecon
