@@ -4,5 +4,5 @@ foreach(source ${tool_tests})
   get_filename_component(name ${source} NAME_WE)
   defrecon_test(${name} SOURCES ${source} DEPS defrecon_objects)
   # The tools must exist before these run.
-  add_dependencies(${name} objectdb sfm-template mesh-and-flatten)
+  add_dependencies(${name} all_tools)
 endforeach()

@@ -3,8 +3,13 @@ add_library(defrecon_toolkit STATIC common/tool_main.cc)
 target_include_directories(defrecon_toolkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(defrecon_toolkit PUBLIC defrecon_util CLI11::CLI11 PRIVATE defrecon_warnings)
 
+# Tool-level tests depend on this, so every executable is built before they run.
+add_custom_target(all_tools)
+
+# One source per executable: tools/<name>.cc, linked with the lib/ modules it names.
 function(defrecon_tool name)
   add_executable(${name} ${name}.cc)
+  add_dependencies(all_tools ${name})
   target_link_libraries(${name} PRIVATE defrecon_toolkit ${ARGN} defrecon_warnings)
   install(TARGETS ${name} RUNTIME DESTINATION bin)
 endfunction()
