@@ -43,6 +43,7 @@ function(defrecon_test name)
   endif()
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   target_link_libraries(${name} PRIVATE ${T_DEPS} defrecon_testing GTest::gtest_main
                                         defrecon_warnings)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60

@@ -1,0 +1,258 @@
+#include "objectdb/object_database.h"
+
+#include <gtest/gtest.h>
+
+#include "testing.h"
+#include "util/error.h"
+#include "util/files.h"
+
+namespace defrecon {
+namespace {
+
+ObjectEntry MakeEntry(const std::string& name, int num_features, bool with_metric) {
+  ObjectEntry e;
+  e.record.name = name;
+  e.record.kind = with_metric ? ObjectKind::kNonDevelopable : ObjectKind::kDevelopable;
+  e.record.material = "paper";
+  e.record.stiffness = 0.5;
+  if (with_metric) {
+    e.record.extent_mm = 250;
+  } else {
+    e.record.width_mm = 300;
+    e.record.height_mm = 200;
+  }
+  e.record.notes = "note";
+  e.record.manifest = R"({"name":")" + name + R"("})";
+  e.record.sources = {{"a.png", std::string(64, 'a')}, {"object.json", std::string(64, 'b')}};
+  e.mesh = MakeGridMesh(300, 200, 50);
+  for (auto& v : e.mesh.vertices) v.z() = 0.01f * v.x();
+  if (with_metric) {
+    for (size_t f = 0; f < e.mesh.faces.size(); ++f)
+      e.face_metric.emplace_back(1.0f + f, 0.1f, 2.0f);
+  }
+  e.features.descriptors.resize(num_features, kDescriptorDim);
+  for (int i = 0; i < num_features; ++i) {
+    e.features.keypoints.push_back({1.5f * i, 2.5f * i, 3.0f, 0.25f * i});
+    e.features.points.emplace_back(1.5f * i, 2.5f * i, 0.5f);
+    e.features.locations.push_back({i % 10, Eigen::Vector3f(0.2f, 0.3f, 0.5f)});
+    for (int k = 0; k < kDescriptorDim; ++k) e.features.descriptors(i, k) = uint8_t((i * 7 + k) % 256);
+  }
+  ObjectTexture t;
+  t.format = "png";
+  t.width = 30;
+  t.height = 20;
+  t.px_per_mm = 0.1;
+  t.data = {1, 2, 3, 4, 5};
+  e.texture = t;
+  return e;
+}
+
+TEST(ObjectDatabase, RoundTripOfEveryTable) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  const ObjectEntry in = MakeEntry("poster", 37, true);
+  const int64_t id = db.PutObject(in);
+  db.WriteTransaction([&] {
+    SqliteStatement s(db.connection(),
+                      "INSERT INTO vocab_tree VALUES (1, 1, '{}', 'now', x'0102')");
+    s.Run();
+    SqliteStatement w(db.connection(), "INSERT INTO object_words VALUES (?, 1, x'03')");
+    w.Bind(1, id).Run();
+  });
+
+  const ObjectEntry out = db.LoadEntry("poster");
+  EXPECT_EQ(out.record.id, id);
+  EXPECT_EQ(out.record.kind, ObjectKind::kNonDevelopable);
+  EXPECT_EQ(out.record.material, "paper");
+  EXPECT_EQ(out.record.deformation, "isometric");
+  EXPECT_EQ(out.record.stiffness, 0.5);
+  EXPECT_EQ(out.record.extent_mm, 250);
+  EXPECT_FALSE(out.record.width_mm.has_value());
+  EXPECT_EQ(out.record.notes, "note");
+  EXPECT_EQ(out.record.manifest, in.record.manifest);
+  EXPECT_FALSE(out.record.created_at.empty());
+  ASSERT_EQ(out.record.sources.size(), 2u);
+  EXPECT_EQ(out.record.sources[1].path, "object.json");
+  EXPECT_EQ(out.record.sources[1].sha256, std::string(64, 'b'));
+
+  ASSERT_EQ(out.features.size(), 37u);
+  EXPECT_EQ(out.features.descriptors, in.features.descriptors);
+  for (size_t i = 0; i < 37; ++i) {
+    EXPECT_EQ(out.features.keypoints[i].y, in.features.keypoints[i].y);
+    EXPECT_EQ(out.features.keypoints[i].orientation, in.features.keypoints[i].orientation);
+    EXPECT_EQ(out.features.points[i], in.features.points[i]);
+    EXPECT_EQ(out.features.locations[i].face, in.features.locations[i].face);
+    EXPECT_EQ(out.features.locations[i].barycentric, in.features.locations[i].barycentric);
+  }
+  EXPECT_EQ(out.mesh.vertices, in.mesh.vertices);
+  EXPECT_EQ(out.mesh.uv, in.mesh.uv);
+  EXPECT_EQ(out.mesh.faces, in.mesh.faces);
+  EXPECT_EQ(out.face_metric, in.face_metric);
+  ASSERT_TRUE(out.texture.has_value());
+  EXPECT_EQ(out.texture->data, in.texture->data);
+  EXPECT_EQ(out.texture->width, 30);
+  EXPECT_DOUBLE_EQ(out.texture->px_per_mm, 0.1);
+  EXPECT_TRUE(db.Check().empty());
+
+  // Removing cascades to every table, the recognition index included.
+  EXPECT_TRUE(db.RemoveObject("poster"));
+  EXPECT_FALSE(db.RemoveObject("poster"));
+  for (const char* table : {"source_files", "features", "meshes", "textures", "object_words"}) {
+    SqliteStatement s(db.connection(), std::string("SELECT count(*) FROM ") + table);
+    ASSERT_TRUE(s.Step());
+    EXPECT_EQ(s.Int(0), 0) << table;
+  }
+}
+
+TEST(ObjectDatabase, DevelopableHasIdentityMetricAndSize) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  db.PutObject(MakeEntry("sheet", 3, false));
+  const ObjectEntry out = db.LoadEntry("sheet");
+  EXPECT_TRUE(out.face_metric.empty());
+  EXPECT_EQ(out.record.width_mm, 300);
+  EXPECT_EQ(out.record.height_mm, 200);
+  EXPECT_FALSE(out.record.stiffness == std::nullopt);
+}
+
+TEST(ObjectDatabase, PutReplacesAnObjectOfTheSameName) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  db.PutObject(MakeEntry("a", 10, false));
+  db.PutObject(MakeEntry("b", 5, false));
+  db.PutObject(MakeEntry("a", 20, false));
+  const auto list = db.ListObjects();
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(db.LoadFeatures(db.GetObject("a").id).size(), 20u);
+  SqliteStatement s(db.connection(), "SELECT count(*) FROM features");
+  ASSERT_TRUE(s.Step());
+  EXPECT_EQ(s.Int(0), 2);
+}
+
+TEST(ObjectDatabase, FailureInsideAWriteRollsBack) {
+  testing::TempDir dir;
+  const auto path = dir / "o.db";
+  {
+    ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
+    db.PutObject(MakeEntry("a", 10, false));
+    // A failure after some statements of the transaction have run.
+    EXPECT_THROW(db.WriteTransaction([&] {
+      SqliteStatement del(db.connection(), "DELETE FROM objects");
+      del.Run();
+      throw Error("failed half way");
+    }),
+                 Error);
+    // A malformed entry is refused before anything is written.
+    ObjectEntry bad = MakeEntry("a", 3, false);
+    bad.features.locations.pop_back();
+    EXPECT_THROW(db.PutObject(bad), Error);
+    ASSERT_EQ(db.ListObjects().size(), 1u);
+    EXPECT_EQ(db.LoadFeatures(db.GetObject("a").id).size(), 10u);
+  }
+  // Also visible to a new connection.
+  ObjectDatabase again(path, ObjectDatabase::Mode::kReadOnly);
+  EXPECT_EQ(again.LoadFeatures(again.GetObject("a").id).size(), 10u);
+}
+
+TEST(ObjectDatabase, SqlErrorMidWayRollsBackEverything) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  db.PutObject(MakeEntry("a", 10, false));
+  EXPECT_THROW(db.WriteTransaction([&] {
+    SqliteStatement del(db.connection(), "DELETE FROM features");
+    del.Run();
+    SqliteStatement bad(db.connection(),
+                        "INSERT INTO objects (name, kind, manifest, created_at) "
+                        "VALUES ('x', 'liquid', '{}', 'now')");
+    bad.Run();  // CHECK constraint on kind
+  }),
+               Error);
+  EXPECT_EQ(db.LoadFeatures(db.GetObject("a").id).size(), 10u);
+  EXPECT_EQ(db.ListObjects().size(), 1u);
+}
+
+TEST(ObjectDatabase, SchemaVersionIsTheSqlFilesPragma) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  EXPECT_EQ(db.SchemaVersion(), kObjectDbSchemaVersion);
+}
+
+TEST(ObjectDatabase, NewerSchemaIsRefusedAndLeftUnchanged) {
+  testing::TempDir dir;
+  const auto path = dir / "o.db";
+  {
+    ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
+    db.connection().Exec("PRAGMA user_version = 99");
+  }
+  const std::string before = testing::FileBytes(path);
+  for (auto mode : {ObjectDatabase::Mode::kReadOnly, ObjectDatabase::Mode::kReadWrite,
+                    ObjectDatabase::Mode::kCreate}) {
+    try {
+      ObjectDatabase db(path, mode);
+      FAIL() << "expected an error";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("o.db: schema version: 99 is newer"), std::string::npos) << m;
+    }
+  }
+  EXPECT_EQ(testing::FileBytes(path), before);
+}
+
+TEST(ObjectDatabase, NotASqliteFileIsRefusedAndLeftUnchanged) {
+  testing::TempDir dir;
+  const auto path = dir / "o.db";
+  WriteFileAtomic(path, std::string(4096, 'x'));
+  const std::string before = testing::FileBytes(path);
+  try {
+    ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a SQLite database"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(testing::FileBytes(path), before);
+}
+
+TEST(ObjectDatabase, MissingDatabaseIsNotCreatedUnlessAsked) {
+  testing::TempDir dir;
+  EXPECT_THROW(ObjectDatabase(dir / "none.db", ObjectDatabase::Mode::kReadOnly), Error);
+  EXPECT_THROW(ObjectDatabase(dir / "none.db", ObjectDatabase::Mode::kReadWrite), Error);
+  EXPECT_FALSE(fs::exists(dir / "none.db"));
+}
+
+TEST(ObjectDatabase, MigrationsApplyInOrderAndAFailedOneLeavesTheOldVersion) {
+  testing::TempDir dir;
+  const auto path = dir / "o.db";
+  {
+    ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
+    db.PutObject(MakeEntry("a", 4, false));
+  }
+  const std::vector<Migration> broken = {
+      {1, "ALTER TABLE objects ADD COLUMN colour TEXT; PRAGMA user_version = 2;"},
+      {2, "ALTER TABLE no_such_table ADD COLUMN x TEXT; PRAGMA user_version = 3;"}};
+  EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadWrite, broken, 3), Error);
+  {
+    // The first step committed on its own; the failed second left version 2 intact.
+    ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite, broken, 2);
+    EXPECT_EQ(db.SchemaVersion(), 2);
+    EXPECT_EQ(db.ListObjects().size(), 1u);
+  }
+  const std::vector<Migration> good = {
+      {2, "CREATE TABLE extra (x INTEGER); PRAGMA user_version = 3;"}};
+  ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite, good, 3);
+  EXPECT_EQ(db.SchemaVersion(), 3);
+  // Read-only opening of an older database asks for an upgrade instead of migrating.
+  EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadOnly, good, 4), Error);
+}
+
+TEST(ObjectDatabase, CheckFindsCorruptBlobs) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  db.PutObject(MakeEntry("a", 4, false));
+  db.connection().Exec("UPDATE features SET descriptors = x'00'");
+  const auto problems = db.Check();
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("features.descriptors"), std::string::npos) << problems[0];
+}
+
+}  // namespace
+}  // namespace defrecon
