@@ -32,9 +32,15 @@ std::string FileBytes(const std::filesystem::path& path) {
 }
 
 CommandResult RunTool(const std::string& tool, const std::string& args) {
+  return RunShell(std::string(DEFRECON_BIN_DIR) + "/" + tool + " " + args);
+}
+
+std::filesystem::path BinDir() { return DEFRECON_BIN_DIR; }
+
+CommandResult RunShell(const std::string& command_line) {
   TempDir dir;
-  const std::string command = std::string(DEFRECON_BIN_DIR) + "/" + tool + " " + args + " >" +
-                              (dir / "out").string() + " 2>" + (dir / "err").string();
+  const std::string command = "( " + command_line + " ) >" + (dir / "out").string() + " 2>" +
+                              (dir / "err").string() + " </dev/null";
   CommandResult r;
   const int status = std::system(command.c_str());
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

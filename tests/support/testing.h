@@ -27,6 +27,12 @@ struct CommandResult {
 // the shell; arguments are passed as written, so quote paths with spaces.
 CommandResult RunTool(const std::string& tool, const std::string& args);
 
+// Runs a shell command line (stdout and stderr captured), e.g. a make pipeline.
+CommandResult RunShell(const std::string& command);
+
+// The build's folder of executables (what pipelines take as BIN).
+std::filesystem::path BinDir();
+
 // The repository's source folder and a file of sample_data/.
 std::filesystem::path SourceDir();
 std::filesystem::path SampleData(const std::string& relative);
