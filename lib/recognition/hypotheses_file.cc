@@ -1,0 +1,112 @@
+#include "recognition/hypotheses_file.h"
+
+#include "util/error.h"
+#include "util/json_io.h"
+
+namespace defrecon {
+namespace {
+
+int RequireInt(const Json& value, const std::string& where, const std::string& field) {
+  if (!value.is_number_integer()) Fail(where, field, "expected an integer, got " + value.dump());
+  return value.get<int>();
+}
+
+const Json& RequireArray(const Json& value, size_t size, const std::string& where,
+                         const std::string& field) {
+  if (!value.is_array() || (size && value.size() != size))
+    Fail(where, field,
+         "expected an array" + (size ? " of " + std::to_string(size) : std::string()) + ", got " +
+             value.dump());
+  return value;
+}
+
+}  // namespace
+
+void WriteHypothesesFile(const std::filesystem::path& path, const HypothesesFile& f) {
+  Json k = Json::array();
+  for (int r = 0; r < 3; ++r) k.push_back({f.camera.K(r, 0), f.camera.K(r, 1), f.camera.K(r, 2)});
+  Json hypotheses = Json::array();
+  for (const Hypothesis& h : f.hypotheses)
+    hypotheses.push_back(
+        {{"rank", h.rank}, {"name", h.name}, {"object_id", h.object_id}, {"score", h.score}});
+  Json timings = Json::object();
+  for (const auto& [stage, ms] : f.timings_ms) timings[stage] = ms;
+  const Json j = {{"format_version", kHypothesesFormatVersion},
+                  {"image", f.image.string()},
+                  {"image_size", {f.image_width, f.image_height}},
+                  {"camera",
+                   {{"source", f.camera.source},
+                    {"width", f.camera.width},
+                    {"height", f.camera.height},
+                    {"K", k},
+                    {"distortion", f.camera.distortion}}},
+                  {"features", f.features},
+                  {"num_features", f.num_features},
+                  {"hypotheses", hypotheses},
+                  {"timings_ms", timings}};
+  WriteJsonFile(path, j);
+}
+
+HypothesesFile ReadHypothesesFile(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  const Json j = ReadJsonFile(path);
+  if (!j.is_object()) Fail(where, "", "expected a JSON object");
+  const int version = RequireInt(RequireField(j, "format_version", where), where, "format_version");
+  if (version != kHypothesesFormatVersion)
+    Fail(where, "format_version",
+         "expected " + std::to_string(kHypothesesFormatVersion) + ", got " +
+             std::to_string(version) + " (rerun recognize)");
+  HypothesesFile f;
+  f.image = RequireString(RequireField(j, "image", where), where, "image");
+  const Json& size = RequireArray(RequireField(j, "image_size", where), 2, where, "image_size");
+  f.image_width = RequireInt(size[0], where, "image_size[0]");
+  f.image_height = RequireInt(size[1], where, "image_size[1]");
+
+  const Json& cam = RequireField(j, "camera", where);
+  if (!cam.is_object()) Fail(where, "camera", "expected an object");
+  f.camera.source = RequireString(RequireField(cam, "source", where), where, "camera.source");
+  f.camera.width = RequireInt(RequireField(cam, "width", where), where, "camera.width");
+  f.camera.height = RequireInt(RequireField(cam, "height", where), where, "camera.height");
+  const Json& k = RequireArray(RequireField(cam, "K", where), 3, where, "camera.K");
+  for (int r = 0; r < 3; ++r) {
+    const std::string row = "camera.K[" + std::to_string(r) + "]";
+    RequireArray(k[r], 3, where, row);
+    for (int c = 0; c < 3; ++c)
+      f.camera.K(r, c) = RequireNumber(k[r][c], where, row + "[" + std::to_string(c) + "]");
+  }
+  const Json& dist =
+      RequireArray(RequireField(cam, "distortion", where), 0, where, "camera.distortion");
+  for (size_t i = 0; i < dist.size(); ++i)
+    f.camera.distortion.push_back(
+        RequireNumber(dist[i], where, "camera.distortion[" + std::to_string(i) + "]"));
+
+  f.features = RequireString(RequireField(j, "features", where), where, "features");
+  f.num_features = RequireInt(RequireField(j, "num_features", where), where, "num_features");
+  const Json& hs = RequireArray(RequireField(j, "hypotheses", where), 0, where, "hypotheses");
+  for (size_t i = 0; i < hs.size(); ++i) {
+    const std::string field = "hypotheses[" + std::to_string(i) + "]";
+    if (!hs[i].is_object()) Fail(where, field, "expected an object");
+    Hypothesis h;
+    h.rank = RequireInt(RequireField(hs[i], "rank", where), where, field + ".rank");
+    h.name = RequireString(RequireField(hs[i], "name", where), where, field + ".name");
+    const Json& id = RequireField(hs[i], "object_id", where);
+    if (!id.is_number_integer()) Fail(where, field + ".object_id", "expected an integer");
+    h.object_id = id.get<int64_t>();
+    h.score = RequireNumber(RequireField(hs[i], "score", where), where, field + ".score");
+    f.hypotheses.push_back(h);
+  }
+  if (j.contains("timings_ms")) {
+    const Json& t = j["timings_ms"];
+    if (!t.is_object()) Fail(where, "timings_ms", "expected an object");
+    for (const auto& [stage, ms] : t.items())
+      f.timings_ms[stage] = RequireNumber(ms, where, "timings_ms." + stage);
+  }
+  return f;
+}
+
+std::filesystem::path FeaturesPath(const std::filesystem::path& hypotheses_path,
+                                   const HypothesesFile& file) {
+  return hypotheses_path.parent_path() / file.features;
+}
+
+}  // namespace defrecon
