@@ -1,0 +1,219 @@
+#include "warp/tps_warp.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "util/error.h"
+
+namespace defrecon {
+
+namespace {
+
+// rho is finite at 0 but log s is not; offsetting s keeps derivatives finite at a centre.
+constexpr double kTinyS = 1e-12;
+
+}  // namespace
+
+double TpsWarp::Rho(double s) { return s <= 0 ? 0.0 : s * std::log(s); }
+
+TpsWarp::TpsWarp(std::vector<Eigen::Vector2d> centres, Eigen::Vector2d origin, double scale,
+                 Eigen::MatrixX2d kernel_weights, Eigen::Matrix<double, 2, 3> affine)
+    : centres_(std::move(centres)),
+      origin_(std::move(origin)),
+      scale_(scale),
+      weights_(std::move(kernel_weights)),
+      affine_(std::move(affine)) {
+  if (!(scale_ > 0)) Fail("TpsWarp", "scale", "expected a positive normalisation scale");
+  if (static_cast<size_t>(weights_.rows()) != centres_.size())
+    Fail("TpsWarp", "kernel_weights", "expected one row per centre");
+  normalized_centres_.reserve(centres_.size());
+  for (const auto& c : centres_) normalized_centres_.push_back((c - origin_) / scale_);
+}
+
+Eigen::Vector2d TpsWarp::operator()(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2d q = (p - origin_) / scale_;
+  Eigen::Vector2d w = affine_.leftCols<2>() * q + affine_.col(2);
+  for (size_t k = 0; k < normalized_centres_.size(); ++k)
+    w += Rho((q - normalized_centres_[k]).squaredNorm()) * weights_.row(k).transpose();
+  return w;
+}
+
+Eigen::Matrix2d TpsWarp::Jacobian(const Eigen::Vector2d& p) const { return Evaluate(p).jacobian; }
+
+TpsWarp::Derivatives TpsWarp::Evaluate(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2d q = (p - origin_) / scale_;
+  Derivatives d;
+  d.value = affine_.leftCols<2>() * q + affine_.col(2);
+  // In q: J_q = sum a_k grad rho_k^T + A_lin, grad rho = 2 (1 + log s) (q - q_k),
+  // Hess rho = 2 (1 + log s) I + (4 / s) (q - q_k)(q - q_k)^T.
+  Eigen::Matrix2d jq = affine_.leftCols<2>();
+  Eigen::Matrix2d hx = Eigen::Matrix2d::Zero(), hy = Eigen::Matrix2d::Zero();
+  for (size_t k = 0; k < normalized_centres_.size(); ++k) {
+    const Eigen::Vector2d delta = q - normalized_centres_[k];
+    const double s = delta.squaredNorm();
+    const Eigen::Vector2d a = weights_.row(k).transpose();
+    const double log_s = std::log(s + kTinyS);
+    d.value += Rho(s) * a;
+    const Eigen::Vector2d grad = 2.0 * (1.0 + log_s) * delta;
+    jq += a * grad.transpose();
+    const Eigen::Matrix2d hess = 2.0 * (1.0 + log_s) * Eigen::Matrix2d::Identity() +
+                                 (4.0 / (s + kTinyS)) * delta * delta.transpose();
+    hx += a.x() * hess;
+    hy += a.y() * hess;
+  }
+  // Chain rule through q = (p - origin) / scale.
+  d.jacobian = jq / scale_;
+  d.hessians[0] = hx / (scale_ * scale_);
+  d.hessians[1] = hy / (scale_ * scale_);
+  return d;
+}
+
+std::vector<Eigen::Vector2d> TpsGrid::Centres() const {
+  std::vector<Eigen::Vector2d> c;
+  c.reserve(static_cast<size_t>(nx) * ny);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      c.emplace_back(box_min.x() + (box_max.x() - box_min.x()) * i / (nx - 1),
+                     box_min.y() + (box_max.y() - box_min.y()) * j / (ny - 1));
+  return c;
+}
+
+TpsGrid MakeTpsGrid(const Eigen::Vector2d& box_min, const Eigen::Vector2d& box_max, int long_side) {
+  const Eigen::Vector2d size = box_max - box_min;
+  if (!(size.x() > 0 && size.y() > 0)) Fail("MakeTpsGrid", "box", "expected a non-empty box");
+  long_side = std::max(long_side, 2);
+  TpsGrid g;
+  g.box_min = box_min;
+  g.box_max = box_max;
+  const double spacing = std::max(size.x(), size.y()) / (long_side - 1);
+  g.nx = std::max(2, static_cast<int>(std::lround(size.x() / spacing)) + 1);
+  g.ny = std::max(2, static_cast<int>(std::lround(size.y() / spacing)) + 1);
+  return g;
+}
+
+std::string ToString(SmoothingMethod method) {
+  return method == SmoothingMethod::kFixed ? "fixed" : "leave-one-out-cv";
+}
+
+TpsFit FitTps(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& p,
+              const std::vector<Eigen::Vector2d>& x, const TpsFitOptions& options) {
+  if (p.size() != x.size()) Fail("FitTps", "points", "expected as many image as template points");
+  if (p.size() < 3) Fail("FitTps", "points", "expected at least 3 points");
+  const std::vector<Eigen::Vector2d> centres = grid.Centres();
+  const Eigen::Vector2d origin = 0.5 * (grid.box_min + grid.box_max);
+  const double scale = 0.5 * (grid.box_max - grid.box_min).maxCoeff();
+  const int l = static_cast<int>(centres.size());
+  const int n = static_cast<int>(p.size());
+  const int nz = l - 3;
+
+  // Kernel weights a = N z with N an orthonormal basis of the side conditions' null space,
+  // so the unknowns theta = (z, affine) are free and the bending energy is z^T R z.
+  Eigen::MatrixXd side(l, 3);
+  std::vector<Eigen::Vector2d> qc(l);
+  for (int k = 0; k < l; ++k) {
+    qc[k] = (centres[k] - origin) / scale;
+    side.row(k) << qc[k].x(), qc[k].y(), 1.0;
+  }
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(side);
+  const Eigen::MatrixXd basis = (qr.householderQ() * Eigen::MatrixXd::Identity(l, l)).rightCols(nz);
+  Eigen::MatrixXd kcc(l, l);
+  for (int i = 0; i < l; ++i)
+    for (int j = 0; j < l; ++j) kcc(i, j) = TpsWarp::Rho((qc[i] - qc[j]).squaredNorm());
+  Eigen::MatrixXd bending = basis.transpose() * kcc * basis;
+
+  Eigen::MatrixXd kernel(n, l);
+  Eigen::MatrixXd affine_design(n, 3);
+  Eigen::MatrixX2d target(n, 2);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d q = (p[i] - origin) / scale;
+    for (int k = 0; k < l; ++k) kernel(i, k) = TpsWarp::Rho((q - qc[k]).squaredNorm());
+    affine_design.row(i) << q.x(), q.y(), 1.0;
+    target.row(i) = x[i].transpose();
+  }
+  const Eigen::MatrixXd kernel_design = kernel * basis;
+
+  // The affine part is unpenalised: project it out exactly (Wahba's construction), so an
+  // affine map is reproduced to rounding whatever mu. With R = L L^T and the projected,
+  // whitened design X'' = (I - P_A) X_z L^-T = V-diagonalised as X''^T X'' = V diag(s2) V^T,
+  // the smoother for any mu is H = P_A + F diag(1 / (s2 + n mu)) F^T, F = X'' V, so the
+  // leave-one-out score of each candidate mu costs O(n l).
+  const Eigen::HouseholderQR<Eigen::MatrixXd> affine_qr(affine_design);
+  const Eigen::MatrixXd qa = affine_qr.householderQ() * Eigen::MatrixXd::Identity(n, 3);
+  const Eigen::Matrix3d ra = affine_qr.matrixQR().topRows(3).triangularView<Eigen::Upper>();
+  if (std::abs(ra.diagonal().prod()) < 1e-12 * std::pow(ra.diagonal().cwiseAbs().maxCoeff(), 3))
+    Fail("FitTps", "points", "the template points are collinear");
+  const Eigen::MatrixXd projected = kernel_design - qa * (qa.transpose() * kernel_design);
+  const Eigen::MatrixX2d affine_fit = qa * (qa.transpose() * target);
+  const Eigen::MatrixX2d projected_target = target - affine_fit;
+  bending.diagonal().array() += 1e-12 * std::max(bending.trace() / nz, 1e-30);
+  const Eigen::LLT<Eigen::MatrixXd> bending_llt(bending);
+  if (bending_llt.info() != Eigen::Success)
+    Fail("FitTps", "centres", "the bending energy is not definite (duplicate centres?)");
+  const Eigen::MatrixXd whitened =
+      bending_llt.matrixL().solve(projected.transpose()).transpose();  // n x nz
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(whitened.transpose() * whitened);
+  const Eigen::VectorXd s2 = eig.eigenvalues().cwiseMax(0.0);
+  const Eigen::MatrixXd f = whitened * eig.eigenvectors();
+  const Eigen::MatrixX2d c = f.transpose() * projected_target;
+  const Eigen::MatrixXd f2 = f.cwiseAbs2();
+  const Eigen::VectorXd affine_leverage = qa.rowwise().squaredNorm();
+  const double s2_floor = 1e-13 * std::max(s2.maxCoeff(), 1e-300);
+
+  const auto shrinkage = [&](double mu) {
+    Eigen::VectorXd shrink(nz);
+    for (int j = 0; j < nz; ++j) {
+      const double d = s2(j) + n * mu;
+      shrink(j) = d > s2_floor ? 1.0 / d : 0.0;
+    }
+    return shrink;
+  };
+  const auto score = [&](double mu, Eigen::MatrixX2d* fitted_out) {
+    const Eigen::VectorXd shrink = shrinkage(mu);
+    const Eigen::MatrixX2d fitted = affine_fit + f * (shrink.asDiagonal() * c);
+    const Eigen::VectorXd leverage = affine_leverage + f2 * shrink;
+    double cv = 0;
+    for (int i = 0; i < n; ++i) {
+      const double one_minus = std::max(1.0 - leverage(i), 1e-6);
+      cv += (target.row(i) - fitted.row(i)).squaredNorm() / (one_minus * one_minus);
+    }
+    if (fitted_out) *fitted_out = fitted;
+    return cv / n;
+  };
+
+  TpsFit fit;
+  if (options.mu >= 0) {
+    fit.mu = options.mu;
+    fit.method = SmoothingMethod::kFixed;
+  } else {
+    fit.method = SmoothingMethod::kLeaveOneOutCv;
+    double best = std::numeric_limits<double>::infinity();
+    const int steps = std::max(options.mu_steps, 2);
+    for (int k = 0; k < steps; ++k) {
+      const double log_mu =
+          options.log10_mu_min + (options.log10_mu_max - options.log10_mu_min) * k / (steps - 1);
+      const double mu = std::pow(10.0, log_mu);
+      const double cv = score(mu, nullptr);
+      if (cv < best) {
+        best = cv;
+        fit.mu = mu;
+      }
+    }
+  }
+  Eigen::MatrixX2d fitted;
+  fit.cv_score = score(fit.mu, &fitted);
+  const Eigen::MatrixX2d w = eig.eigenvectors() * (shrinkage(fit.mu).asDiagonal() * c);
+  const Eigen::MatrixX2d z = bending_llt.matrixU().solve(w);
+  const Eigen::MatrixX2d weights = basis * z;
+  const Eigen::MatrixX2d affine_rhs = qa.transpose() * (target - kernel_design * z);
+  const Eigen::Matrix<double, 3, 2> d = ra.triangularView<Eigen::Upper>().solve(affine_rhs);
+  fit.warp = TpsWarp(centres, origin, scale, weights, d.transpose());
+  fit.residuals.resize(n);
+  for (int i = 0; i < n; ++i) fit.residuals[i] = (target.row(i) - fitted.row(i)).norm();
+  return fit;
+}
+
+}  // namespace defrecon
