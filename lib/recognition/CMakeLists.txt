@@ -1,3 +1,3 @@
 defrecon_module(recognition
-  SOURCES hypotheses_file.cc
+  SOURCES hypotheses_file.cc vocab_tree.cc inverted_index.cc recognition_index.cc
   DEPS defrecon_objectdb defrecon_features defrecon_geometry TBB::tbb)

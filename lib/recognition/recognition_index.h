@@ -1,0 +1,68 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "objectdb/object_database.h"
+#include "recognition/hypotheses_file.h"
+#include "recognition/inverted_index.h"
+#include "recognition/vocab_tree.h"
+#include "util/json_io.h"
+
+namespace defrecon {
+
+struct IndexOptions {
+  VocabTreeParams tree;
+  // Training uses a seeded random sample of this many descriptors when there are more.
+  size_t max_training = 200000;
+  bool rebuild = false;  // retrain even when a current tree exists
+};
+
+struct IndexReport {
+  bool trained = false;        // a new tree was trained (rebuild, or none / an old one)
+  size_t objects_indexed = 0;  // objects whose words were (re)computed
+  size_t objects_total = 0;
+  size_t stale_removed = 0;  // word rows of objects no longer there
+  size_t training_descriptors = 0, total_descriptors = 0;
+  int num_nodes = 0, num_leaves = 0, depth = 0;
+  double train_ms = 0, quantize_ms = 0;
+};
+
+// index-vocab: brings the database's recognition index (tables vocab_tree, object_words)
+// up to date in one transaction. Without a current tree, or with options.rebuild, it trains
+// one over all objects' descriptors and quantizes every object; otherwise it quantizes only
+// the objects that have no words yet (new or replaced ones: replacing an object gives it a new
+// row, and its old words go with the old row) and drops words of removed objects.
+IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options);
+
+struct IndexedObject {
+  int64_t id = 0;
+  std::string name;
+};
+
+// What recognize loads once: the tree, the indexed objects and their inverted files.
+struct RecognitionIndex {
+  VocabTree tree;
+  Json params;
+  std::vector<IndexedObject> objects;  // in InvertedIndex order
+  InvertedIndex index;
+  size_t unindexed = 0;  // objects of the database without words (run index-vocab --add)
+};
+
+// Fails with a message to run index-vocab when the database has no index or one of another
+// format version.
+RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db);
+
+struct RankOptions {
+  int max_hypotheses = 5;
+  // Hypotheses scoring below this fraction of the best one are dropped.
+  double min_relative_score = 0.2;
+};
+
+// Objects by decreasing score (ties: lower object id), at most max_hypotheses, none with a
+// zero score.
+std::vector<Hypothesis> RankObjects(const RecognitionIndex& index,
+                                    const std::vector<double>& scores, const RankOptions& options);
+
+}  // namespace defrecon

@@ -1,0 +1,76 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "features/features.h"
+
+namespace defrecon {
+
+// Bumped whenever the tree blob or the object_words blob changes; an index of another
+// version is refused with a message to run index-vocab.
+inline constexpr int kVocabFormatVersion = 1;
+
+struct VocabTreeParams {
+  int branching = 10;
+  // Levels below the root; 0 chooses it so that the leaves number about a tenth of the
+  // training descriptors (BRIEF §4).
+  int depth = 0;
+  uint64_t seed = 1;
+  // Lloyd iterations per node (stops earlier when no assignment changes).
+  int iterations = 10;
+};
+
+// The depth giving about n / 10 leaves with branching k (at least 1).
+int DefaultDepth(size_t num_descriptors, int branching);
+
+// Hierarchical k-means vocabulary tree (Nistér & Stewénius 2006). Nodes are numbered
+// breadth-first from the root (0); the children of a node are consecutive, so their centres
+// form one block of rows. A leaf is a visual word, named by its node id.
+class VocabTree {
+ public:
+  struct Node {
+    int32_t parent = -1;
+    int32_t first_child = 0;
+    int32_t num_children = 0;  // 0: a leaf
+  };
+
+  VocabTree() = default;
+  // k-means++ seeding, TBB-parallel; the same result for a seed whatever the thread count.
+  static VocabTree Train(const Descriptors& training, const VocabTreeParams& params);
+
+  int branching() const { return branching_; }
+  int depth() const { return depth_; }
+  int num_nodes() const { return static_cast<int>(nodes_.size()); }
+  int NumLeaves() const;
+  const Node& node(int id) const { return nodes_[id]; }
+  // Centre of a node other than the root, in descriptor units (0..255).
+  Eigen::Map<const Eigen::Matrix<float, 1, kDescriptorDim>> centre(int id) const {
+    return Eigen::Map<const Eigen::Matrix<float, 1, kDescriptorDim>>(centres_.row(id).data());
+  }
+
+  // The leaf reached by descending to the nearest child centre at every level (ties: the
+  // lower node id).
+  int Quantize(const uint8_t* descriptor) const;
+  std::vector<int> Quantize(const Descriptors& descriptors) const;
+
+  // Blob of the vocab_tree.data column, little-endian:
+  //   char[8] "DRVOCAB\0" | int32 branching | int32 depth | int32 num_nodes
+  //   | num_nodes x int32[3] (parent, first_child, num_children)
+  //   | num_nodes x float32[128] centres (the root's is zero)
+  std::vector<unsigned char> Serialize() const;
+  // Fails naming `where` on a malformed blob.
+  static VocabTree Deserialize(const std::vector<unsigned char>& blob, const std::string& where);
+
+ private:
+  using CentreMatrix = Eigen::Matrix<float, Eigen::Dynamic, kDescriptorDim, Eigen::RowMajor>;
+
+  int branching_ = 0;
+  int depth_ = 0;
+  std::vector<Node> nodes_;
+  CentreMatrix centres_;
+};
+
+}  // namespace defrecon
