@@ -1,0 +1,88 @@
+#include "meshing/flattening.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace defrecon {
+namespace {
+
+double Angle(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b));
+}
+
+Eigen::Vector3d Lift(const Eigen::Vector2f& p) { return {p.x(), p.y(), 0.0}; }
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(mesh.NumFaces());
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    Eigen::Matrix<double, 3, 2> t;
+    Eigen::Matrix2d p;
+    t.col(0) = (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cast<double>();
+    t.col(1) = (mesh.vertices[f[2]] - mesh.vertices[f[0]]).cast<double>();
+    p.col(0) = (mesh.uv[f[1]] - mesh.uv[f[0]]).cast<double>();
+    p.col(1) = (mesh.uv[f[2]] - mesh.uv[f[0]]).cast<double>();
+    // J p = t for both edges; a face degenerate in P keeps G = I rather than infinity.
+    if (std::abs(p.determinant()) < 1e-12) {
+      out.emplace_back(1.0f, 0.0f, 1.0f);
+      continue;
+    }
+    const Eigen::Matrix<double, 3, 2> j = t * p.inverse();
+    const Eigen::Matrix2d g = j.transpose() * j;
+    out.emplace_back(static_cast<float>(g(0, 0)), static_cast<float>(g(0, 1)),
+                     static_cast<float>(g(1, 1)));
+  }
+  return out;
+}
+
+double SurfaceArea(const TriMesh& mesh) {
+  double area = 0;
+  for (const Eigen::Vector3i& f : mesh.faces)
+    area += 0.5 * (mesh.vertices[f[1]] - mesh.vertices[f[0]])
+                      .cast<double>()
+                      .cross((mesh.vertices[f[2]] - mesh.vertices[f[0]]).cast<double>())
+                      .norm();
+  return area;
+}
+
+double UvArea(const TriMesh& mesh) {
+  double area = 0;
+  for (const Eigen::Vector3i& f : mesh.faces)
+    area +=
+        0.5 * Lift(mesh.uv[f[1]] - mesh.uv[f[0]]).cross(Lift(mesh.uv[f[2]] - mesh.uv[f[0]])).norm();
+  return area;
+}
+
+FlatteningDistortion MeasureFlattening(const TriMesh& mesh) {
+  FlatteningDistortion d;
+  const double area_t = SurfaceArea(mesh), area_p = UvArea(mesh);
+  d.area_ratio = area_t > 0 ? area_p / area_t : 0;
+  double angle_sum = 0, log_area_sum = 0;
+  size_t corners = 0;
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    const Eigen::Vector3d t[3] = {mesh.vertices[f[0]].cast<double>(),
+                                  mesh.vertices[f[1]].cast<double>(),
+                                  mesh.vertices[f[2]].cast<double>()};
+    const Eigen::Vector3d p[3] = {Lift(mesh.uv[f[0]]), Lift(mesh.uv[f[1]]), Lift(mesh.uv[f[2]])};
+    for (int k = 0; k < 3; ++k) {
+      const int a = (k + 1) % 3, b = (k + 2) % 3;
+      const double diff =
+          std::abs(Angle(t[a] - t[k], t[b] - t[k]) - Angle(p[a] - p[k], p[b] - p[k])) * 180.0 /
+          M_PI;
+      angle_sum += diff;
+      d.max_angle_deg = std::max(d.max_angle_deg, diff);
+      ++corners;
+    }
+    const double ft = 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm();
+    const double fp = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
+    if (ft > 0 && fp > 0) log_area_sum += ft * std::abs(std::log(fp / ft));
+  }
+  d.mean_angle_deg = corners ? angle_sum / static_cast<double>(corners) : 0;
+  d.mean_area = area_t > 0 ? log_area_sum / area_t : 0;
+  return d;
+}
+
+}  // namespace defrecon

@@ -1,0 +1,26 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "geometry/mesh.h"
+
+namespace defrecon {
+
+// Per face g11 g12 g22 of G = J^T J, J (3x2) the Jacobian of the affine map P -> T on that
+// face (the template metric of BRIEF §4; G = I where P is an isometric flattening).
+std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh);
+
+// How far P is from T: per face corner angles and per face areas compared.
+struct FlatteningDistortion {
+  double mean_angle_deg = 0;  // mean over corners of |angle in P - angle in T|
+  double max_angle_deg = 0;
+  double mean_area = 0;   // area-weighted mean over faces of |log(area P / area T)|
+  double area_ratio = 0;  // total area P / total area T
+};
+FlatteningDistortion MeasureFlattening(const TriMesh& mesh);
+
+double SurfaceArea(const TriMesh& mesh);  // of T
+double UvArea(const TriMesh& mesh);       // of P, signed faces summed as absolute values
+
+}  // namespace defrecon

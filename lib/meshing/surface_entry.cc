@@ -1,0 +1,47 @@
+#include "meshing/surface_entry.h"
+
+#include "util/error.h"
+
+namespace defrecon {
+
+ObjectEntry MakeSurfaceEntry(const ObjectRecord& record, const std::vector<Eigen::Vector3f>& points,
+                             const Features& features, const SurfaceOptions& options,
+                             double max_feature_distance, const std::string& where,
+                             SurfaceEntryStats* stats_out) {
+  if (points.size() != features.size())
+    Fail(where, "features",
+         std::to_string(features.size()) + " features for " + std::to_string(points.size()) +
+             " points; expected one per point");
+  SurfaceEntryStats stats;
+  ObjectEntry e;
+  e.record = record;
+  e.mesh = ReconstructDiskSurface(points, options, where, &stats.surface);
+  FlattenConformal(&e.mesh, where);
+  e.face_metric = FaceMetrics(e.mesh);
+  stats.flattening = MeasureFlattening(e.mesh);
+
+  const std::vector<ClosestPoint> closest = ClosestPointsOnMesh(e.mesh, points);
+  std::vector<int> kept;
+  for (size_t i = 0; i < closest.size(); ++i) {
+    const ClosestPoint& c = closest[i];
+    if (c.distance > max_feature_distance * stats.surface.mean_edge) continue;
+    const Eigen::Vector3i& f = e.mesh.faces[static_cast<size_t>(c.location.face)];
+    const Eigen::Vector3f& w = c.location.barycentric;
+    const Eigen::Vector2f uv =
+        w[0] * e.mesh.uv[f[0]] + w[1] * e.mesh.uv[f[1]] + w[2] * e.mesh.uv[f[2]];
+    Keypoint k = features.keypoints[i];
+    k.x = uv.x();
+    k.y = uv.y();
+    e.features.keypoints.push_back(k);
+    e.features.points.push_back(c.point);
+    e.features.locations.push_back(c.location);
+    kept.push_back(static_cast<int>(i));
+  }
+  e.features.descriptors = SelectFeatures(features, kept).descriptors;
+  stats.features_in = features.size();
+  stats.features_located = kept.size();
+  if (stats_out) *stats_out = stats;
+  return e;
+}
+
+}  // namespace defrecon

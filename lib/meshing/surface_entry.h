@@ -1,0 +1,28 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "meshing/flattening.h"
+#include "meshing/surface_meshing.h"
+#include "objectdb/object_database.h"
+
+namespace defrecon {
+
+struct SurfaceEntryStats {
+  SurfaceStats surface;
+  FlatteningDistortion flattening;
+  size_t features_in = 0, features_located = 0;
+};
+
+// The database entry of a non-developable object from its template points (millimetres) and
+// their features (one per point, same order): T reconstructed and remeshed, P its LSCM
+// flattening at equal area, G per face, each feature located at its closest point of T (those
+// farther than `max_feature_distance` mean edges are dropped). Fails naming `where`.
+ObjectEntry MakeSurfaceEntry(const ObjectRecord& record, const std::vector<Eigen::Vector3f>& points,
+                             const Features& features, const SurfaceOptions& options,
+                             double max_feature_distance, const std::string& where,
+                             SurfaceEntryStats* stats);
+
+}  // namespace defrecon
