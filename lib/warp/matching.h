@@ -1,0 +1,42 @@
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <opencv2/flann.hpp>
+#include <vector>
+
+#include "features/features.h"
+
+namespace defrecon {
+
+// A putative match: a photo feature and its nearest template feature.
+struct FeatureMatch {
+  int query = -1;   // photo feature index
+  int object = -1;  // template feature index
+  float distance = 0;
+};
+
+struct MatchOptions {
+  double ratio = 0.8;  // Lowe's test: nearest / second nearest distance
+  int trees = 4;       // randomized kd-trees
+  int checks = 64;     // leaves visited per query
+};
+
+// FLANN randomized kd-trees over one object's descriptors, built once and reused for every
+// photo. The build is seeded, so the index (and every match) is the same on every run; it is
+// not thread-safe to build, but searching it concurrently is.
+class DescriptorIndex {
+ public:
+  DescriptorIndex(const Descriptors& object_descriptors, const MatchOptions& options);
+  // Photo features -> template features passing the ratio test, one match per template
+  // feature (the closest photo feature), ordered by query index.
+  std::vector<FeatureMatch> Match(const Descriptors& query) const;
+  size_t size() const { return static_cast<size_t>(data_.rows); }
+
+ private:
+  MatchOptions options_;
+  cv::Mat data_;  // float copy the index points into
+  std::unique_ptr<cv::flann::Index> index_;
+};
+
+}  // namespace defrecon

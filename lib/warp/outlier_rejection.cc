@@ -1,0 +1,206 @@
+#include "warp/outlier_rejection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/flann.hpp>
+
+#include "util/error.h"
+
+namespace defrecon {
+namespace {
+
+// The k nearest of `points` (indices into it) to each query, itself excluded when the query
+// is one of the points (`self[i]` its index there, or -1). Exact: a single kd-tree.
+std::vector<std::vector<int>> KNearest(const std::vector<Eigen::Vector2d>& points,
+                                       const std::vector<Eigen::Vector2d>& queries,
+                                       const std::vector<int>& self, int k) {
+  std::vector<std::vector<int>> result(queries.size());
+  const int n = static_cast<int>(points.size());
+  const int want = std::min(k + 1, n);
+  if (n == 0 || want <= 0) return result;
+  cv::Mat data(n, 2, CV_32F), q(static_cast<int>(queries.size()), 2, CV_32F);
+  for (int i = 0; i < n; ++i) {
+    data.at<float>(i, 0) = static_cast<float>(points[i].x());
+    data.at<float>(i, 1) = static_cast<float>(points[i].y());
+  }
+  for (int i = 0; i < q.rows; ++i) {
+    q.at<float>(i, 0) = static_cast<float>(queries[i].x());
+    q.at<float>(i, 1) = static_cast<float>(queries[i].y());
+  }
+  cv::flann::Index index(data, cv::flann::KDTreeIndexParams(1), cvflann::FLANN_DIST_L2);
+  cv::Mat indices, dists;
+  index.knnSearch(q, indices, dists, want,
+                  cv::flann::SearchParams(cvflann::FLANN_CHECKS_UNLIMITED));
+  for (int i = 0; i < q.rows; ++i) {
+    for (int c = 0; c < want && static_cast<int>(result[i].size()) < k; ++c) {
+      const int j = indices.at<int>(i, c);
+      if (j >= 0 && j != self[i]) result[i].push_back(j);
+    }
+  }
+  return result;
+}
+
+// Fraction of a match's template neighbours that are also its photo neighbours.
+std::vector<double> SharedNeighbours(const std::vector<Eigen::Vector2d>& uv,
+                                     const std::vector<Eigen::Vector2d>& px,
+                                     const std::vector<int>& reference, int k) {
+  std::vector<Eigen::Vector2d> ref_uv, ref_px;
+  std::vector<int> self(uv.size(), -1);
+  for (size_t r = 0; r < reference.size(); ++r) {
+    ref_uv.push_back(uv[reference[r]]);
+    ref_px.push_back(px[reference[r]]);
+    self[reference[r]] = static_cast<int>(r);
+  }
+  const auto near_uv = KNearest(ref_uv, uv, self, k);
+  const auto near_px = KNearest(ref_px, px, self, k);
+  std::vector<double> shared(uv.size(), 0.0);
+  for (size_t i = 0; i < uv.size(); ++i) {
+    if (near_uv[i].empty()) continue;
+    int common = 0;
+    for (int j : near_uv[i])
+      common += std::find(near_px[i].begin(), near_px[i].end(), j) != near_px[i].end();
+    shared[i] = static_cast<double>(common) / k;
+  }
+  return shared;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  return v[mid];
+}
+
+std::vector<double> Residuals(const TpsWarp& warp, const std::vector<Eigen::Vector2d>& uv,
+                              const std::vector<Eigen::Vector2d>& px) {
+  std::vector<double> r(uv.size());
+  for (size_t i = 0; i < uv.size(); ++i) r[i] = (warp(uv[i]) - px[i]).norm();
+  return r;
+}
+
+// Residual norms of 2D Gaussian noise follow a Rayleigh law: median = 1.1774 sigma.
+double Threshold(const std::vector<double>& residuals, const std::vector<int>& set,
+                 const RejectionOptions& o) {
+  std::vector<double> r;
+  for (int i : set) r.push_back(residuals[i]);
+  const double sigma = Median(r) / 1.1774;
+  return std::clamp(o.mad_factor * sigma, o.min_threshold_px, o.max_threshold_px);
+}
+
+TpsFit FitSubset(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& uv,
+                 const std::vector<Eigen::Vector2d>& px, const std::vector<int>& set,
+                 const TpsFitOptions& options) {
+  std::vector<Eigen::Vector2d> p, x;
+  for (int i : set) {
+    p.push_back(uv[i]);
+    x.push_back(px[i]);
+  }
+  return FitTps(grid, p, x, options);
+}
+
+}  // namespace
+
+std::string ToString(RejectionMethod method) {
+  switch (method) {
+    case RejectionMethod::kNeighbourhood:
+      return "neighbourhood";
+    case RejectionMethod::kRobustSpline:
+      return "spline";
+    case RejectionMethod::kNeighbourhoodSpline:
+      break;
+  }
+  return "neighbourhood+spline";
+}
+
+RejectionMethod ParseRejectionMethod(const std::string& text, const std::string& where) {
+  for (auto m : {RejectionMethod::kNeighbourhood, RejectionMethod::kRobustSpline,
+                 RejectionMethod::kNeighbourhoodSpline})
+    if (text == ToString(m)) return m;
+  Fail(where, "",
+       "expected \"neighbourhood\", \"spline\" or \"neighbourhood+spline\", got \"" + text + "\"");
+}
+
+std::vector<bool> NeighbourhoodConsistency(const std::vector<Eigen::Vector2d>& uv,
+                                           const std::vector<Eigen::Vector2d>& px,
+                                           const RejectionOptions& o) {
+  const int n = static_cast<int>(uv.size());
+  std::vector<int> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  const std::vector<double> first = SharedNeighbours(uv, px, all, o.k_first);
+  std::vector<int> survivors;
+  for (int i = 0; i < n; ++i)
+    if (first[i] >= o.min_shared_first - 1e-9) survivors.push_back(i);
+  std::vector<bool> keep(n, false);
+  if (static_cast<int>(survivors.size()) <= o.k_second) {
+    for (int i : survivors) keep[i] = true;
+    return keep;
+  }
+  // Second round against the cleaner set: every match is judged again, so an inlier the
+  // first round dropped among many outliers comes back.
+  const std::vector<double> second = SharedNeighbours(uv, px, survivors, o.k_second);
+  for (int i = 0; i < n; ++i) keep[i] = second[i] >= o.min_shared_second - 1e-9;
+  return keep;
+}
+
+RejectionResult RejectOutliers(const std::vector<Eigen::Vector2d>& uv,
+                               const std::vector<Eigen::Vector2d>& px, const TpsGrid& grid,
+                               const TpsFitOptions& fit_options, const RejectionOptions& o) {
+  if (uv.size() != px.size()) Fail("RejectOutliers", "matches", "expected paired points");
+  const int n = static_cast<int>(uv.size());
+  RejectionResult result;
+  result.inlier.assign(n, false);
+  result.residuals_px.assign(n, 0.0);
+
+  std::vector<int> candidates;
+  if (o.method == RejectionMethod::kRobustSpline) {
+    for (int i = 0; i < n; ++i) candidates.push_back(i);
+  } else {
+    const std::vector<bool> keep = NeighbourhoodConsistency(uv, px, o);
+    for (int i = 0; i < n; ++i)
+      if (keep[i]) candidates.push_back(i);
+  }
+  result.neighbourhood_kept = static_cast<int>(candidates.size());
+  if (o.method == RejectionMethod::kNeighbourhood) {
+    for (int i : candidates) result.inlier[i] = true;
+    if (static_cast<int>(candidates.size()) >= std::max(o.min_points, 3)) {
+      result.fit = FitSubset(grid, uv, px, candidates, fit_options);
+      result.has_fit = true;
+      result.residuals_px = Residuals(result.fit.warp, uv, px);
+    }
+    return result;
+  }
+  if (static_cast<int>(candidates.size()) < o.min_points) return result;
+
+  // Strong smoothing first: a near-affine fit is hard for outliers to bend.
+  const TpsGrid coarse = MakeTpsGrid(grid.box_min, grid.box_max, o.coarse_grid_long_side);
+  std::vector<int> set = candidates;
+  for (double mu : o.mu_schedule) {
+    TpsFitOptions fixed = fit_options;
+    fixed.mu = mu;
+    const TpsFit fit = FitSubset(coarse, uv, px, set, fixed);
+    const std::vector<double> r = Residuals(fit.warp, uv, px);
+    const double threshold = Threshold(r, set, o);
+    std::vector<int> next;
+    for (int i : candidates)
+      if (r[i] <= threshold) next.push_back(i);
+    if (static_cast<int>(next.size()) < o.min_points) return result;
+    set = std::move(next);
+  }
+  // The fine spline with cross-validated smoothing, then a last pass over every match (also
+  // those the neighbourhood test dropped) against it.
+  TpsFit fit = FitSubset(grid, uv, px, set, fit_options);
+  std::vector<double> r = Residuals(fit.warp, uv, px);
+  const double threshold = Threshold(r, set, o);
+  std::vector<int> final_set;
+  for (int i = 0; i < n; ++i)
+    if (r[i] <= threshold) final_set.push_back(i);
+  if (static_cast<int>(final_set.size()) < o.min_points) return result;
+  result.fit = FitSubset(grid, uv, px, final_set, fit_options);
+  result.has_fit = true;
+  result.threshold_px = threshold;
+  result.residuals_px = Residuals(result.fit.warp, uv, px);
+  for (int i : final_set) result.inlier[i] = true;
+  return result;
+}
+
+}  // namespace defrecon
