@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/flann.hpp>
 
 #include "util/error.h"
 
@@ -10,32 +9,55 @@ namespace defrecon {
 namespace {
 
 // The k nearest of `points` (indices into it) to each query, itself excluded when the query
-// is one of the points (`self[i]` its index there, or -1). Exact: a single kd-tree.
+// is one of the points (`self[i]` its index there, or -1). Exact and deterministic: a sweep
+// over the points sorted by x, stopped once the x gap alone exceeds the k-th distance.
 std::vector<std::vector<int>> KNearest(const std::vector<Eigen::Vector2d>& points,
                                        const std::vector<Eigen::Vector2d>& queries,
                                        const std::vector<int>& self, int k) {
   std::vector<std::vector<int>> result(queries.size());
   const int n = static_cast<int>(points.size());
-  const int want = std::min(k + 1, n);
-  if (n == 0 || want <= 0) return result;
-  cv::Mat data(n, 2, CV_32F), q(static_cast<int>(queries.size()), 2, CV_32F);
-  for (int i = 0; i < n; ++i) {
-    data.at<float>(i, 0) = static_cast<float>(points[i].x());
-    data.at<float>(i, 1) = static_cast<float>(points[i].y());
-  }
-  for (int i = 0; i < q.rows; ++i) {
-    q.at<float>(i, 0) = static_cast<float>(queries[i].x());
-    q.at<float>(i, 1) = static_cast<float>(queries[i].y());
-  }
-  cv::flann::Index index(data, cv::flann::KDTreeIndexParams(1), cvflann::FLANN_DIST_L2);
-  cv::Mat indices, dists;
-  index.knnSearch(q, indices, dists, want,
-                  cv::flann::SearchParams(cvflann::FLANN_CHECKS_UNLIMITED));
-  for (int i = 0; i < q.rows; ++i) {
-    for (int c = 0; c < want && static_cast<int>(result[i].size()) < k; ++c) {
-      const int j = indices.at<int>(i, c);
-      if (j >= 0 && j != self[i]) result[i].push_back(j);
+  if (n == 0 || k <= 0) return result;
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return points[a].x() < points[b].x() || (points[a].x() == points[b].x() && a < b);
+  });
+  std::vector<double> xs(n);
+  for (int i = 0; i < n; ++i) xs[i] = points[order[i]].x();
+  std::vector<std::pair<double, int>> heap;  // max-heap of (distance^2, index)
+  for (size_t qi = 0; qi < queries.size(); ++qi) {
+    const Eigen::Vector2d& q = queries[qi];
+    heap.clear();
+    const auto consider = [&](int j) {
+      if (j == self[qi]) return;
+      const double d = (points[j] - q).squaredNorm();
+      if (static_cast<int>(heap.size()) < k) {
+        heap.emplace_back(d, j);
+        std::push_heap(heap.begin(), heap.end());
+      } else if (std::make_pair(d, j) < heap.front()) {
+        std::pop_heap(heap.begin(), heap.end());
+        heap.back() = {d, j};
+        std::push_heap(heap.begin(), heap.end());
+      }
+    };
+    const auto full_and_beyond = [&](double dx) {
+      return static_cast<int>(heap.size()) == k && dx * dx > heap.front().first;
+    };
+    const int start = static_cast<int>(std::lower_bound(xs.begin(), xs.end(), q.x()) - xs.begin());
+    int lo = start - 1, hi = start;
+    while (lo >= 0 || hi < n) {
+      const double dlo = lo >= 0 ? q.x() - xs[lo] : 1e300;
+      const double dhi = hi < n ? xs[hi] - q.x() : 1e300;
+      if (dlo <= dhi) {
+        if (full_and_beyond(dlo)) break;
+        consider(order[lo--]);
+      } else {
+        if (full_and_beyond(dhi)) break;
+        consider(order[hi++]);
+      }
     }
+    std::sort_heap(heap.begin(), heap.end());
+    for (const auto& [d, j] : heap) result[qi].push_back(j);
   }
   return result;
 }
@@ -186,15 +208,23 @@ RejectionResult RejectOutliers(const std::vector<Eigen::Vector2d>& uv,
     if (static_cast<int>(next.size()) < o.min_points) return result;
     set = std::move(next);
   }
-  // The fine spline with cross-validated smoothing, then a last pass over every match (also
-  // those the neighbourhood test dropped) against it.
-  TpsFit fit = FitSubset(grid, uv, px, set, fit_options);
-  std::vector<double> r = Residuals(fit.warp, uv, px);
-  const double threshold = Threshold(r, set, o);
-  std::vector<int> final_set;
-  for (int i = 0; i < n; ++i)
-    if (r[i] <= threshold) final_set.push_back(i);
-  if (static_cast<int>(final_set.size()) < o.min_points) return result;
+  // The fine spline with cross-validated smoothing, then passes over every match (also
+  // those the neighbourhood test dropped) against it until the inliers settle: matches the
+  // stiff early fits dropped where the surface bends most come back.
+  std::vector<int> final_set = set;
+  double threshold = 0;
+  for (int pass = 0; pass < o.final_passes; ++pass) {
+    const TpsFit fit = FitSubset(grid, uv, px, final_set, fit_options);
+    const std::vector<double> r = Residuals(fit.warp, uv, px);
+    threshold = Threshold(r, final_set, o);
+    std::vector<int> next;
+    for (int i = 0; i < n; ++i)
+      if (r[i] <= threshold) next.push_back(i);
+    if (static_cast<int>(next.size()) < o.min_points) return result;
+    const bool settled = next == final_set;
+    final_set = std::move(next);
+    if (settled) break;
+  }
   result.fit = FitSubset(grid, uv, px, final_set, fit_options);
   result.has_fit = true;
   result.threshold_px = threshold;

@@ -31,12 +31,13 @@ struct RejectionOptions {
   // Robust spline (Pizarro & Bartoli, IJCV 2012): fit with strong smoothing, drop matches
   // whose residual exceeds `mad_factor` robust sigmas (never below `min_threshold_px`),
   // relax the smoothing, repeat; the last fit's smoothing comes from cross-validation.
-  std::vector<double> mu_schedule = {1e-1, 1e-2, 1e-3};
-  int coarse_grid_long_side = 5;  // centres of the strongly smoothed early fits
-  double mad_factor = 4.0;
+  std::vector<double> mu_schedule = {1e-2, 1e-3, 1e-4};
+  int coarse_grid_long_side = 6;  // centres of the strongly smoothed early fits
+  double mad_factor = 5.0;
   double min_threshold_px = 3.0;
-  double max_threshold_px = 20.0;
-  int min_points = 8;  // fewer survivors: nothing is fitted
+  double max_threshold_px = 50.0;
+  int final_passes = 4;  // re-classifications against the fine spline, at most
+  int min_points = 8;    // fewer survivors: nothing is fitted
 };
 
 struct RejectionResult {
