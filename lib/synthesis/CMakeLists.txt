@@ -1,0 +1,4 @@
+defrecon_module(synthesis
+  SOURCES renderer.cc scene.cc
+  DEPS defrecon_results defrecon_geometry TBB::tbb opencv_imgproc opencv_imgcodecs
+  TEST_DEPS defrecon_objects)
