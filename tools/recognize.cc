@@ -1,0 +1,86 @@
+// recognize: photos -> OUT/<stem>/{features.feat, hypotheses.json} (objects ranked by tf-idf).
+#include <tbb/parallel_for.h>
+
+#include <cstdio>
+
+#include "common/tool_main.h"
+#include "recognition/photo_recognizer.h"
+#include "util/error.h"
+#include "util/progress.h"
+
+using namespace defrecon;
+
+int main(int argc, char** argv) {
+  std::string db_path, out = "out", camera;
+  std::vector<std::string> inputs;
+  RecognizeOptions options;
+  SiftCliOptions sift;
+  return RunTool(
+      "recognize",
+      "Finds which database objects each photo may show: extracts its features (kept in "
+      "OUT/<stem>/features.feat for detect-warp), quantizes them through the vocabulary tree and "
+      "ranks the objects by their L1 tf-idf score into OUT/<stem>/hypotheses.json. Photos are "
+      "processed in parallel; a photo that fails does not stop the others.",
+      argc, argv,
+      [&](CLI::App& app) {
+        app.add_option("--db", db_path, "Object database with a recognition index (index-vocab)")
+            ->required();
+        app.add_option("images", inputs, "Photos, or folders of photos")->required();
+        app.add_option("-o,--out", out, "Output folder receiving <stem>/")->capture_default_str();
+        app.add_option("--camera", camera,
+                       "Calibration file for every photo (default: <stem>.camera.yml, then "
+                       "camera.yml beside the photo)")
+            ->check(CLI::ExistingFile);
+        app.add_option("--max-hypotheses", options.rank.max_hypotheses,
+                       "At most this many objects per photo (M1)")
+            ->check(CLI::Range(1, 1000))
+            ->capture_default_str();
+        app.add_option("--min-relative-score", options.rank.min_relative_score,
+                       "Drop objects scoring below this fraction of the best one")
+            ->check(CLI::Range(0.0, 1.0))
+            ->capture_default_str();
+        AddSiftOptions(app, sift);
+      },
+      [&]() {
+        options.sift.max_features = sift.max_features;
+        options.sift.max_image_size = sift.max_image_size;
+        options.camera = camera;
+        const std::vector<fs::path> images = CollectImages(inputs);
+        const ObjectDatabase db(db_path, ObjectDatabase::Mode::kReadOnly);
+        const RecognitionIndex index = LoadRecognitionIndex(db);
+        if (index.unindexed)
+          Warn("recognize: " + std::to_string(index.unindexed) +
+               " object(s) of the database are not indexed; run 'index-vocab --db " + db_path +
+               " --add'");
+        Progress progress("recognize", images.size());
+        std::vector<std::string> errors(images.size());
+        tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
+          try {
+            const PhotoRecognition r = RecognizePhoto(index, images[i], options);
+            for (const std::string& w : r.warnings) Warn("recognize: " + w);
+            WritePhotoRecognition(fs::path(out) / ImageStem(images[i]), r);
+            std::string best = r.hypotheses.hypotheses.empty()
+                                   ? "no hypothesis"
+                                   : "best " + r.hypotheses.hypotheses[0].name + " (" +
+                                         std::to_string(r.hypotheses.hypotheses[0].score) + ")";
+            Info("recognize: " + images[i].string() + ": " +
+                 std::to_string(r.hypotheses.num_features) + " features, " + best);
+          } catch (const std::exception& e) {
+            errors[i] = e.what();
+          }
+          progress.Step();
+        });
+        progress.Done();
+        int failed = 0;
+        for (const std::string& e : errors) {
+          if (e.empty()) continue;
+          std::fprintf(stderr, "recognize: error: %s\n", e.c_str());
+          ++failed;
+        }
+        if (failed) {
+          std::fprintf(stderr, "recognize: %d of %zu photo(s) failed\n", failed, images.size());
+          return 1;
+        }
+        return 0;
+      });
+}
