@@ -8,6 +8,7 @@
 
 #include "common/tool_main.h"
 #include "features/feature_file.h"
+#include "meshing/surface_entry.h"
 #include "objectdb/object_database.h"
 #include "objects/sheet_template.h"
 #include "objects/template_files.h"
@@ -27,9 +28,14 @@ struct Options {
 
 ObjectEntry BuildEntry(const fs::path& dir, const Options& o) {
   const TemplateDescription t = ReadTemplateDescription(dir);
-  if (t.kind != ObjectKind::kDevelopable)
-    Fail((dir / "template.json").string(), "kind",
-         "non-developable templates are not supported yet; only \"developable\"");
+  if (t.kind == ObjectKind::kNonDevelopable) {
+    SurfaceOptions so;
+    so.target_vertices = o.vertices;
+    std::string summary;
+    ObjectEntry e = MakeSurfaceEntryFromTemplate(t, so, &summary);
+    Info("mesh-and-flatten: " + t.name + ": " + summary);
+    return e;
+  }
   const Features features = ReadFeatureFile(dir / t.features_file);
   std::optional<ObjectTexture> texture;
   if (!t.texture_file.empty()) {
@@ -58,7 +64,8 @@ int main(int argc, char** argv) {
   return RunTool(
       "mesh-and-flatten",
       "Meshes each template built by sfm-template (WORK/<name>/), flattens it to its "
-      "parameterization, locates its features on the mesh, and writes the object into the "
+      "parameterization (non-developable: CGAL surface reconstruction, remeshing and LSCM "
+      "conformal flattening), locates its features on the mesh, and writes the object into the "
       "database, replacing an object of the same name atomically.",
       argc, argv,
       [&](CLI::App& app) {
@@ -86,7 +93,8 @@ int main(int argc, char** argv) {
         });
         // Opened only now, so a run whose templates all fail creates no database.
         std::unique_ptr<ObjectDatabase> db;
-        if (std::any_of(entries.begin(), entries.end(), [](const auto& e) { return e.has_value(); }))
+        if (std::any_of(entries.begin(), entries.end(),
+                        [](const auto& e) { return e.has_value(); }))
           db = std::make_unique<ObjectDatabase>(o.db, ObjectDatabase::Mode::kCreate);
         int failed = 0;
         for (size_t i = 0; i < entries.size(); ++i) {

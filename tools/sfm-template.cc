@@ -9,6 +9,7 @@
 #include "objects/manifest.h"
 #include "objects/sheet_template.h"
 #include "objects/template_files.h"
+#include "sfm/sfm_template.h"
 #include "util/error.h"
 #include "util/progress.h"
 #include "util/sha256.h"
@@ -25,6 +26,10 @@ struct Options {
   int min_features = 50;
   bool force = false;
   SiftCliOptions sift;
+  // non-developable
+  std::string colmap = "colmap";
+  double min_registered_fraction = 0.5;
+  int min_points = 100;
 };
 
 // Everything the output depends on, so an unchanged object is skipped even when touched.
@@ -34,6 +39,9 @@ std::string RecipeHash(const ObjectRecord& record, const Options& o) {
   recipe += " px_per_mm=" + std::to_string(o.px_per_mm) +
             " max_features=" + std::to_string(o.sift.max_features) +
             " max_image_size=" + std::to_string(o.sift.max_image_size);
+  if (record.kind == ObjectKind::kNonDevelopable)
+    recipe += " min_registered_fraction=" + std::to_string(o.min_registered_fraction) +
+              " min_points=" + std::to_string(o.min_points);
   return Sha256Hex(recipe);
 }
 
@@ -54,14 +62,24 @@ std::string ProcessObject(const fs::path& folder, const Options& o) {
     Fail(m.file.string(), "name",
          "\"" + m.name + "\" differs from its folder's name \"" + folder_name +
              "\" (pipelines find objects by folder)");
-  if (m.kind == ObjectKind::kNonDevelopable)
-    Fail(m.file.string(), "kind",
-         "non-developable objects (COLMAP templates) are not supported yet; only "
-         "\"developable\"");
   const ObjectRecord record = MakeObjectRecord(m);
   const std::string recipe = RecipeHash(record, o);
   const fs::path out = fs::path(o.work) / m.name;
   if (!o.force && UpToDate(out, recipe)) return "up to date";
+  if (m.kind == ObjectKind::kNonDevelopable) {
+    SfmOptions so;
+    so.sift.max_features = o.sift.max_features;
+    so.sift.max_image_size = o.sift.max_image_size;
+    so.colmap = o.colmap;
+    so.min_registered_fraction = o.min_registered_fraction;
+    so.min_points = o.min_points;
+    TemplateDescription t;
+    t.name = m.name;
+    t.kind = m.kind;
+    t.object_json = fs::absolute(m.file).lexically_normal().string();
+    t.record = record;
+    return BuildSfmTemplateFolder(m, so, recipe, out, t);
+  }
 
   Stopwatch clock;
   const fs::path photo_path = m.ImagePath(0);
@@ -123,7 +141,9 @@ int main(int argc, char** argv) {
       "sfm-template",
       "Builds the template of each object folder (OBJECTS/<name>/object.json) into "
       "WORK/<name>/: a developable object's photo is rectified to its flat sheet and its "
-      "features extracted. Objects whose inputs and options are unchanged are skipped.",
+      "features extracted; a non-developable object's views go through COLMAP (matcher and "
+      "mapper on the project's features) to 3D points with one averaged descriptor each, "
+      "scaled by extent_mm. Objects whose inputs and options are unchanged are skipped.",
       argc, argv,
       [&](CLI::App& app) {
         app.add_option("objects", o.objects, "Object folders (each with an object.json)")
@@ -137,6 +157,15 @@ int main(int argc, char** argv) {
                        "Fewer features than this on an object is an error")
             ->capture_default_str();
         app.add_flag("-f,--force", o.force, "Rebuild even when up to date");
+        app.add_option("--colmap", o.colmap, "COLMAP executable (non-developable objects)")
+            ->capture_default_str();
+        app.add_option("--min-registered", o.min_registered_fraction,
+                       "Fraction of an object's views COLMAP must register (at least 3)")
+            ->capture_default_str()
+            ->check(CLI::Range(0.0, 1.0));
+        app.add_option("--min-points", o.min_points,
+                       "Fewer 3D points on a non-developable object is an error")
+            ->capture_default_str();
         AddSiftOptions(app, o.sift);
       },
       [&]() {

@@ -1,5 +1,9 @@
 #include "meshing/surface_entry.h"
 
+#include <cstdio>
+
+#include "features/feature_file.h"
+#include "geometry/mesh_io.h"
 #include "util/error.h"
 
 namespace defrecon {
@@ -41,6 +45,30 @@ ObjectEntry MakeSurfaceEntry(const ObjectRecord& record, const std::vector<Eigen
   stats.features_in = features.size();
   stats.features_located = kept.size();
   if (stats_out) *stats_out = stats;
+  return e;
+}
+
+ObjectEntry MakeSurfaceEntryFromTemplate(const TemplateDescription& t, const SurfaceOptions& o,
+                                         std::string* summary) {
+  const std::string where = (t.dir / "template.json").string();
+  if (t.points_file.empty())
+    Fail(where, "points", "missing: a non-developable template needs its points file");
+  const std::vector<Eigen::Vector3f> points = ReadPly(t.dir / t.points_file).vertices;
+  const Features features = ReadFeatureFile(t.dir / t.features_file);
+  SurfaceEntryStats stats;
+  ObjectEntry e =
+      MakeSurfaceEntry(t.record, points, features, o, 2.0, t.name + " (" + where + ")", &stats);
+  if (summary) {
+    char line[320];
+    std::snprintf(line, sizeof(line),
+                  "%zu of %zu points used, %d holes filled, %.0f mm2; LSCM mean angle distortion "
+                  "%.2f deg (max %.1f), mean |log area ratio| %.3f; %zu of %zu features located",
+                  stats.surface.used_points, stats.surface.input_points, stats.surface.holes_filled,
+                  stats.surface.area, stats.flattening.mean_angle_deg,
+                  stats.flattening.max_angle_deg, stats.flattening.mean_area,
+                  stats.features_located, stats.features_in);
+    *summary = line;
+  }
   return e;
 }
 

@@ -7,6 +7,7 @@
 #include "meshing/flattening.h"
 #include "meshing/surface_meshing.h"
 #include "objectdb/object_database.h"
+#include "objects/template_files.h"
 
 namespace defrecon {
 
@@ -24,5 +25,10 @@ ObjectEntry MakeSurfaceEntry(const ObjectRecord& record, const std::vector<Eigen
                              const Features& features, const SurfaceOptions& options,
                              double max_feature_distance, const std::string& where,
                              SurfaceEntryStats* stats);
+
+// The same from a template folder written by sfm-template (points.ply + features.feat), with
+// the figures of the result in one line for the log.
+ObjectEntry MakeSurfaceEntryFromTemplate(const TemplateDescription& description,
+                                         const SurfaceOptions& options, std::string* summary);
 
 }  // namespace defrecon

@@ -20,6 +20,7 @@ void WriteTemplateDescription(const TemplateDescription& t) {
             {"texture", t.texture_file},
             {"extra", t.extra.is_null() ? Json::object() : t.extra}};
   if (t.record.stiffness) j["stiffness"] = *t.record.stiffness;
+  if (!t.points_file.empty()) j["points"] = t.points_file;
   if (t.kind == ObjectKind::kDevelopable) {
     j["size_mm"] = {t.width_mm, t.height_mm};
     j["px_per_mm"] = t.px_per_mm;
@@ -47,6 +48,7 @@ TemplateDescription ReadTemplateDescription(const std::filesystem::path& dir) {
   t.object_json = RequireString(RequireField(j, "object_json", where), where, "object_json");
   t.features_file = RequireString(RequireField(j, "features", where), where, "features");
   t.texture_file = j.value("texture", std::string());
+  t.points_file = j.value("points", std::string());
   t.extra = j.value("extra", Json::object());
   ObjectRecord& r = t.record;
   r.name = t.name;

@@ -12,6 +12,8 @@ namespace defrecon {
 //   template.json   this description (schemas/template.schema.json)
 //   features.feat   features of the template image (feature_file.h)
 //   rectified.png   developable: the sheet, fronto-parallel
+//   points.ply      non-developable: the template points (mm), one per feature, same order;
+//                   colmap/ beside it holds COLMAP's database, log and models
 inline constexpr int kTemplateFormatVersion = 1;
 
 struct TemplateDescription {
@@ -24,6 +26,7 @@ struct TemplateDescription {
   double width_mm = 0, height_mm = 0, px_per_mm = 1;
   std::string features_file = "features.feat";
   std::string texture_file = "rectified.png";
+  std::string points_file;  // non-developable: "points.ply"
   Json extra;  // stage-specific figures (homography, counts, timings)
 };
 

@@ -1,0 +1,67 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "features/sift_extractor.h"
+#include "objects/manifest.h"
+#include "objects/template_files.h"
+
+namespace defrecon {
+
+struct SfmOptions {
+  SiftOptions sift;
+  std::string colmap = "colmap";  // executable name (PATH) or path
+  int threads = 0;                // COLMAP's thread count; 0: TBB's current limit
+  // Fewer registered views than max(3, ceil(fraction x views)) is a failure.
+  double min_registered_fraction = 0.5;
+  int min_points = 100;             // fewer 3D points is a failure
+  double max_point_error_px = 4.0;  // points reprojecting worse are dropped
+};
+
+// A non-developable object's template points, in millimetres, in the principal-axes frame of
+// the points (origin at their centroid, x along the longest axis, z the least varying one,
+// pointing towards the cameras).
+struct SfmTemplate {
+  std::vector<Eigen::Vector3f> points;
+  // One feature per point: the mean of its observations' RootSIFT descriptors, renormalised;
+  // keypoint x, y are 0 (the parameterization is made later), scale in millimetres.
+  Features features;
+  int views = 0;
+  std::vector<std::string> registered;  // image names, as in the manifest
+  double mean_reprojection_error_px = 0;
+  size_t observations = 0;
+  double mm_per_model_unit = 0;
+  // template = mm_per_model_unit * rotation * (model - centroid)
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double features_ms = 0, matching_ms = 0, mapping_ms = 0;
+};
+
+// Features of every view -> COLMAP 3.8 database -> exhaustive matcher and mapper (CPU) ->
+// the largest sparse model, scaled so that the points' principal-axes bounding box has
+// `extent_mm` as its longest side. COLMAP's files (database.db, colmap.log, sparse/,
+// sparse_txt/) go to `colmap_dir`, which must exist. Every failure names the manifest.
+SfmTemplate BuildSfmTemplate(const ObjectManifest& manifest, const SfmOptions& options,
+                             const std::filesystem::path& colmap_dir);
+
+// Builds the template folder `dir` (WORK/<name>/: template.json from `description` plus the
+// figures, features.feat, points.ply, colmap/) in a temporary sibling swapped in at the end,
+// so a failure leaves any previous folder as it was. Returns a one-line summary.
+std::string BuildSfmTemplateFolder(const ObjectManifest& manifest, const SfmOptions& options,
+                                   const std::string& recipe, const std::filesystem::path& dir,
+                                   TemplateDescription description);
+
+// The longest side of the principal-axes bounding box of `points` and the frame: rows of
+// `rotation` are the axes, longest first, right-handed.
+double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix3d* rotation,
+                       Eigen::Vector3d* centroid);
+
+// The mean of RootSIFT descriptors (unit L2 norm before COLMAP's 512x quantisation),
+// renormalised and quantised again.
+Eigen::Matrix<uint8_t, 1, kDescriptorDim> AverageRootSift(
+    const std::vector<Eigen::Matrix<uint8_t, 1, kDescriptorDim>>& descriptors);
+
+}  // namespace defrecon
