@@ -1,0 +1,199 @@
+#include "sft/isometric_sft.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <cmath>
+
+namespace defrecon {
+
+IsometricPoint SolveIsometricPoint(const WarpSample& w, const Eigen::Matrix2d& metric) {
+  IsometricPoint out;
+  const Eigen::Vector2d& eta = w.eta;
+  const Eigen::Matrix2d& J = w.jacobian;
+  const double s = 1.0 + eta.squaredNorm();
+  const Eigen::Matrix2d N =
+      J.transpose() * (Eigen::Matrix2d::Identity() - eta * eta.transpose() / s) * J;
+  // Generalised symmetric eigenproblem N v = lambda G v through G = L L^T.
+  const Eigen::LLT<Eigen::Matrix2d> llt(metric);
+  if (llt.info() != Eigen::Success) return out;
+  const Eigen::Matrix2d Linv = llt.matrixL().solve(Eigen::Matrix2d::Identity());
+  const Eigen::Matrix2d M = Linv * N * Linv.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(0.5 * (M + M.transpose()),
+                                                           Eigen::EigenvaluesOnly);
+  const double lambda_max = eig.eigenvalues()(1), lambda_min = eig.eigenvalues()(0);
+  if (!(lambda_max > 0) || !std::isfinite(lambda_max)) return out;
+  out.valid = true;
+  out.depth = 1.0 / std::sqrt(lambda_max);
+  out.point = out.depth * Eigen::Vector3d(eta.x(), eta.y(), 1.0);
+  out.eigen_gap = (lambda_max - lambda_min) / lambda_max;
+  // h h^T = lambda_max G - N is rank one and PSD: h is any column over the root of its
+  // diagonal entry (the larger one, for stability).
+  const Eigen::Matrix2d A = lambda_max * metric - N;
+  const int k = A(0, 0) >= A(1, 1) ? 0 : 1;
+  Eigen::Vector2d h = Eigen::Vector2d::Zero();
+  if (A(k, k) > 0) h = A.col(k) / std::sqrt(A(k, k));
+  const Eigen::Vector2d base = -J.transpose() * eta / s;
+  out.log_depth_gradients = {base + h / std::sqrt(s), base - h / std::sqrt(s)};
+  return out;
+}
+
+std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(mesh.faces.size());
+  for (const auto& f : mesh.faces) {
+    Eigen::Matrix2d duv;
+    duv.col(0) = (mesh.uv[f[1]] - mesh.uv[f[0]]).cast<double>();
+    duv.col(1) = (mesh.uv[f[2]] - mesh.uv[f[0]]).cast<double>();
+    Eigen::Matrix<double, 3, 2> dx;
+    dx.col(0) = (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cast<double>();
+    dx.col(1) = (mesh.vertices[f[2]] - mesh.vertices[f[0]]).cast<double>();
+    if (std::abs(duv.determinant()) < 1e-12) {
+      out.emplace_back(1.0f, 0.0f, 1.0f);
+      continue;
+    }
+    const Eigen::Matrix<double, 3, 2> J = dx * duv.inverse();
+    const Eigen::Matrix2d G = J.transpose() * J;
+    out.emplace_back(static_cast<float>(G(0, 0)), static_cast<float>(G(0, 1)),
+                     static_cast<float>(G(1, 1)));
+  }
+  return out;
+}
+
+std::vector<Eigen::Matrix2d> VertexMetrics(const TriMesh& mesh,
+                                           const std::vector<Eigen::Vector3f>& face_metric) {
+  std::vector<Eigen::Matrix2d> out(mesh.vertices.size(), Eigen::Matrix2d::Identity());
+  if (face_metric.empty()) return out;
+  std::vector<Eigen::Matrix2d> sum(mesh.vertices.size(), Eigen::Matrix2d::Zero());
+  std::vector<double> weight(mesh.vertices.size(), 0.0);
+  for (size_t f = 0; f < mesh.faces.size(); ++f) {
+    const auto& t = mesh.faces[f];
+    const Eigen::Vector2f e0 = mesh.uv[t[1]] - mesh.uv[t[0]], e1 = mesh.uv[t[2]] - mesh.uv[t[0]];
+    const double area = 0.5 * std::abs(e0.x() * e1.y() - e0.y() * e1.x());
+    Eigen::Matrix2d G;
+    G << face_metric[f][0], face_metric[f][1], face_metric[f][1], face_metric[f][2];
+    for (int k = 0; k < 3; ++k) {
+      sum[t[k]] += area * G;
+      weight[t[k]] += area;
+    }
+  }
+  for (size_t i = 0; i < out.size(); ++i)
+    if (weight[i] > 0) out[i] = sum[i] / weight[i];
+  return out;
+}
+
+AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::Matrix2d>& metric,
+                                  const std::function<WarpSample(const Eigen::Vector2d&)>& warp,
+                                  bool integrate_gradients) {
+  const int n = static_cast<int>(mesh.vertices.size());
+  std::vector<IsometricPoint> points(n);
+  std::vector<WarpSample> samples(n);
+  AnalyticShape shape;
+  shape.valid.assign(n, 0);
+  std::vector<double> log_depth(n, 0.0);
+  for (int i = 0; i < n; ++i) {
+    samples[i] = warp(mesh.uv[i].cast<double>());
+    points[i] = SolveIsometricPoint(samples[i], metric[i]);
+    if (points[i].valid) {
+      shape.valid[i] = 1;
+      log_depth[i] = std::log(points[i].depth);
+      ++shape.num_valid;
+    }
+  }
+  shape.vertices.assign(n, Eigen::Vector3d::Zero());
+  if (shape.num_valid == 0) return shape;
+
+  std::vector<std::vector<int>> neighbours(n);
+  for (const auto& [a, b] : MeshEdges(mesh)) {
+    neighbours[a].push_back(b);
+    neighbours[b].push_back(a);
+  }
+  // Degenerate vertices take the mean log depth of known neighbours, front by front.
+  std::vector<char> known = shape.valid;
+  for (bool changed = true; changed;) {
+    changed = false;
+    std::vector<char> next = known;
+    for (int i = 0; i < n; ++i) {
+      if (known[i]) continue;
+      double sum = 0;
+      int count = 0;
+      for (int j : neighbours[i])
+        if (known[j]) sum += log_depth[j], ++count;
+      if (count) {
+        log_depth[i] = sum / count;
+        next[i] = 1;
+        changed = true;
+      }
+    }
+    known.swap(next);
+  }
+
+  if (!integrate_gradients) {
+    for (int i = 0; i < n; ++i)
+      shape.vertices[i] =
+          std::exp(log_depth[i]) * Eigen::Vector3d(samples[i].eta.x(), samples[i].eta.y(), 1.0);
+    return shape;
+  }
+
+  // Disambiguate the gradient sign: the candidate closest to the gradient fitted to the
+  // neighbours' pointwise log depths.
+  std::vector<Eigen::Vector2d> gradient(n, Eigen::Vector2d::Zero());
+  std::vector<char> has_gradient(n, 0);
+  for (int i = 0; i < n; ++i) {
+    if (!shape.valid[i]) continue;
+    Eigen::Matrix2d AtA = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d Atb = Eigen::Vector2d::Zero();
+    for (int j : neighbours[i]) {
+      const Eigen::Vector2d d = (mesh.uv[j] - mesh.uv[i]).cast<double>();
+      AtA += d * d.transpose();
+      Atb += d * (log_depth[j] - log_depth[i]);
+    }
+    if (std::abs(AtA.determinant()) < 1e-12) continue;
+    const Eigen::Vector2d fitted = AtA.ldlt().solve(Atb);
+    const auto& c = points[i].log_depth_gradients;
+    gradient[i] = (c[0] - fitted).squaredNorm() <= (c[1] - fitted).squaredNorm() ? c[0] : c[1];
+    has_gradient[i] = 1;
+  }
+
+  // Least-squares integration: edges ask l_j - l_i = mean gradient . (p_j - p_i), vertices
+  // weakly ask for their pointwise value. Exact data satisfy both exactly.
+  constexpr double kDataWeight = 0.05, kFillWeight = 1e-6;
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  for (const auto& [a, b] : MeshEdges(mesh)) {
+    if (!has_gradient[a] && !has_gradient[b]) continue;
+    Eigen::Vector2d g = Eigen::Vector2d::Zero();
+    int count = 0;
+    if (has_gradient[a]) g += gradient[a], ++count;
+    if (has_gradient[b]) g += gradient[b], ++count;
+    g /= count;
+    const double target = g.dot((mesh.uv[b] - mesh.uv[a]).cast<double>());
+    triplets.emplace_back(a, a, 1.0);
+    triplets.emplace_back(b, b, 1.0);
+    triplets.emplace_back(a, b, -1.0);
+    triplets.emplace_back(b, a, -1.0);
+    rhs(b) += target;
+    rhs(a) -= target;
+  }
+  for (int i = 0; i < n; ++i) {
+    const double w = shape.valid[i] ? kDataWeight : kFillWeight;
+    triplets.emplace_back(i, i, w);
+    rhs(i) += w * log_depth[i];
+  }
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(triplets.begin(), triplets.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+  Eigen::VectorXd l = Eigen::Map<Eigen::VectorXd>(log_depth.data(), n);
+  if (solver.info() == Eigen::Success) {
+    const Eigen::VectorXd solved = solver.solve(rhs);
+    if (solved.allFinite()) l = solved;
+  }
+  for (int i = 0; i < n; ++i) {
+    const double depth = std::exp(l(i));
+    shape.vertices[i] = depth * Eigen::Vector3d(samples[i].eta.x(), samples[i].eta.y(), 1.0);
+  }
+  return shape;
+}
+
+}  // namespace defrecon

@@ -1,0 +1,198 @@
+#include "sft/refinement.h"
+
+#include <ceres/ceres.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+namespace defrecon {
+namespace {
+
+// Reprojection of sum_k b_k X_k through K (no skew assumed beyond K(0,1)).
+struct ReprojectionCost {
+  ReprojectionCost(const Eigen::Vector3d& b, const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K)
+      : b_(b), pixel_(pixel), K_(K) {}
+  template <typename T>
+  bool operator()(const T* x0, const T* x1, const T* x2, T* r) const {
+    T p[3];
+    for (int c = 0; c < 3; ++c) p[c] = T(b_[0]) * x0[c] + T(b_[1]) * x1[c] + T(b_[2]) * x2[c];
+    if (p[2] <= T(1e-9)) p[2] = T(1e-9);  // behind the camera: keep finite, loss is large
+    const T x = p[0] / p[2], y = p[1] / p[2];
+    r[0] = T(K_(0, 0)) * x + T(K_(0, 1)) * y + T(K_(0, 2)) - T(pixel_.x());
+    r[1] = T(K_(1, 1)) * y + T(K_(1, 2)) - T(pixel_.y());
+    return true;
+  }
+  Eigen::Vector3d b_;
+  Eigen::Vector2d pixel_;
+  Eigen::Matrix3d K_;
+};
+
+struct EdgeLengthCost {
+  EdgeLengthCost(double length, double weight) : length_(length), weight_(weight) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    const T dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+    const T d = ceres::sqrt(dx * dx + dy * dy + dz * dz + T(1e-12));
+    r[0] = T(weight_) * (d - T(length_)) / T(length_);
+    return true;
+  }
+  double length_, weight_;
+};
+
+// Laplacian of the shape against the template's: flat rest shapes (developable templates)
+// use the vector form; curved ones compare magnitudes, which is rotation invariant.
+class LaplacianCost : public ceres::CostFunction {
+ public:
+  LaplacianCost(int num_neighbours, double rest_norm, double scale)
+      : n_(num_neighbours), rest_norm_(rest_norm), scale_(scale) {
+    set_num_residuals(rest_norm_ > 0 ? 1 : 3);
+    for (int k = 0; k <= n_; ++k) mutable_parameter_block_sizes()->push_back(3);
+  }
+  bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    Eigen::Vector3d lap = Eigen::Map<const Eigen::Vector3d>(x[0]);
+    for (int k = 1; k <= n_; ++k) lap -= Eigen::Map<const Eigen::Vector3d>(x[k]) / n_;
+    if (rest_norm_ <= 0) {
+      for (int c = 0; c < 3; ++c) r[c] = scale_ * lap[c];
+      if (jac) {
+        for (int k = 0; k <= n_; ++k) {
+          if (!jac[k]) continue;
+          const double w = k == 0 ? scale_ : -scale_ / n_;
+          Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> J(jac[k]);
+          J = w * Eigen::Matrix3d::Identity();
+        }
+      }
+      return true;
+    }
+    const double norm = std::sqrt(lap.squaredNorm() + 1e-12);
+    r[0] = scale_ * (norm - rest_norm_);
+    if (jac) {
+      const Eigen::Vector3d g = lap / norm;
+      for (int k = 0; k <= n_; ++k) {
+        if (!jac[k]) continue;
+        const double w = k == 0 ? scale_ : -scale_ / n_;
+        Eigen::Map<Eigen::RowVector3d> J(jac[k]);
+        J = w * g.transpose();
+      }
+    }
+    return true;
+  }
+
+ private:
+  int n_;
+  double rest_norm_, scale_;
+};
+
+Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v,
+                        const MeshObservation& o) {
+  const auto& f = mesh.faces[o.face];
+  return o.barycentric[0] * v[f[0]] + o.barycentric[1] * v[f[1]] + o.barycentric[2] * v[f[2]];
+}
+
+}  // namespace
+
+double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,
+                       const std::vector<MeshObservation>& observations, const Eigen::Matrix3d& K) {
+  if (observations.empty()) return 0;
+  double sum = 0;
+  for (const auto& o : observations) {
+    const Eigen::Vector3d p = K * PointOn(mesh, vertices, o);
+    sum += (p.head<2>() / p.z() - o.pixel).squaredNorm();
+  }
+  return std::sqrt(sum / observations.size());
+}
+
+double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices) {
+  const auto edges = MeshEdges(mesh);
+  if (edges.empty()) return 0;
+  double sum = 0;
+  for (const auto& [a, b] : edges) {
+    const double rest = (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm();
+    const double now = (vertices[a] - vertices[b]).norm();
+    sum += std::pow((now - rest) / rest, 2);
+  }
+  return std::sqrt(sum / edges.size());
+}
+
+std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
+                                         const std::vector<Eigen::Vector3d>& initial,
+                                         const std::vector<MeshObservation>& observations,
+                                         const Eigen::Matrix3d& K, const RefineOptions& options,
+                                         RefineReport* report) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<Eigen::Vector3d> x = initial;
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  for (auto& v : x) problem.AddParameterBlock(v.data(), 3);
+
+  // Residual weights are per term, so the balance does not change with mesh density: each
+  // family is normalised by its count relative to the number of observations.
+  const auto edges = MeshEdges(mesh);
+  const double n_obs = std::max<size_t>(observations.size(), 1);
+  const double edge_scale = std::sqrt(n_obs / std::max<size_t>(edges.size(), 1));
+  const double vertex_scale = std::sqrt(n_obs / std::max<size_t>(mesh.vertices.size(), 1));
+
+  for (const MeshObservation& o : observations) {
+    const auto& f = mesh.faces[o.face];
+    auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 3, 3, 3>(
+        new ReprojectionCost(o.barycentric, o.pixel, K));
+    problem.AddResidualBlock(cost, new ceres::HuberLoss(options.huber_px), x[f[0]].data(),
+                             x[f[1]].data(), x[f[2]].data());
+  }
+  double mean_edge = 0;
+  for (const auto& [a, b] : edges) {
+    const double rest = (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm();
+    mean_edge += rest / edges.size();
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeLengthCost, 1, 3, 3>(
+                                 new EdgeLengthCost(rest, options.isometry_weight * edge_scale)),
+                             nullptr, x[a].data(), x[b].data());
+  }
+  std::vector<std::vector<int>> neighbours(mesh.vertices.size());
+  for (const auto& [a, b] : edges) {
+    neighbours[a].push_back(b);
+    neighbours[b].push_back(a);
+  }
+  if (options.bending_weight > 0 && mean_edge > 0) {
+    for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+      if (neighbours[i].size() < 3) continue;
+      Eigen::Vector3d rest = mesh.vertices[i].cast<double>();
+      for (int j : neighbours[i]) rest -= mesh.vertices[j].cast<double>() / neighbours[i].size();
+      const double rest_norm = rest.norm() < 1e-6 * mean_edge ? 0.0 : rest.norm();
+      std::vector<double*> blocks = {x[i].data()};
+      for (int j : neighbours[i]) blocks.push_back(x[j].data());
+      problem.AddResidualBlock(new LaplacianCost(static_cast<int>(neighbours[i].size()), rest_norm,
+                                                 options.bending_weight * vertex_scale / mean_edge),
+                               nullptr, blocks);
+    }
+  }
+
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  solver.max_num_iterations = options.max_iterations;
+  solver.num_threads = 1;  // objects are refined in parallel, one per thread
+  solver.function_tolerance = 1e-6;
+  solver.parameter_tolerance = 1e-7;
+  solver.logging_type = ceres::SILENT;
+  solver.minimizer_progress_to_stdout = std::getenv("DEFRECON_CERES_REPORT") != nullptr;
+  ceres::Solver::Summary summary;
+  RefineReport r;
+  r.initial_reprojection_rms_px = ReprojectionRms(mesh, initial, observations, K);
+  ceres::Solve(solver, &problem, &summary);
+  if (std::getenv("DEFRECON_CERES_REPORT"))
+    std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
+  r.iterations = static_cast<int>(summary.iterations.size());
+  r.converged = summary.termination_type == ceres::CONVERGENCE;
+  r.initial_cost = summary.initial_cost;
+  r.final_cost = summary.final_cost;
+  r.reprojection_rms_px = ReprojectionRms(mesh, x, observations, K);
+  r.isometry_rms = IsometryRms(mesh, x);
+  r.time_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (report) *report = r;
+  return x;
+}
+
+}  // namespace defrecon

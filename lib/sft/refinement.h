@@ -1,0 +1,52 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "geometry/mesh.h"
+
+namespace defrecon {
+
+// An inlier match seen through the mesh: the template feature's face and barycentric
+// coordinates, and where the photo sees it (undistorted pixels).
+struct MeshObservation {
+  int face = -1;
+  Eigen::Vector3d barycentric = Eigen::Vector3d::Zero();
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
+};
+
+struct RefineOptions {
+  double huber_px = 2.0;           // robust loss scale of the reprojection residuals
+  double isometry_weight = 100.0;  // on (|Xi - Xj| - Lij) / Lij: 1% strain ~ 1 px
+  double bending_weight = 0.5;     // on the Laplacian over the mean edge length
+  int max_iterations = 50;
+};
+
+struct RefineReport {
+  int iterations = 0;
+  bool converged = false;
+  double initial_cost = 0, final_cost = 0;
+  double reprojection_rms_px = 0;  // over the observations, after refinement
+  double initial_reprojection_rms_px = 0;
+  double isometry_rms = 0;  // RMS relative edge-length error, after
+  double time_ms = 0;
+};
+
+// Reprojection error RMS (pixels) of the observations for a shape (camera frame, K).
+double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,
+                       const std::vector<MeshObservation>& observations, const Eigen::Matrix3d& K);
+
+// RMS of (|Xi - Xj| - Lij) / Lij over the mesh edges, Lij from the template `mesh.vertices`.
+double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices);
+
+// Refines the vertex positions (camera frame, mm) with Ceres from `initial`: robust
+// reprojection of the observations through their barycentric positions, edge-length
+// isometry against the template T (`mesh.vertices`), and a bending term on the Laplacian
+// relative to the template's own (DefSLAM / SfT toolbox style).
+std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
+                                         const std::vector<Eigen::Vector3d>& initial,
+                                         const std::vector<MeshObservation>& observations,
+                                         const Eigen::Matrix3d& K, const RefineOptions& options,
+                                         RefineReport* report);
+
+}  // namespace defrecon

@@ -1,0 +1,214 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+#include "sft/isometric_sft.h"
+#include "sft/refinement.h"
+
+namespace defrecon {
+namespace {
+
+// A surface phi: P -> camera frame with its exact Jacobian.
+struct Surface {
+  std::function<Eigen::Vector3d(const Eigen::Vector2d&)> point;
+  std::function<Eigen::Matrix<double, 3, 2>(const Eigen::Vector2d&)> jacobian;
+};
+
+WarpSample ExactWarp(const Surface& s, const Eigen::Vector2d& p) {
+  const Eigen::Vector3d X = s.point(p);
+  const Eigen::Matrix<double, 3, 2> D = s.jacobian(p);
+  WarpSample w;
+  w.eta = X.head<2>() / X.z();
+  Eigen::Matrix<double, 2, 3> dproj;
+  dproj << 1 / X.z(), 0, -X.x() / (X.z() * X.z()), 0, 1 / X.z(), -X.y() / (X.z() * X.z());
+  w.jacobian = dproj * D;
+  return w;
+}
+
+const Eigen::Matrix3d kRotation =
+    (Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1.0, 0.1).normalized())).toRotationMatrix();
+const Eigen::Vector3d kTranslation(-40, 25, 480);
+
+// A 200 x 150 mm sheet rolled about an axis along v (radius R), then posed: an isometry.
+Surface Cylinder(double radius) {
+  Surface s;
+  s.point = [radius](const Eigen::Vector2d& p) {
+    const double a = (p.x() - 100) / radius;
+    const Eigen::Vector3d local(radius * std::sin(a), p.y() - 75, radius * (1 - std::cos(a)));
+    return Eigen::Vector3d(kRotation * local + kTranslation);
+  };
+  s.jacobian = [radius](const Eigen::Vector2d& p) {
+    const double a = (p.x() - 100) / radius;
+    Eigen::Matrix<double, 3, 2> local;
+    local << std::cos(a), 0, 0, 1, std::sin(a), 0;
+    return Eigen::Matrix<double, 3, 2>(kRotation * local);
+  };
+  return s;
+}
+
+TEST(IsometricSft, PointwiseDepthOfACylinderIsExact) {
+  const Surface s = Cylinder(120);
+  for (double u : {5.0, 60.0, 100.0, 170.0}) {
+    for (double v : {3.0, 75.0, 140.0}) {
+      const Eigen::Vector2d p(u, v);
+      const IsometricPoint q = SolveIsometricPoint(ExactWarp(s, p), Eigen::Matrix2d::Identity());
+      ASSERT_TRUE(q.valid);
+      EXPECT_NEAR((q.point - s.point(p)).norm(), 0.0, 1e-8) << u << " " << v;
+      // One gradient candidate is the true grad(log gamma) = grad(Z) / Z.
+      const Eigen::Vector2d truth = s.jacobian(p).row(2).transpose() / s.point(p).z();
+      const double best = std::min((q.log_depth_gradients[0] - truth).norm(),
+                                   (q.log_depth_gradients[1] - truth).norm());
+      EXPECT_NEAR(best, 0.0, 1e-10);
+    }
+  }
+}
+
+TEST(IsometricSft, ShapeOfACylinderIsExactAtEveryVertex) {
+  const Surface s = Cylinder(90);
+  const TriMesh mesh = MakeGridMesh(200, 150, 10);
+  const auto warp = [&](const Eigen::Vector2d& p) { return ExactWarp(s, p); };
+  const AnalyticShape pointwise = SolveIsometricShape(mesh, VertexMetrics(mesh, {}), warp, false);
+  const AnalyticShape integrated = SolveIsometricShape(mesh, VertexMetrics(mesh, {}), warp, true);
+  EXPECT_EQ(pointwise.num_valid, static_cast<int>(mesh.NumVertices()));
+  double worst = 0, worst_integrated = 0;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    const Eigen::Vector3d truth = s.point(mesh.uv[i].cast<double>());
+    worst = std::max(worst, (pointwise.vertices[i] - truth).norm());
+    worst_integrated = std::max(worst_integrated, (integrated.vertices[i] - truth).norm());
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_LT(worst_integrated, 0.1);  // trapezoidal integration over 10 mm edges
+}
+
+// A curved template: T(u, v) = (u, v, h(u, v)) over a 160 x 160 mm patch, G = I + grad h grad h^T,
+// moved rigidly (an isometry of T). The pointwise solution needs G: with G = I it is wrong.
+TEST(IsometricSft, NonPlanarTemplateWithMetric) {
+  auto h = [](const Eigen::Vector2d& p) {
+    return 35.0 * std::exp(-((p.x() - 80) * (p.x() - 80) + (p.y() - 80) * (p.y() - 80)) / 3000.0);
+  };
+  auto grad_h = [&](const Eigen::Vector2d& p) {
+    return Eigen::Vector2d(-2 * (p.x() - 80) / 3000.0 * h(p), -2 * (p.y() - 80) / 3000.0 * h(p));
+  };
+  Surface s;
+  s.point = [&](const Eigen::Vector2d& p) {
+    return Eigen::Vector3d(kRotation * Eigen::Vector3d(p.x() - 80, p.y() - 80, h(p)) +
+                           kTranslation);
+  };
+  s.jacobian = [&](const Eigen::Vector2d& p) {
+    Eigen::Matrix<double, 3, 2> local;
+    const Eigen::Vector2d g = grad_h(p);
+    local << 1, 0, 0, 1, g.x(), g.y();
+    return Eigen::Matrix<double, 3, 2>(kRotation * local);
+  };
+  double worst_with_metric = 0, worst_identity = 0;
+  for (double u = 10; u < 160; u += 25) {
+    for (double v = 10; v < 160; v += 25) {
+      const Eigen::Vector2d p(u, v);
+      const Eigen::Vector2d g = grad_h(p);
+      const Eigen::Matrix2d G = Eigen::Matrix2d::Identity() + g * g.transpose();
+      const IsometricPoint q = SolveIsometricPoint(ExactWarp(s, p), G);
+      ASSERT_TRUE(q.valid);
+      worst_with_metric = std::max(worst_with_metric, (q.point - s.point(p)).norm());
+      const IsometricPoint wrong =
+          SolveIsometricPoint(ExactWarp(s, p), Eigen::Matrix2d::Identity());
+      worst_identity = std::max(worst_identity, (wrong.point - s.point(p)).norm());
+    }
+  }
+  EXPECT_LT(worst_with_metric, 1e-8);
+  EXPECT_GT(worst_identity, 1.0);  // mm: the metric matters
+
+  // The per-face metric of a mesh sampled from T approximates G.
+  TriMesh mesh = MakeGridMesh(160, 160, 4);
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    const Eigen::Vector2d p = mesh.uv[i].cast<double>();
+    mesh.vertices[i] = Eigen::Vector3f(p.x(), p.y(), h(p));
+  }
+  const auto faces = FaceMetrics(mesh);
+  const auto vertex = VertexMetrics(mesh, faces);
+  const Eigen::Vector2d p(100, 60);
+  const Eigen::Vector2d g = grad_h(p);
+  const Eigen::Matrix2d G = Eigen::Matrix2d::Identity() + g * g.transpose();
+  size_t nearest = 0;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i)
+    if ((mesh.uv[i].cast<double>() - p).norm() < (mesh.uv[nearest].cast<double>() - p).norm())
+      nearest = i;
+  EXPECT_LT((vertex[nearest] - G).norm(), 0.01);
+}
+
+struct Scene {
+  TriMesh mesh;  // template (flat sheet)
+  std::vector<Eigen::Vector3d> truth;
+  std::vector<MeshObservation> observations;
+  Eigen::Matrix3d K;
+};
+
+Scene CylinderScene(double noise_px, unsigned seed) {
+  Scene sc;
+  const Surface s = Cylinder(110);
+  sc.mesh = MakeGridMesh(200, 150, 10);
+  for (const auto& uv : sc.mesh.uv) sc.truth.push_back(s.point(uv.cast<double>()));
+  sc.K << 1000, 0, 640, 0, 1000, 360, 0, 0, 1;
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> face(0, static_cast<int>(sc.mesh.NumFaces()) - 1);
+  std::uniform_real_distribution<double> unit(0, 1);
+  std::normal_distribution<double> noise(0, noise_px);
+  for (int k = 0; k < 1500; ++k) {
+    MeshObservation o;
+    o.face = face(rng);
+    double a = unit(rng), b = unit(rng);
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    o.barycentric = {1 - a - b, a, b};
+    const auto& f = sc.mesh.faces[o.face];
+    const Eigen::Vector3d X = o.barycentric[0] * sc.truth[f[0]] +
+                              o.barycentric[1] * sc.truth[f[1]] + o.barycentric[2] * sc.truth[f[2]];
+    const Eigen::Vector3d x = sc.K * X;
+    o.pixel = x.head<2>() / x.z() + Eigen::Vector2d(noise(rng), noise(rng));
+    sc.observations.push_back(o);
+  }
+  return sc;
+}
+
+double Rmse(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
+  return std::sqrt(sum / a.size());
+}
+
+TEST(Refinement, DoesNotWorsenAnExactSolution) {
+  const Scene sc = CylinderScene(0.0, 1);
+  RefineReport report;
+  const auto refined =
+      RefineShape(sc.mesh, sc.truth, sc.observations, sc.K, RefineOptions(), &report);
+  EXPECT_LT(report.initial_reprojection_rms_px, 1e-9);
+  // The bending prior pulls a rolled sheet slightly flat; that bias must stay negligible.
+  EXPECT_LT(Rmse(refined, sc.truth), 0.05);
+  EXPECT_LT(report.reprojection_rms_px, 0.05);
+}
+
+TEST(Refinement, RecoversFromAPerturbedStart) {
+  const Scene sc = CylinderScene(1.0, 2);
+  std::vector<Eigen::Vector3d> start = sc.truth;
+  // Depth errors as the analytical solution makes them: smooth, with a global scale error.
+  for (size_t i = 0; i < start.size(); ++i)
+    start[i] *=
+        1.04 + 0.01 * std::sin(sc.mesh.uv[i].x() / 30.0) * std::cos(sc.mesh.uv[i].y() / 40.0);
+  RefineReport report;
+  const auto refined = RefineShape(sc.mesh, start, sc.observations, sc.K, RefineOptions(), &report);
+  const double before = Rmse(start, sc.truth), after = Rmse(refined, sc.truth);
+  std::printf(
+      "refinement: RMSE %.2f mm -> %.3f mm, reprojection %.2f -> %.2f px, %d iterations, "
+      "%.1f ms\n",
+      before, after, report.initial_reprojection_rms_px, report.reprojection_rms_px,
+      report.iterations, report.time_ms);
+  // Depth along the rays is weakly observed under perspective: the residual error is the
+  // part of the 4% scale error the 1 px noise cannot resolve.
+  EXPECT_LT(after, 1.5);
+  EXPECT_LT(after, before / 10);
+  // sigma = 1 px per axis: the RMS of a pure-noise residual vector is sqrt(2) px.
+  EXPECT_LT(report.reprojection_rms_px, 1.45);
+  EXPECT_LT(report.isometry_rms, 0.01);
+}
+
+}  // namespace
+}  // namespace defrecon
