@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <mutex>
 
 #include "util/error.h"
 
@@ -24,13 +22,13 @@ cv::Mat ToFloat(const Descriptors& d) {
 DescriptorIndex::DescriptorIndex(const Descriptors& object_descriptors, const MatchOptions& options)
     : options_(options), data_(ToFloat(object_descriptors)) {
   if (data_.rows < 2) Fail("DescriptorIndex", "descriptors", "expected at least 2 features");
-  // FLANN draws its split dimensions from std::rand: seed it, and let one build run at a time,
-  // so the trees are the same on every run whatever the thread count.
-  static std::mutex build_mutex;
-  std::lock_guard<std::mutex> lock(build_mutex);
-  std::srand(1);
+  // FLANN draws its split dimensions from OpenCV's per-thread generator: seed it for the
+  // build (and restore it), so the trees are the same on every run whatever the thread.
+  const cv::RNG saved = cv::theRNG();
+  cv::theRNG() = cv::RNG(0x5eed);
   index_ = std::make_unique<cv::flann::Index>(data_, cv::flann::KDTreeIndexParams(options_.trees),
                                               cvflann::FLANN_DIST_L2);
+  cv::theRNG() = saved;
 }
 
 std::vector<FeatureMatch> DescriptorIndex::Match(const Descriptors& query) const {

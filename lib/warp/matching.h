@@ -23,8 +23,8 @@ struct MatchOptions {
 };
 
 // FLANN randomized kd-trees over one object's descriptors, built once and reused for every
-// photo. The build is seeded, so the index (and every match) is the same on every run; it is
-// not thread-safe to build, but searching it concurrently is.
+// photo. The build is seeded, so the index (and every match) is the same on every run;
+// searching it concurrently is safe.
 class DescriptorIndex {
  public:
   DescriptorIndex(const Descriptors& object_descriptors, const MatchOptions& options);

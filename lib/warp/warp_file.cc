@@ -238,7 +238,9 @@ WarpResult ReadWarpFile(const std::filesystem::path& path) {
 }
 
 std::filesystem::path WarpPath(const std::filesystem::path& stem_dir, const std::string& name) {
-  return stem_dir / "warps" / (name + ".json");
+  return stem_dir / "warps" / WarpFileName(name);
 }
+
+std::string WarpFileName(const std::string& name) { return name + ".json"; }
 
 }  // namespace defrecon

@@ -61,7 +61,8 @@ struct WarpResult {
 void WriteWarpFile(const std::filesystem::path& path, const WarpResult& result);
 // Validates every field; errors name the file and the field.
 WarpResult ReadWarpFile(const std::filesystem::path& path);
-// OUT/<stem>/warps/<name>.json.
+// OUT/<stem>/warps/<name>.json, and its name within warps/.
 std::filesystem::path WarpPath(const std::filesystem::path& stem_dir, const std::string& name);
+std::string WarpFileName(const std::string& name);
 
 }  // namespace defrecon

@@ -1,0 +1,197 @@
+#include "warp/detect.h"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+#include "util/error.h"
+#include "util/progress.h"
+
+namespace defrecon {
+namespace {
+
+std::string Format(const char* format, double a, double b = 0, double c = 0) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof buffer, format, a, b, c);
+  return buffer;
+}
+
+// Convex hull of the inliers in P, counter-clockwise in (u, v) axes.
+std::vector<Eigen::Vector2d> Hull(const std::vector<WarpMatch>& inliers) {
+  std::vector<cv::Point2f> points, hull;
+  for (const WarpMatch& m : inliers)
+    points.emplace_back(static_cast<float>(m.uv.x()), static_cast<float>(m.uv.y()));
+  if (points.size() < 3) return {};
+  cv::convexHull(points, hull, /*clockwise=*/false);
+  std::vector<Eigen::Vector2d> h;
+  for (const auto& p : hull) h.emplace_back(p.x, p.y);
+  return h;
+}
+
+// The smallest det J over the matched region: the inliers themselves and a regular sample of
+// the hull's inside. det J <= 0 somewhere is a fold-over (or a mirrored view).
+double MinJacobianDet(const TpsWarp& warp, const std::vector<WarpMatch>& inliers,
+                      const std::vector<Eigen::Vector2d>& hull, int samples,
+                      Eigen::Vector2d* where) {
+  double best = std::numeric_limits<double>::infinity();
+  const auto probe = [&](const Eigen::Vector2d& p) {
+    const double det = warp.Jacobian(p).determinant();
+    if (det < best) {
+      best = det;
+      *where = p;
+    }
+  };
+  for (const WarpMatch& m : inliers) probe(m.uv);
+  if (hull.size() >= 3) {
+    std::vector<cv::Point2f> contour;
+    Eigen::Vector2d lo = hull[0], hi = hull[0];
+    for (const auto& p : hull) {
+      contour.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    for (int j = 0; j <= samples; ++j)
+      for (int i = 0; i <= samples; ++i) {
+        const Eigen::Vector2d p = lo + (hi - lo).cwiseProduct(Eigen::Vector2d(i, j) / samples);
+        if (cv::pointPolygonTest(contour,
+                                 cv::Point2f(static_cast<float>(p.x()), static_cast<float>(p.y())),
+                                 false) >= 0)
+          probe(p);
+      }
+  }
+  return best;
+}
+
+}  // namespace
+
+std::unique_ptr<PreparedObject> PrepareObject(const ObjectDatabase& db, const ObjectRecord& record,
+                                              const MatchOptions& options) {
+  auto o = std::make_unique<PreparedObject>();
+  o->record = record;
+  o->features = db.LoadFeatures(record.id);
+  const TriMesh mesh = db.LoadMesh(record.id, nullptr);
+  // The template's P box: the mesh's uv extent, else the features' (mm either way).
+  bool first = true;
+  const auto extend = [&](const Eigen::Vector2d& p) {
+    o->box_min = first ? p : o->box_min.cwiseMin(p);
+    o->box_max = first ? p : o->box_max.cwiseMax(p);
+    first = false;
+  };
+  for (const auto& uv : mesh.uv) extend(uv.cast<double>());
+  if (mesh.uv.empty())
+    for (const auto& k : o->features.keypoints) extend(Eigen::Vector2d(k.x, k.y));
+  if (o->features.size() >= 2)
+    o->index = std::make_unique<DescriptorIndex>(o->features.descriptors, options);
+  return o;
+}
+
+QueryFeatures PrepareQuery(Features features, const Camera& camera) {
+  QueryFeatures q;
+  q.features = std::move(features);
+  q.camera = camera;
+  q.px.reserve(q.features.size());
+  for (const Keypoint& k : q.features.keypoints) q.px.emplace_back(k.x, k.y);
+  q.px_undistorted = UndistortPixels(camera, q.px);
+  return q;
+}
+
+WarpResult RejectedHypothesis(const Hypothesis& h, int num_query_features,
+                              const std::string& reason) {
+  WarpResult r;
+  r.name = h.name;
+  r.object_id = h.object_id;
+  r.rank = h.rank;
+  r.score = h.score;
+  r.status = WarpStatus::kRejected;
+  r.reason = reason;
+  r.num_query_features = num_query_features;
+  return r;
+}
+
+WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query, const Hypothesis& h,
+                      const DetectOptions& options) {
+  const Stopwatch total;
+  WarpResult r = RejectedHypothesis(h, static_cast<int>(query.features.size()), "");
+  r.object_id = object.record.id;
+  r.box_min = object.box_min;
+  r.box_max = object.box_max;
+  r.num_object_features = static_cast<int>(object.features.size());
+  const int need = std::max(options.min_inliers, 3);
+  if (!object.index) {
+    r.reason = "the object has fewer than 2 template features";
+    return r;
+  }
+  if (!((object.box_max - object.box_min).minCoeff() > 0)) {
+    r.reason = "the object's template parameterization has an empty bounding box";
+    return r;
+  }
+
+  const Stopwatch match_time;
+  const std::vector<FeatureMatch> matches = object.index->Match(query.features.descriptors);
+  r.timings_ms["match"] = match_time.Ms();
+  r.num_putative = static_cast<int>(matches.size());
+  std::vector<WarpMatch> all(matches.size());
+  std::vector<Eigen::Vector2d> uv(matches.size()), px(matches.size());
+  for (size_t i = 0; i < matches.size(); ++i) {
+    WarpMatch& m = all[i];
+    m.object_feature = matches[i].object;
+    m.query_feature = matches[i].query;
+    const Keypoint& k = object.features.keypoints[m.object_feature];
+    m.uv = {k.x, k.y};
+    m.px = query.px[m.query_feature];
+    m.px_undistorted = query.px_undistorted[m.query_feature];
+    uv[i] = m.uv;
+    px[i] = m.px_undistorted;
+  }
+  if (r.num_putative < need) {
+    r.reason = "only " + std::to_string(r.num_putative) + " matches pass the ratio test (need " +
+               std::to_string(need) + ")";
+    r.outliers = std::move(all);
+    r.timings_ms["total"] = total.Ms();
+    return r;
+  }
+
+  const Stopwatch reject_time;
+  const TpsGrid grid = MakeTpsGrid(object.box_min, object.box_max, options.grid_long_side);
+  const RejectionResult rejection = RejectOutliers(uv, px, grid, options.fit, options.rejection);
+  r.timings_ms["reject_and_fit"] = reject_time.Ms();
+  for (size_t i = 0; i < all.size(); ++i) {
+    all[i].residual_px = rejection.residuals_px[i];
+    (rejection.inlier[i] ? r.inliers : r.outliers).push_back(all[i]);
+  }
+  if (!rejection.has_fit) {
+    r.reason = "outlier rejection left too few consistent matches (" +
+               std::to_string(r.inliers.size()) + " of " + std::to_string(r.num_putative) + ")";
+    r.outliers.insert(r.outliers.end(), r.inliers.begin(), r.inliers.end());
+    r.inliers.clear();
+    r.timings_ms["total"] = total.Ms();
+    return r;
+  }
+  r.has_warp = true;
+  r.warp = rejection.fit.warp;
+  r.grid_nx = grid.nx;
+  r.grid_ny = grid.ny;
+  r.mu = rejection.fit.mu;
+  r.smoothing = rejection.fit.method;
+  r.cv_score_px2 = rejection.fit.cv_score;
+  r.matched_region = Hull(r.inliers);
+  Eigen::Vector2d fold_at = Eigen::Vector2d::Zero();
+  r.min_jacobian_det =
+      MinJacobianDet(r.warp, r.inliers, r.matched_region, options.fold_samples, &fold_at);
+  r.timings_ms["total"] = total.Ms();
+
+  if (static_cast<int>(r.inliers.size()) < need) {
+    r.reason = "only " + std::to_string(r.inliers.size()) + " inliers of " +
+               std::to_string(r.num_putative) + " matches (need " + std::to_string(need) + ")";
+  } else if (!(r.min_jacobian_det > 0)) {
+    r.reason = Format("the warp folds over: det J = %.3g at (%.1f, %.1f) mm", r.min_jacobian_det,
+                      fold_at.x(), fold_at.y());
+  } else {
+    r.status = WarpStatus::kAccepted;
+  }
+  return r;
+}
+
+}  // namespace defrecon

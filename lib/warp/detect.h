@@ -1,0 +1,56 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "features/features.h"
+#include "geometry/camera.h"
+#include "objectdb/object_database.h"
+#include "recognition/hypotheses_file.h"
+#include "warp/matching.h"
+#include "warp/outlier_rejection.h"
+#include "warp/tps_warp.h"
+#include "warp/warp_file.h"
+
+namespace defrecon {
+
+struct DetectOptions {
+  MatchOptions match;
+  RejectionOptions rejection;
+  TpsFitOptions fit;
+  int grid_long_side = 8;  // spline centres along the template's longer side
+  int min_inliers = 25;    // the seed's range is about 20-30
+  int fold_samples = 24;   // det J is checked on this many points per side of the region
+};
+
+// An object ready to be matched against any number of photos: its template features and
+// its descriptor index, built once.
+struct PreparedObject {
+  ObjectRecord record;
+  ObjectFeatures features;
+  Eigen::Vector2d box_min = Eigen::Vector2d::Zero(), box_max = Eigen::Vector2d::Zero();
+  std::unique_ptr<DescriptorIndex> index;
+};
+std::unique_ptr<PreparedObject> PrepareObject(const ObjectDatabase& db, const ObjectRecord& record,
+                                              const MatchOptions& options);
+
+// A photo's features with their positions undistorted once for all its hypotheses.
+struct QueryFeatures {
+  Features features;
+  Camera camera;
+  std::vector<Eigen::Vector2d> px, px_undistorted;
+};
+QueryFeatures PrepareQuery(Features features, const Camera& camera);
+
+// Matching, outlier rejection, the warp and the acceptance tests for one hypothesis. A
+// hypothesis failing a test is a rejected result with its reason, never an error.
+WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query,
+                      const Hypothesis& hypothesis, const DetectOptions& options);
+
+// The result for a hypothesis that cannot be tried (its object is not in the database).
+WarpResult RejectedHypothesis(const Hypothesis& hypothesis, int num_query_features,
+                              const std::string& reason);
+
+}  // namespace defrecon
