@@ -1,0 +1,205 @@
+#include "results/evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "util/error.h"
+
+namespace defrecon {
+
+namespace {
+
+// Diagonal of the true surface's bounding box in its local frame (the template's size for a
+// sheet: a flat W x H rectangle).
+double TemplateDiagonal(const GtObject& truth) {
+  if (truth.kind == "developable") return truth.surface.Diagonal();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  constexpr int kGrid = 50;
+  const Eigen::Vector2d size = truth.surface.size_mm();
+  for (int i = 0; i <= kGrid; ++i)
+    for (int j = 0; j <= kGrid; ++j) {
+      const Eigen::Vector3d p = truth.surface.Point({size.x() * i / kGrid, size.y() * j / kGrid});
+      lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    }
+  return (hi - lo).norm();
+}
+
+}  // namespace
+
+double Evaluation::precision() const {
+  const int n = true_positives + false_positives;
+  return n ? static_cast<double>(true_positives) / n : 1.0;
+}
+double Evaluation::recall() const {
+  const int n = true_positives + false_negatives;
+  return n ? static_cast<double>(true_positives) / n : 1.0;
+}
+
+ObjectError EvaluateMesh(const GtObject& truth, const TriMesh& mesh) {
+  ObjectError e;
+  e.name = truth.name;
+  e.kind = truth.kind;
+  e.vertices = static_cast<int>(mesh.NumVertices());
+  e.diagonal_mm = TemplateDiagonal(truth);
+  if (mesh.uv.size() != mesh.vertices.size() && truth.kind == "developable")
+    Fail("", truth.name, "the mesh has no u v per vertex");
+  std::vector<double> errors;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    const Eigen::Vector3d x = mesh.vertices[i].cast<double>();
+    if (truth.kind == "developable") {
+      const Eigen::Vector2d uv = mesh.uv[i].cast<double>();
+      if (!IsVisible(truth, uv)) continue;
+      errors.push_back((x - TrueSurfacePoint(truth, uv)).norm());
+    } else {
+      const Eigen::Vector3d local = truth.pose.R.transpose() * (x - truth.pose.t);
+      const Eigen::Vector2d uv = truth.surface.ClosestUv(local);
+      if (!IsVisible(truth, uv)) continue;
+      errors.push_back((truth.surface.Point(uv) - local).norm());
+    }
+  }
+  e.visible_vertices = static_cast<int>(errors.size());
+  if (errors.empty()) return e;
+  double sum2 = 0;
+  for (double d : errors) sum2 += d * d;
+  e.rmse_mm = std::sqrt(sum2 / errors.size());
+  e.max_mm = *std::max_element(errors.begin(), errors.end());
+  std::sort(errors.begin(), errors.end());
+  const size_t n = errors.size();
+  e.median_mm = n % 2 ? errors[n / 2] : 0.5 * (errors[n / 2 - 1] + errors[n / 2]);
+  return e;
+}
+
+Evaluation EvaluateFolders(const fs::path& out, const fs::path& gt_root) {
+  if (!fs::is_directory(gt_root)) Fail(gt_root.string(), "", "not a ground-truth folder");
+  if (!fs::is_directory(out)) Fail(out.string(), "", "not a results folder");
+  std::vector<fs::path> stems;
+  for (const auto& entry : fs::directory_iterator(gt_root))
+    if (entry.is_directory() && fs::exists(entry.path() / kGroundTruthFile))
+      stems.push_back(entry.path());
+  std::sort(stems.begin(), stems.end());
+  if (stems.empty()) Fail(gt_root.string(), "", "no <stem>/ground_truth.json under it");
+  Evaluation ev;
+  for (const fs::path& gt_dir : stems) {
+    const GroundTruth gt = ReadGroundTruth(gt_dir);
+    const std::string stem = gt_dir.filename().string();
+    const fs::path result_dir = out / stem;
+    if (!fs::exists(result_dir / kResultFile))
+      Fail((result_dir / kResultFile).string(), "", "no result for ground-truth photo " + stem);
+    const ImageResult result = ReadResultFolder(result_dir);
+    ImageEvaluation ie;
+    ie.stem = stem;
+    ie.timings_ms = result.timings_ms;
+    for (const ResultObject& o : result.objects) {
+      const GtObject* truth = gt.Find(o.name);
+      if (!truth || !truth->in_database) {
+        ++ie.false_positives;
+        ie.spurious.push_back(o.name);
+        continue;
+      }
+      if (truth->visible_fraction < kMinVisibleFraction) continue;  // neither way
+      ++ie.true_positives;
+      ObjectError err = EvaluateMesh(*truth, ReadResultMesh(result_dir, o));
+      err.image = stem;
+      ev.objects.push_back(err);
+    }
+    for (const GtObject& truth : gt.objects)
+      if (truth.in_database && truth.visible_fraction >= kMinVisibleFraction &&
+          !result.Find(truth.name)) {
+        ++ie.false_negatives;
+        ie.missed.push_back(truth.name);
+      }
+    ev.true_positives += ie.true_positives;
+    ev.false_positives += ie.false_positives;
+    ev.false_negatives += ie.false_negatives;
+    for (const auto& [stage, ms] : ie.timings_ms) {
+      auto it = std::find_if(ev.stages.begin(), ev.stages.end(),
+                             [&](const Evaluation::StageTime& s) { return s.stage == stage; });
+      if (it == ev.stages.end()) it = ev.stages.insert(ev.stages.end(), {stage, 0, 0, 0});
+      it->total_ms += ms;
+      ++it->images;
+    }
+    ev.images.push_back(std::move(ie));
+  }
+  for (auto& s : ev.stages) s.mean_ms = s.total_ms / s.images;
+  return ev;
+}
+
+Json EvaluationToJson(const Evaluation& e) {
+  Json images = Json::array();
+  for (const ImageEvaluation& i : e.images) {
+    Json t = Json::object();
+    for (const auto& [stage, ms] : i.timings_ms) t[stage] = ms;
+    images.push_back({{"stem", i.stem},
+                      {"true_positives", i.true_positives},
+                      {"false_positives", i.false_positives},
+                      {"false_negatives", i.false_negatives},
+                      {"missed", i.missed},
+                      {"spurious", i.spurious},
+                      {"timings_ms", t}});
+  }
+  Json objects = Json::array();
+  for (const ObjectError& o : e.objects)
+    objects.push_back({{"image", o.image},
+                       {"name", o.name},
+                       {"kind", o.kind},
+                       {"vertices", o.vertices},
+                       {"visible_vertices", o.visible_vertices},
+                       {"rmse_mm", o.rmse_mm},
+                       {"median_mm", o.median_mm},
+                       {"max_mm", o.max_mm},
+                       {"diagonal_mm", o.diagonal_mm},
+                       {"rmse_percent", o.rmse_percent()},
+                       {"median_percent", o.median_percent()}});
+  Json stages = Json::array();
+  for (const auto& s : e.stages)
+    stages.push_back({{"stage", s.stage},
+                      {"mean_ms", s.mean_ms},
+                      {"total_ms", s.total_ms},
+                      {"images", s.images}});
+  return {{"detection",
+           {{"true_positives", e.true_positives},
+            {"false_positives", e.false_positives},
+            {"false_negatives", e.false_negatives},
+            {"precision", e.precision()},
+            {"recall", e.recall()}}},
+          {"objects", objects},
+          {"images", images},
+          {"timings_ms", stages}};
+}
+
+std::string EvaluationTable(const Evaluation& e) {
+  std::string s;
+  char line[512];
+  std::snprintf(line, sizeof(line),
+                "detection: %d true positives, %d false positives, %d missed; precision %.3f, "
+                "recall %.3f\n\n",
+                e.true_positives, e.false_positives, e.false_negatives, e.precision(), e.recall());
+  s += line;
+  std::snprintf(line, sizeof(line), "%-16s %-16s %-15s %8s %10s %10s %8s %8s\n", "image", "object",
+                "kind", "visible", "rmse_mm", "median_mm", "rmse_%", "median_%");
+  s += line;
+  for (const ObjectError& o : e.objects) {
+    std::snprintf(line, sizeof(line), "%-16s %-16s %-15s %8d %10.3f %10.3f %8.3f %8.3f\n",
+                  o.image.c_str(), o.name.c_str(), o.kind.c_str(), o.visible_vertices, o.rmse_mm,
+                  o.median_mm, o.rmse_percent(), o.median_percent());
+    s += line;
+  }
+  for (const ImageEvaluation& i : e.images) {
+    for (const std::string& m : i.missed) s += i.stem + ": missed " + m + "\n";
+    for (const std::string& m : i.spurious) s += i.stem + ": false positive " + m + "\n";
+  }
+  if (!e.stages.empty()) {
+    std::snprintf(line, sizeof(line), "\n%-24s %12s %12s %8s\n", "stage", "mean_ms", "total_ms",
+                  "images");
+    s += line;
+    for (const auto& st : e.stages) {
+      std::snprintf(line, sizeof(line), "%-24s %12.1f %12.1f %8d\n", st.stage.c_str(), st.mean_ms,
+                    st.total_ms, st.images);
+      s += line;
+    }
+  }
+  return s;
+}
+
+}  // namespace defrecon

@@ -1,0 +1,64 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "geometry/mesh.h"
+#include "results/ground_truth.h"
+#include "results/result_file.h"
+#include "util/json_io.h"
+
+namespace defrecon {
+
+// Accuracy of one accepted object against the truth over the visible part of its template.
+struct ObjectError {
+  std::string image, name, kind;
+  int vertices = 0;          // of the reconstructed mesh
+  int visible_vertices = 0;  // those evaluated
+  double rmse_mm = 0, median_mm = 0, max_mm = 0;
+  double diagonal_mm = 0;  // of the template, for the relative figures
+  double rmse_percent() const { return diagonal_mm > 0 ? 100 * rmse_mm / diagonal_mm : 0; }
+  double median_percent() const { return diagonal_mm > 0 ? 100 * median_mm / diagonal_mm : 0; }
+};
+
+struct ImageEvaluation {
+  std::string stem;
+  int true_positives = 0, false_positives = 0, false_negatives = 0;
+  std::vector<std::string> missed, spurious;
+  std::vector<std::pair<std::string, double>> timings_ms;
+};
+
+struct Evaluation {
+  std::vector<ImageEvaluation> images;
+  std::vector<ObjectError> objects;
+  int true_positives = 0, false_positives = 0, false_negatives = 0;
+  double precision() const;
+  double recall() const;
+  // Mean per stage over the images that report it, in first-seen order: {stage, mean, count}.
+  struct StageTime {
+    std::string stage;
+    double mean_ms = 0, total_ms = 0;
+    int images = 0;
+  };
+  std::vector<StageTime> stages;
+};
+
+// Objects of the truth that count as present: in the database and at least this fraction of
+// the template visible. A less visible object is neither required nor penalised.
+constexpr double kMinVisibleFraction = 0.05;
+
+// Error of one reconstructed mesh against a ground-truth object: developable, vertex (u, v)
+// -> true 3D point; non-developable, distance to the true surface. Only vertices whose
+// template point is visible count (for non-developable, the closest true point's).
+ObjectError EvaluateMesh(const GtObject& truth, const TriMesh& mesh);
+
+// OUT/<stem>/ against GT/<stem>/ for every ground-truth folder under GT; a photo with no
+// result folder is an error.
+Evaluation EvaluateFolders(const std::filesystem::path& out, const std::filesystem::path& gt);
+
+Json EvaluationToJson(const Evaluation& e);
+std::string EvaluationTable(const Evaluation& e);
+
+}  // namespace defrecon

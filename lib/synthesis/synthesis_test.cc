@@ -1,0 +1,357 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "objects/manifest.h"
+#include "objects/sheet_template.h"
+#include "results/ground_truth.h"
+#include "synthesis/renderer.h"
+#include "synthesis/scene.h"
+#include "testing.h"
+#include "util/error.h"
+#include "util/files.h"
+
+namespace defrecon {
+namespace {
+
+using testing::SampleData;
+using testing::TempDir;
+
+cv::Mat Texture() {
+  const cv::Mat t = cv::imread(SampleData("textures/fruits.jpg").string(), cv::IMREAD_COLOR);
+  EXPECT_FALSE(t.empty());
+  return t;
+}
+
+// The homography texture pixels -> image pixels of a planar sheet, from its four corners
+// projected independently of the renderer.
+cv::Mat CornerHomography(const Camera& camera, const RigidPose& pose, const Eigen::Vector2d& size,
+                         const cv::Mat& texture) {
+  std::vector<cv::Point2f> src, dst;
+  for (const Eigen::Vector2d& c :
+       {Eigen::Vector2d(0, 0), Eigen::Vector2d(size.x(), 0), Eigen::Vector2d(size.x(), size.y()),
+        Eigen::Vector2d(0, size.y())}) {
+    // Texture pixel centres at integers: the sheet corners are at -0.5 and cols - 0.5.
+    src.emplace_back(c.x() / size.x() * texture.cols - 0.5, c.y() / size.y() * texture.rows - 0.5);
+    const Eigen::Vector2d p =
+        Project(camera, pose.Apply({c.x() - size.x() / 2, c.y() - size.y() / 2, 0}));
+    dst.emplace_back(p.x(), p.y());
+  }
+  return cv::getPerspectiveTransform(src, dst);
+}
+
+struct Difference {
+  double mean = 0, rms = 0;
+  int pixels = 0;
+};
+
+// Photo minus reference over the pixels well inside the sheet (id mask eroded).
+Difference Compare(const cv::Mat& photo, const cv::Mat& reference, const cv::Mat& id_mask) {
+  cv::Mat inside;
+  cv::erode(id_mask > 0, inside, cv::Mat(), cv::Point(-1, -1), 3);
+  Difference d;
+  double sum = 0, sum2 = 0;
+  for (int y = 0; y < photo.rows; ++y)
+    for (int x = 0; x < photo.cols; ++x) {
+      if (!inside.at<uint8_t>(y, x)) continue;
+      for (int c = 0; c < 3; ++c) {
+        const double e = photo.at<cv::Vec3b>(y, x)[c] - reference.at<cv::Vec3b>(y, x)[c];
+        sum += e, sum2 += e * e;
+        ++d.pixels;
+      }
+    }
+  d.mean = sum / d.pixels;
+  d.rms = std::sqrt(sum2 / d.pixels);
+  return d;
+}
+
+// Must show: a flat sheet photographed fronto-parallel equals the texture warped by the known
+// homography, up to the added noise; a tilted one too (perspective-correct interpolation).
+TEST(Renderer, FlatSheetMatchesTheHomographyWarpWithinTheNoise) {
+  const cv::Mat texture = Texture();
+  const Camera camera = DefaultCamera(480, 360);
+  const Eigen::Vector2d size(300, 240);
+  const SurfaceModel flat = SurfaceModel::Flat(size);
+  const double sigma = 3.0;
+  for (const Eigen::Vector3d& rotation : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(25, -30, 10)}) {
+    RigidPose pose;
+    pose.R = RotationFromEulerDeg(rotation);
+    pose.t = {8, -5, 650};
+    RenderItem item{&flat, pose, ToFloatBgr(texture), {}, 1};
+    RenderOptions options;
+    options.supersampling = 1;  // one sample at the pixel centre, as warpPerspective takes
+    const cv::Mat background(camera.height, camera.width, CV_32FC3, cv::Scalar::all(0));
+    const Rendering r = Render(camera, {item}, background, options);
+    cv::Mat reference;
+    cv::warpPerspective(texture, reference, CornerHomography(camera, pose, size, texture),
+                        camera.width > 0 ? cv::Size(camera.width, camera.height) : cv::Size(),
+                        cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    const Difference clean = Compare(ApplySensor(r.image, 1, 0, 0, 1), reference, r.id_mask);
+    const Difference noisy = Compare(ApplySensor(r.image, 1, 0, sigma, 1), reference, r.id_mask);
+    ASSERT_GT(clean.pixels, 100000);
+    // Without noise only rounding and OpenCV's fixed-point interpolation remain.
+    EXPECT_LT(clean.rms, 1.0) << rotation.transpose();
+    EXPECT_NEAR(noisy.mean, 0, 0.1);
+    EXPECT_NEAR(noisy.rms, std::hypot(sigma, clean.rms), 0.1 * sigma);
+    // A one-pixel shift of the reference is far outside the noise: the test can fail.
+    cv::Mat shifted;
+    cv::warpAffine(reference, shifted, cv::Mat(cv::Matx23d(1, 0, 1, 0, 1, 0)), reference.size());
+    EXPECT_GT(Compare(ApplySensor(r.image, 1, 0, 0, 1), shifted, r.id_mask).rms, 3 * clean.rms);
+  }
+}
+
+TEST(Renderer, SupersamplingIsABoxFilterOfTheSameImage) {
+  // The supersampled rendering of a fronto sheet equals the single-sample rendering of the
+  // same scene at S times the resolution, averaged over S x S blocks.
+  const cv::Mat texture = ToFloatBgr(Texture());
+  const SurfaceModel flat = SurfaceModel::Flat({300, 240});
+  RigidPose pose;
+  pose.R = RotationFromEulerDeg({10, 15, 0});
+  pose.t = {0, 0, 1300};
+  const int S = 3;
+  Camera small = DefaultCamera(200, 150);
+  Camera big = small;
+  big.width *= S, big.height *= S;
+  big.K.row(0) *= S, big.K.row(1) *= S;
+  big.K(0, 2) = S * (small.cx() + 0.5) - 0.5;  // the same continuous image plane
+  big.K(1, 2) = S * (small.cy() + 0.5) - 0.5;
+  RenderOptions o;
+  o.supersampling = S;
+  const Rendering a = Render(small, {{&flat, pose, texture, {}, 1}},
+                             cv::Mat(150, 200, CV_32FC3, cv::Scalar::all(50)), o);
+  o.supersampling = 1;
+  const Rendering b = Render(big, {{&flat, pose, texture, {}, 1}},
+                             cv::Mat(450, 600, CV_32FC3, cv::Scalar::all(50)), o);
+  cv::Mat averaged;
+  cv::resize(b.image, averaged, a.image.size(), 0, 0, cv::INTER_AREA);
+  double worst = 0;
+  for (int y = 0; y < a.image.rows; ++y)
+    for (int x = 0; x < a.image.cols; ++x)
+      worst = std::max(worst, cv::norm(a.image.at<cv::Vec3f>(y, x) - averaged.at<cv::Vec3f>(y, x),
+                                       cv::NORM_INF));
+  EXPECT_LT(worst, 0.05);
+}
+
+// Must show: the true 3D points of visible template points project onto that object's pixels.
+TEST(Renderer, VisibleTruePointsLandOnTheirObjectInTheIdMask) {
+  const cv::Mat texture = ToFloatBgr(Texture());
+  const Camera camera = DefaultCamera(640, 480);
+  const SurfaceModel sheet = SurfaceModel::Cylinder({300, 220}, 25, {0.006, 0.004});
+  const SurfaceModel curl = SurfaceModel::Cylinder({200, 150}, 100, {-0.012});
+  const SurfaceModel field = SurfaceModel::Heightfield({180, 140}, {{{90, 70}, 35, 40}});
+  std::vector<RenderItem> items(3);
+  items[0] = {&sheet, {RotationFromEulerDeg({-15, 20, 5}), {0, 0, 1200}}, texture, {}, 1};
+  items[1] = {&curl, {RotationFromEulerDeg({10, -50, 0}), {120, 40, 1000}}, texture, {}, 2};
+  items[2] = {&field, {RotationFromEulerDeg({30, 0, 40}), {-150, -60, 950}}, texture, {}, 3};
+  RenderOptions o;
+  o.supersampling = 3;
+  const Rendering r = Render(camera, items, cv::Mat(480, 640, CV_32FC3, cv::Scalar::all(0)), o);
+  std::mt19937 rng(3);
+  for (size_t k = 0; k < items.size(); ++k) {
+    GtObject g;
+    g.surface = *items[k].surface;
+    g.pose = items[k].pose;
+    g.visibility = r.visibility[k];
+    g.visibility_mm_per_px = r.visibility_mm_per_px[k];
+    GroundTruth gt;
+    gt.camera = camera;
+    std::uniform_real_distribution<double> u(0, g.surface.size_mm().x()),
+        v(0, g.surface.size_mm().y());
+    // Away from boundaries (a uniform 5 x 5 neighbourhood) the mask must agree exactly; at
+    // boundaries a pixel holds its majority, so only most points agree there.
+    auto uniform_id = [&](int x, int y) -> int {
+      const int id = r.id_mask.at<uint8_t>(y, x);
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx)
+          if (r.id_mask.at<uint8_t>(y + dy, x + dx) != id) return -1;
+      return id;
+    };
+    int visible = 0, exact = 0, near = 0, hidden = 0, hidden_elsewhere = 0;
+    int interior_visible = 0, interior_hidden = 0;
+    for (int i = 0; i < 20000; ++i) {
+      const Eigen::Vector2d uv(u(rng), v(rng));
+      const Eigen::Vector3d X = TrueSurfacePoint(g, uv);
+      const Eigen::Vector2d p = Project(camera, X);
+      const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+      if (x < 2 || y < 2 || x >= camera.width - 2 || y >= camera.height - 2) continue;
+      const int id = r.id_mask.at<uint8_t>(y, x), uniform = uniform_id(x, y);
+      if (TrueImagePoint(gt, g, uv)) {
+        ++visible;
+        exact += id == items[k].id;
+        bool any = false;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            any = any || r.id_mask.at<uint8_t>(y + dy, x + dx) == items[k].id;
+        near += any;
+        if (uniform >= 0) {
+          ++interior_visible;
+          EXPECT_EQ(uniform, items[k].id) << k << " uv " << uv.transpose();
+        }
+      } else if ((g.pose.R * g.surface.Normal(uv)).dot(X) < 0) {  // facing us, yet hidden
+        ++hidden;
+        hidden_elsewhere += id != items[k].id;
+        if (uniform >= 0) {
+          ++interior_hidden;
+          EXPECT_NE(uniform, items[k].id) << k << " uv " << uv.transpose();
+        }
+      }
+    }
+    ASSERT_GT(interior_visible, 1000) << k;
+    EXPECT_GE(exact, 0.98 * visible) << k;
+    EXPECT_GE(near, 0.999 * visible) << k;
+    if (hidden > 100) {
+      EXPECT_GE(hidden_elsewhere, 0.95 * hidden) << k;
+      EXPECT_GT(interior_hidden, 0) << k;
+    }
+  }
+  // The scene has occlusions: the front objects hide part of the sheet.
+  EXPECT_LT(r.visible_fraction[0], 0.97);
+  EXPECT_GT(r.visible_fraction[0], 0.3);
+}
+
+TEST(Renderer, BackSideIsPlain) {
+  // A sheet turned away from the camera shows its plain back colour, not the texture.
+  const SurfaceModel flat = SurfaceModel::Flat({200, 200});
+  const Camera camera = DefaultCamera(160, 120);
+  RenderItem item{&flat,
+                  {RotationFromEulerDeg({0, 180, 0}), {0, 0, 800}},
+                  ToFloatBgr(Texture()),
+                  cv::Vec3f(10, 200, 30),
+                  1};
+  const Rendering r = Render(camera, {item}, cv::Mat(120, 160, CV_32FC3, cv::Scalar::all(0)), {});
+  EXPECT_LT(cv::norm(r.image.at<cv::Vec3f>(60, 80) - cv::Vec3f(10, 200, 30)), 1e-3);
+  EXPECT_EQ(cv::countNonZero(r.visibility[0]), 0);
+}
+
+SceneSpec WriteSpec(const fs::path& dir, const std::string& body) {
+  const fs::path file = dir / "scene.json";
+  WriteFileAtomic(file, body);
+  return ReadSceneSpec(file);
+}
+
+std::string Textures(const std::string& name) {
+  return "\"" + SampleData("textures/" + name).string() + "\"";
+}
+
+TEST(Scene, ObjectFoldersPassTheManifestValidation) {
+  TempDir tmp;
+  const SceneSpec spec = WriteSpec(tmp.path(),
+                                   R"({"objects": [
+        {"name": "cushion", "kind": "non-developable", "texture": )" +
+                                       Textures("baboon.jpg") + R"(,
+         "size_mm": [240, 180], "bumps": [{"center_mm": [120, 90], "height_mm": 30, "sigma_mm": 50}],
+         "views": {"count": 12, "width": 256, "height": 192, "fx": 230}},
+        {"name": "flat", "kind": "developable", "texture": )" +
+                                       Textures("fruits.jpg") + R"(,
+         "size_mm": [200, 150], "sheet_photo": {"width": 400}},
+        {"name": "angled", "kind": "developable", "texture": )" +
+                                       Textures("fruits.jpg") + R"(,
+         "size_mm": [200, 150], "sheet_photo": {"angled": true, "width": 480, "height": 360,
+         "background": )" + Textures("stuff.jpg") +
+                                       R"(}}]})");
+  for (const SceneObject& o : spec.objects) WriteObjectFolder(spec, o, tmp / "objects");
+  const ObjectManifest cushion = ReadManifest(tmp / "objects" / "cushion");
+  EXPECT_EQ(cushion.kind, ObjectKind::kNonDevelopable);
+  EXPECT_EQ(cushion.images.size(), 12u);
+  ASSERT_TRUE(cushion.camera.has_value());
+  EXPECT_EQ(cushion.camera->params[0], 230);
+  // The extent is the footprint's long side for this gentle bump (PCA box, independent check).
+  EXPECT_NEAR(cushion.extent_mm, 240, 2);
+
+  const ObjectManifest flat = ReadManifest(tmp / "objects" / "flat");
+  EXPECT_FALSE(flat.corners_px.has_value());
+  const cv::Mat photo = cv::imread(flat.ImagePath(0).string());
+  EXPECT_EQ(photo.cols, 400);
+  EXPECT_EQ(photo.rows, 300);
+
+  // The angled photo rectified through its corners_px gives back the texture.
+  const ObjectManifest angled = ReadManifest(tmp / "objects" / "angled");
+  ASSERT_TRUE(angled.corners_px.has_value());
+  const cv::Mat angled_photo = cv::imread(angled.ImagePath(0).string());
+  const cv::Mat texture = Texture();
+  const double px_per_mm = 1.5;
+  const Eigen::Matrix3d H = SheetHomography(*angled.corners_px, angled.size_mm, px_per_mm);
+  cv::Mat Hcv(3, 3, CV_64F), rectified, expected;
+  for (int i = 0; i < 9; ++i) Hcv.at<double>(i / 3, i % 3) = H(i / 3, i % 3);
+  cv::warpPerspective(angled_photo, rectified, Hcv, cv::Size(300, 225));
+  cv::resize(texture, expected, cv::Size(300, 225), 0, 0, cv::INTER_AREA);
+  cv::Mat diff;
+  cv::absdiff(rectified(cv::Rect(10, 10, 280, 205)), expected(cv::Rect(10, 10, 280, 205)), diff);
+  const double registered = cv::mean(diff)[0];
+  EXPECT_LT(registered, 12);  // resampling blur and JPEG, not misregistration
+  cv::Mat shifted;
+  cv::warpAffine(expected, shifted, cv::Mat(cv::Matx23d(1, 0, 2, 0, 1, 0)), expected.size());
+  cv::absdiff(rectified(cv::Rect(10, 10, 280, 205)), shifted(cv::Rect(10, 10, 280, 205)), diff);
+  EXPECT_GT(cv::mean(diff)[0], 1.5 * registered);
+}
+
+TEST(Scene, PhotosWithGroundTruthAreDeterministic) {
+  TempDir tmp;
+  const std::string body =
+      R"({"seed": 5, "objects": [
+        {"name": "poster", "kind": "developable", "texture": )" +
+      Textures("starry_night.jpg") + R"(, "size_mm": [300, 220]},
+        {"name": "leaflet", "kind": "developable", "in_database": false, "texture": )" +
+      Textures("messi5.jpg") + R"(, "size_mm": [150, 100]}],
+       "photos": [{"stem": "a", "width": 320, "height": 240, "fx": 400, "background": )" +
+      Textures("home.jpg") + R"(,
+         "instances": [{"object": "poster", "center_px": [160, 120], "depth_mm": 700, "rotation_deg": [10, 20, 0],
+                        "bend": {"direction_deg": 10, "curvature_per_mm": [0.005, 0.002]}},
+                       {"object": "leaflet", "center_px": [80, 60], "depth_mm": 600}]},
+        {"stem": "empty", "width": 320, "height": 240, "fx": 400}]})";
+  const SceneSpec spec = WriteSpec(tmp.path(), body);
+  std::string first;
+  for (int run = 0; run < 2; ++run) {
+    for (size_t i = 0; i < spec.photos.size(); ++i)
+      WritePhoto(spec, i, tmp / ("images" + std::to_string(run)),
+                 tmp / ("gt" + std::to_string(run)));
+    const std::string bytes = testing::FileBytes(tmp / ("images" + std::to_string(run)) / "a.jpg");
+    if (run == 0) {
+      first = bytes;
+    } else {
+      EXPECT_EQ(bytes, first);
+    }
+  }
+  const GroundTruth gt = ReadGroundTruth(tmp / "gt0" / "a");
+  ASSERT_EQ(gt.objects.size(), 2u);
+  EXPECT_TRUE(gt.objects[0].in_database);
+  EXPECT_FALSE(gt.objects[1].in_database);
+  // The template centre projects where the spec put it.
+  const Eigen::Vector2d c = Project(gt.camera, TrueSurfacePoint(gt.objects[0], {150, 110}));
+  EXPECT_NEAR(c.x(), 160, 1e-6);
+  EXPECT_NEAR(c.y(), 120, 1e-6);
+  EXPECT_TRUE(ReadGroundTruth(tmp / "gt0" / "empty").objects.empty());
+  EXPECT_EQ(cv::countNonZero(ReadGroundTruth(tmp / "gt0" / "empty").id_mask), 0);
+}
+
+TEST(Scene, BadSpecsNameTheField) {
+  TempDir tmp;
+  auto error_of = [&](const std::string& body) -> std::string {
+    try {
+      WriteSpec(tmp.path(), body);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(
+      error_of(
+          R"({"objects": [{"name": "A", "kind": "developable", "texture": "t.jpg", "size_mm": [1, 1]}]})")
+          .find("objects[0].name"),
+      std::string::npos);
+  EXPECT_NE(
+      error_of(
+          R"({"objects": [], "photos": [{"stem": "a", "instances": [{"object": "x", "center_px": [1, 1], "depth_mm": 5}]}]})")
+          .find("photos[0].instances[0].object"),
+      std::string::npos);
+  EXPECT_NE(
+      error_of(R"({"objects": [], "photos": [{"stem": "a", "jpeg": 3}]})").find("photos[0].jpeg"),
+      std::string::npos);
+}
+
+}  // namespace
+}  // namespace defrecon

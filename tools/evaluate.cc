@@ -1,0 +1,39 @@
+// evaluate: results OUT/<stem>/ against ground truth GT/<stem>/ (from synth-scene):
+// detection precision and recall, per object RMSE and median error over the visible part,
+// per-stage timings.
+#include <cstdio>
+
+#include "common/tool_main.h"
+#include "results/evaluation.h"
+
+using namespace defrecon;
+
+int main(int argc, char** argv) {
+  std::string out, gt, json_file;
+  bool json = false;
+  return RunTool(
+      "evaluate",
+      "Compares the results OUT/<stem>/result.json (+ meshes) with the ground truth "
+      "GT/<stem>/ written by synth-scene: detection precision and recall, and per accepted "
+      "object the RMSE and median distance of the reconstructed vertices to the true surface "
+      "over the visible part, in mm and % of the template diagonal; per-stage timings.",
+      argc, argv,
+      [&](CLI::App& app) {
+        app.add_option("out", out, "Results folder OUT")->required()->check(CLI::ExistingDirectory);
+        app.add_option("gt", gt, "Ground-truth folder GT")
+            ->required()
+            ->check(CLI::ExistingDirectory);
+        app.add_flag("--json", json, "Print JSON instead of the table");
+        app.add_option("--write-json", json_file, "Also write the JSON report to this file");
+      },
+      [&]() {
+        const Evaluation e = EvaluateFolders(out, gt);
+        const Json j = EvaluationToJson(e);
+        if (!json_file.empty()) WriteJsonFile(json_file, j);
+        if (json)
+          std::printf("%s\n", j.dump(2).c_str());
+        else
+          std::printf("%s", EvaluationTable(e).c_str());
+        return 0;
+      });
+}
