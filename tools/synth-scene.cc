@@ -5,12 +5,14 @@
 #include "common/tool_main.h"
 #include "synthesis/scene.h"
 #include "util/error.h"
+#include "util/files.h"
 #include "util/progress.h"
 
 using namespace defrecon;
 
 int main(int argc, char** argv) {
-  std::string spec_file, objects_dir, images_dir, gt_dir;
+  std::string spec_file, objects_dir, images_dir, gt_dir, truth_results;
+  double truth_spacing = 5;
   std::vector<std::string> only;
   return RunTool(
       "synth-scene",
@@ -28,6 +30,13 @@ int main(int argc, char** argv) {
             app.add_option("--images", images_dir, "Write the query photos and cameras here");
         CLI::Option* gt =
             app.add_option("--gt", gt_dir, "Write the photos' ground truth here (with --images)");
+        app.add_option("--truth-results", truth_results,
+                       "Also write the ground truth as results OUT/<stem>/ (evaluate's zero)")
+            ->needs(images);
+        app.add_option("--truth-spacing-mm", truth_spacing,
+                       "Vertex spacing of the --truth-results meshes")
+            ->capture_default_str()
+            ->check(CLI::PositiveNumber);
         images->needs(gt);
         gt->needs(images);
         app.add_option("--only", only, "Render only these objects / photo stems")->delimiter(',');
@@ -54,7 +63,12 @@ int main(int argc, char** argv) {
           WritePhotoCameras(spec, images_dir);
           Progress progress("synth-scene", spec.photos.size());
           for (size_t i = 0; i < spec.photos.size(); ++i) {
-            if (wanted(spec.photos[i].stem)) WritePhoto(spec, i, images_dir, gt_dir);
+            if (wanted(spec.photos[i].stem)) {
+              const GroundTruth truth = WritePhoto(spec, i, images_dir, gt_dir);
+              if (!truth_results.empty())
+                WriteTruthAsResult(truth, fs::path(truth_results) / spec.photos[i].stem,
+                                   truth_spacing);
+            }
             progress.Step(spec.photos[i].stem);
           }
           progress.Done();

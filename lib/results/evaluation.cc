@@ -176,11 +176,11 @@ std::string EvaluationTable(const Evaluation& e) {
                 "recall %.3f\n\n",
                 e.true_positives, e.false_positives, e.false_negatives, e.precision(), e.recall());
   s += line;
-  std::snprintf(line, sizeof(line), "%-16s %-16s %-15s %8s %10s %10s %8s %8s\n", "image", "object",
+  std::snprintf(line, sizeof(line), "%-30s %-16s %-15s %8s %10s %10s %8s %8s\n", "image", "object",
                 "kind", "visible", "rmse_mm", "median_mm", "rmse_%", "median_%");
   s += line;
   for (const ObjectError& o : e.objects) {
-    std::snprintf(line, sizeof(line), "%-16s %-16s %-15s %8d %10.3f %10.3f %8.3f %8.3f\n",
+    std::snprintf(line, sizeof(line), "%-30s %-16s %-15s %8d %10.3f %10.3f %8.3f %8.3f\n",
                   o.image.c_str(), o.name.c_str(), o.kind.c_str(), o.visible_vertices, o.rmse_mm,
                   o.median_mm, o.rmse_percent(), o.median_percent());
     s += line;

@@ -2,11 +2,15 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <regex>
 
+#include "geometry/mesh.h"
 #include "results/camera_json.h"
+#include "results/evaluation.h"
+#include "results/result_file.h"
 #include "synthesis/renderer.h"
 #include "util/error.h"
 #include "util/json_io.h"
@@ -489,6 +493,28 @@ GroundTruth WritePhoto(const SceneSpec& spec, size_t photo_index, const fs::path
   WriteImage(images_dir / gt.image, photo, p.jpeg_quality);
   WriteGroundTruth(gt_dir / p.stem, gt);
   return gt;
+}
+
+void WriteTruthAsResult(const GroundTruth& gt, const fs::path& out_dir, double spacing_mm) {
+  ImageResult r;
+  r.image = gt.image;
+  r.camera = gt.camera;
+  std::map<std::string, TriMesh> meshes;
+  for (const GtObject& o : gt.objects) {
+    if (!o.in_database || o.visible_fraction < kMinVisibleFraction) continue;
+    TriMesh mesh = MakeGridMesh(o.surface.size_mm().x(), o.surface.size_mm().y(), spacing_mm);
+    for (size_t i = 0; i < mesh.NumVertices(); ++i)
+      mesh.vertices[i] = TrueSurfacePoint(o, mesh.uv[i].cast<double>()).cast<float>();
+    ResultObject ro;
+    ro.name = o.name;
+    ro.kind = o.kind;
+    ro.score = 1;
+    ro.mesh = o.name + ".ply";
+    ro.extra = {{"ground_truth", true}, {"visible_fraction", o.visible_fraction}};
+    r.objects.push_back(ro);
+    meshes[o.name] = std::move(mesh);
+  }
+  WriteResultFolder(out_dir, r, meshes);
 }
 
 }  // namespace defrecon

@@ -63,7 +63,7 @@ struct ScenePhoto {
   std::string background;                      // empty: plain grey
   std::vector<SceneInstance> instances;
   double gain = 1, bias = 0, noise_sigma = 2;
-  int jpeg_quality = 92;  // 0: PNG
+  int jpeg_quality = 90;  // 0: PNG
   int supersampling = 3;
   double ambient = 0.55;
   Eigen::Vector3d light_direction = Eigen::Vector3d(0.3, 0.4, 1.0);
@@ -96,6 +96,12 @@ void WritePhotoCameras(const SceneSpec& spec, const std::filesystem::path& image
 GroundTruth WritePhoto(const SceneSpec& spec, size_t photo_index,
                        const std::filesystem::path& images_dir,
                        const std::filesystem::path& gt_dir);
+
+// The ground truth written as a result OUT/<stem>/ (result.json + one grid mesh per database
+// object counted by evaluate, vertices on the true surface): evaluate's zero point, and a
+// stand-in for reconstruct when testing the tools downstream.
+void WriteTruthAsResult(const GroundTruth& gt, const std::filesystem::path& out_dir,
+                        double spacing_mm);
 
 // The surface of an object instance (bend or heightfield) and its pose for a photo's camera.
 SurfaceModel InstanceSurface(const SceneObject& object, const SceneInstance& instance);
