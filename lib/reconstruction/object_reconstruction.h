@@ -1,0 +1,43 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "geometry/camera.h"
+#include "geometry/mesh.h"
+#include "objectdb/object_database.h"
+#include "sft/refinement.h"
+#include "warp/warp_file.h"
+
+namespace defrecon {
+
+struct ReconstructionOptions {
+  bool refine = true;
+  RefineOptions refine_options;
+  // Checks that turn a result into a rejection (recorded, never an error).
+  double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
+  double max_reprojection_rms_px = 8;  // after refinement
+};
+
+struct ObjectReconstruction {
+  bool accepted = false;
+  std::string reason;                     // why it was rejected
+  TriMesh mesh;                           // vertices in the camera frame (mm), uv = P
+  std::vector<Eigen::Vector3d> analytic;  // the analytical solution it started from
+  int valid_vertices = 0;
+  double analytic_reprojection_rms_px = 0;
+  RefineReport refine;
+  double analytic_ms = 0, refine_ms = 0;
+};
+
+// Isometric shape-from-template for one accepted warp: the analytical solution at every
+// template vertex (generalised eigenproblem with the template metric G: identity when
+// `face_metric` is empty), then the Ceres refinement with the warp's inlier matches seen
+// through their barycentric positions on the mesh. `camera` is the photo's (the warp maps
+// P to undistorted pixels, so K applies directly).
+ObjectReconstruction ReconstructObject(const TriMesh& templ,
+                                       const std::vector<Eigen::Vector3f>& face_metric,
+                                       const ObjectFeatures& features, const WarpResult& warp,
+                                       const Camera& camera, const ReconstructionOptions& options);
+
+}  // namespace defrecon
