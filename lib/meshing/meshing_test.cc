@@ -5,6 +5,7 @@
 #include <random>
 
 #include "meshing/flattening.h"
+#include "meshing/rigid_alignment.h"
 #include "meshing/surface_entry.h"
 #include "meshing/surface_meshing.h"
 #include "util/error.h"
@@ -204,6 +205,31 @@ TEST(MakeSurfaceEntry, LocatesFeaturesAndStoresTheMetric) {
   }
   // Off the surface by the 0.2 mm noise, except where the mesh stops short of the border.
   EXPECT_GT(near, 0.9 * e.features.size());
+}
+
+TEST(AlignRigidIcp, RecoversAKnownMotionOfAHeightfield) {
+  std::vector<Eigen::Vector3d> target;
+  for (double x = -100; x <= 100; x += 2)
+    for (double y = -75; y <= 75; y += 2) target.emplace_back(x, y, Bump(x, y));
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(2.0, Eigen::Vector3d(0.3, -0.5, 0.8).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t(40, -20, 300);
+  std::vector<Eigen::Vector3d> source;
+  for (const auto& p : Heightfield(400, 0, 9)) source.push_back(r * p.cast<double>() + t);
+  const RigidAlignment a = AlignRigidIcp(source, target);
+  EXPECT_LT(a.rmse, 1.0);  // half the sample spacing at most
+  double worst = 0;
+  for (const auto& p : source) {
+    const Eigen::Vector3d back = r.transpose() * (p - t);
+    worst = std::max(worst, (a.Apply(p) - back).norm());
+  }
+  // ICP may slide a little along the gently curved surface, never into a flipped start.
+  EXPECT_LT(worst, 10.0) << "the motion found differs from the true one";
+  // The alignment cannot hide a shape error: a taller bump stays far from the surface.
+  std::vector<Eigen::Vector3d> other;
+  for (const auto& p : Heightfield(400, 0, 9))
+    other.push_back(r * Eigen::Vector3d(p.x(), p.y(), 1.6 * p.z()) + t);
+  EXPECT_GT(AlignRigidIcp(other, target).rmse, 3.0);
 }
 
 }  // namespace

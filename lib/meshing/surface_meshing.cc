@@ -166,6 +166,8 @@ TriMesh ReconstructDiskSurface(const std::vector<Eigen::Vector3f>& input, const 
   PMP::duplicate_non_manifold_vertices(mesh);
   const size_t before = mesh.number_of_faces();
   PMP::keep_largest_connected_components(mesh, 1);
+  // Points the reconstruction left out would count as vertices of the disk.
+  PMP::remove_isolated_vertices(mesh);
   mesh.collect_garbage();
   stats.components_dropped_faces = before - mesh.number_of_faces();
   if (mesh.number_of_faces() == 0)
