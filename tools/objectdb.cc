@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
         exporter = app.add_subcommand(
             "export", "Write an object's template as PLY (x y z u v) and textured OBJ");
         exporter->add_option("name", name, "Object name")->required();
-        exporter->add_option("-o,--output", out_dir, "Folder receiving <name>.ply/.obj/...")
+        exporter->add_option("-o,--out", out_dir, "Folder receiving <name>.ply/.obj/...")
             ->capture_default_str();
         check = app.add_subcommand("check", "Check integrity and schema version");
         upgrade = app.add_subcommand("upgrade", "Migrate an older database to this version");

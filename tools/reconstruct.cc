@@ -10,6 +10,7 @@
 #include "geometry/mesh_io.h"
 #include "objectdb/object_database.h"
 #include "recognition/hypotheses_file.h"
+#include "reconstruction/batch_summary.h"
 #include "reconstruction/object_reconstruction.h"
 #include "reconstruction/overlay.h"
 #include "results/result_file.h"
@@ -24,6 +25,8 @@ namespace {
 
 struct Options {
   std::vector<std::string> stems;
+  std::string summarize;
+  std::vector<std::string> summary_photos;
   std::string db;
   bool no_refine = false;
   bool obj = false;
@@ -192,9 +195,12 @@ int main(int argc, char** argv) {
       argc, argv,
       [&](CLI::App& app) {
         app.add_option("stems", o.stems, "Photo folders OUT/<stem>/ (after detect-warp)")
-            ->required()
             ->check(CLI::ExistingDirectory);
-        app.add_option("--db", o.db, "Object database")->required()->check(CLI::ExistingFile);
+        app.add_option("--summarize", o.summarize,
+                       "Only write OUT/summary.json of the result folders under OUT");
+        app.add_option("--photo", o.summary_photos,
+                       "With --summarize: the photo stems of the batch (default: every folder)");
+        app.add_option("--db", o.db, "Object database")->check(CLI::ExistingFile);
         app.add_flag("--no-refine", o.no_refine, "Keep the analytical solution (no Ceres)");
         app.add_flag("--obj", o.obj, "Also write a textured <name>.obj per object");
         app.add_flag("-f,--force", o.force, "Redo photos whose results are up to date");
@@ -209,6 +215,17 @@ int main(int argc, char** argv) {
             ->capture_default_str();
       },
       [&]() {
+        if (!o.summarize.empty()) {
+          const Json summary = SummarizeBatch(o.summarize, o.summary_photos);
+          WriteJsonFile(fs::path(o.summarize) / "summary.json", summary);
+          Info("reconstruct: " + (fs::path(o.summarize) / "summary.json").string() + ": " +
+               std::to_string(summary["photos"].get<int>()) + " photo(s), " +
+               std::to_string(summary["objects_accepted"].get<int>()) + " object(s), " +
+               std::to_string(summary["failed"].size()) + " failed");
+          return summary["failed"].empty() ? 0 : 1;
+        }
+        if (o.stems.empty() || o.db.empty())
+          Fail("", "arguments", "expected --db FILE and photo folders OUT/<stem>/ (see --help)");
         o.reconstruction.refine = !o.no_refine;
         const ObjectDatabase db(o.db, ObjectDatabase::Mode::kReadOnly);
         Progress progress("reconstruct", o.stems.size());

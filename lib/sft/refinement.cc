@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 namespace defrecon {
 namespace {
@@ -173,9 +174,10 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
   solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   solver.max_num_iterations = options.max_iterations;
   solver.num_threads = 1;  // objects are refined in parallel, one per thread
-  solver.function_tolerance = 1e-6;
+  solver.function_tolerance = options.function_tolerance;
   solver.parameter_tolerance = 1e-7;
-  solver.logging_type = ceres::SILENT;
+  solver.logging_type =
+      std::getenv("DEFRECON_CERES_REPORT") ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   solver.minimizer_progress_to_stdout = std::getenv("DEFRECON_CERES_REPORT") != nullptr;
   ceres::Solver::Summary summary;
   RefineReport r;

@@ -18,8 +18,13 @@ struct MeshObservation {
 struct RefineOptions {
   double huber_px = 2.0;           // robust loss scale of the reprojection residuals
   double isometry_weight = 100.0;  // on (|Xi - Xj| - Lij) / Lij: 1% strain ~ 1 px
-  double bending_weight = 0.5;     // on the Laplacian over the mean edge length
-  int max_iterations = 50;
+  // On the Laplacian over the mean edge length. Off by default: on sample_data/eval it
+  // changed the RMSE by < 0.05% of the diagonal and made each solver iteration ~6x dearer.
+  double bending_weight = 0.0;
+  int max_iterations = 100;
+  // Relative cost change that ends the solve. Depth along the rays is weakly observed
+  // (slow to converge); a looser tolerance stops mid-way along it (measured in sft_test).
+  double function_tolerance = 1e-5;
 };
 
 struct RefineReport {
