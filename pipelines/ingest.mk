@@ -15,20 +15,22 @@ endif
 WORK ?= $(basename $(DB))_work
 SFM_FLAGS ?=
 MESH_FLAGS ?=
+INDEX_FLAGS ?=
 
 NAMES := $(patsubst $(OBJECTS)/%/object.json,%,$(wildcard $(OBJECTS)/*/object.json))
 INGESTED := $(NAMES:%=$(WORK)/%/.ingested)
+INDEXED := $(WORK)/.indexed
 
 # A database deleted or replaced since the last run: everything must go in again.
 ifeq ($(wildcard $(DB)),)
-$(shell rm -f $(INGESTED))
+$(shell rm -f $(INGESTED) $(INDEXED))
 endif
 
 .PHONY: all
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
 
-all: $(INGESTED)
+all: $(INGESTED) $(if $(NAMES),$(INDEXED))
 
 # Every file of the object folder is an input; the stamp records that sfm-template saw them.
 $(WORK)/%/.checked: $(OBJECTS)/%/object.json $$(wildcard $(OBJECTS)/%/*)
@@ -40,6 +42,13 @@ $(WORK)/%/template.json: $(WORK)/%/.checked ;
 
 $(WORK)/%/.ingested: $(WORK)/%/template.json
 	$(BIN)/mesh-and-flatten $(MESH_FLAGS) --db $(DB) $(WORK)/$*
+	@touch $@
+
+# The recognition index, after every object that changed: new and replaced objects are added
+# on the current vocabulary tree (trained when there is none yet); retraining is
+# 'index-vocab --rebuild'.
+$(INDEXED): $(INGESTED)
+	$(BIN)/index-vocab $(INDEX_FLAGS) --db $(DB) --add
 	@touch $@
 
 .PRECIOUS: $(WORK)/%/.checked $(WORK)/%/template.json

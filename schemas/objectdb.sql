@@ -68,11 +68,16 @@ CREATE TABLE vocab_tree (
   format_version INTEGER NOT NULL,
   params         TEXT NOT NULL,   -- JSON: branching, depth, seed, training size
   created_at     TEXT NOT NULL,
+  -- char[8] "DRVOCAB\0" | int32 branching, depth, num_nodes | num_nodes x int32[3] (parent,
+  -- first_child, num_children; breadth-first, children consecutive) | num_nodes x float32[128]
+  -- centres (lib/recognition/vocab_tree.h)
   data           BLOB NOT NULL
 );
 
 CREATE TABLE object_words (
   object_id      INTEGER PRIMARY KEY REFERENCES objects(id) ON DELETE CASCADE,
   format_version INTEGER NOT NULL,
+  -- uint32 n | n x (int32 leaf node id, uint32 descriptor count), by increasing node id
+  -- (lib/recognition/inverted_index.h)
   data           BLOB NOT NULL
 );

@@ -1,0 +1,181 @@
+// recognize and index-vocab on real photos: the sample objects ingested by the pipeline.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "objectdb/object_database.h"
+#include "testing.h"
+#include "util/files.h"
+#include "util/json_io.h"
+
+namespace defrecon {
+namespace {
+
+using testing::CommandResult;
+
+// One database of the three sample objects, built once through pipelines/ingest.mk.
+class Recognition : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    const CommandResult r = testing::RunShell(
+        "make --no-print-directory -f " + (testing::SourceDir() / "pipelines/ingest.mk").string() +
+        " OBJECTS=" + testing::SampleData("objects").string() + " DB=" + Db().string() + " WORK=" +
+        (dir_->path() / "work").string() + " BIN=" + testing::BinDir().string() + " -j2");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    ASSERT_NE(r.out.find("index-vocab"), std::string::npos) << r.out;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path Db() { return dir_->path() / "objects.db"; }
+
+  CommandResult Recognize(const std::string& args, const fs::path& db = Db()) {
+    return testing::RunTool("recognize",
+                            "--db " + db.string() + " -o " + out_.path().string() + " " + args);
+  }
+  Json Hypotheses(const std::string& stem) {
+    return ReadJsonFile(out_.path() / stem / "hypotheses.json");
+  }
+  static std::vector<std::string> Names(const Json& h) {
+    std::vector<std::string> names;
+    for (const Json& x : h["hypotheses"]) names.push_back(x["name"]);
+    return names;
+  }
+
+  static testing::TempDir* dir_;
+  testing::TempDir out_;
+};
+testing::TempDir* Recognition::dir_ = nullptr;
+
+TEST_F(Recognition, FindsTheObjectsOfRealPhotos) {
+  const CommandResult r = Recognize(testing::SampleData("real").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // graf3: the graffiti wall seen at an angle (a ground-truth homography from graf1).
+  const Json graf3 = Hypotheses("graf3");
+  ASSERT_FALSE(Names(graf3).empty());
+  EXPECT_EQ(Names(graf3)[0], "graffiti");
+  // box_in_scene: the box among clutter; in the top 5.
+  const std::vector<std::string> box = Names(Hypotheses("box_in_scene"));
+  EXPECT_NE(std::find(box.begin(), box.end(), "box"), box.end());
+  EXPECT_LE(box.size(), 5u);
+  // The contract with detect-warp.
+  EXPECT_EQ(graf3["format_version"], 1);
+  EXPECT_EQ(fs::path(graf3["image"].get<std::string>()),
+            fs::absolute(testing::SampleData("real/graf3.png")).lexically_normal());
+  EXPECT_EQ(graf3["image_size"], Json::array({800, 640}));
+  EXPECT_EQ(graf3["camera"]["source"], "default");
+  EXPECT_DOUBLE_EQ(graf3["camera"]["K"][0][0].get<double>(), 1.2 * 800);
+  EXPECT_NE(r.err.find("default camera"), std::string::npos) << r.err;
+  EXPECT_EQ(graf3["features"], "features.feat");
+  EXPECT_GT(graf3["num_features"].get<int>(), 1000);
+  // features.feat: header (28 bytes) + 16 + 128 bytes per feature.
+  EXPECT_EQ(fs::file_size(out_.path() / "graf3" / "features.feat"),
+            28u + 144u * graf3["num_features"].get<size_t>());
+  double previous = 2;
+  for (const Json& h : graf3["hypotheses"]) {
+    EXPECT_LE(h["score"].get<double>(), previous);
+    EXPECT_GT(h["score"].get<double>(), 0);
+    previous = h["score"].get<double>();
+  }
+  for (const char* stage : {"features", "quantize", "score"})
+    EXPECT_TRUE(graf3["timings_ms"].contains(stage)) << stage;
+}
+
+TEST_F(Recognition, EachObjectsOwnSheetRanksItFirst) {
+  for (const char* name : {"box", "graffiti", "sudoku"})
+    fs::copy_file(dir_->path() / "work" / name / "rectified.png",
+                  out_ / (std::string(name) + ".png"));
+  fs::create_directories(out_ / "q");
+  for (const char* name : {"box", "graffiti", "sudoku"})
+    fs::rename(out_ / (std::string(name) + ".png"), out_ / "q" / (std::string(name) + ".png"));
+  const CommandResult r = Recognize((out_ / "q").string() + " --max-hypotheses 2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* name : {"box", "graffiti", "sudoku"}) {
+    const Json h = Hypotheses(name);
+    ASSERT_FALSE(Names(h).empty()) << name;
+    EXPECT_EQ(Names(h)[0], name);
+    EXPECT_LE(Names(h).size(), 2u);
+  }
+}
+
+TEST_F(Recognition, CameraFileBesideThePhotoIsRecorded) {
+  fs::create_directories(out_ / "images");
+  fs::copy_file(testing::SampleData("real/graf3.png"), out_ / "images" / "g.png");
+  WriteFileAtomic(
+      out_ / "images" / "g.camera.yml",
+      "%YAML:1.0\nimage_width: 800\nimage_height: 640\ncamera_matrix: !!opencv-matrix\n"
+      "  rows: 3\n  cols: 3\n  dt: d\n  data: [ 700., 0., 401., 0., 710., 322., 0., 0., 1. ]\n"
+      "distortion_coefficients: !!opencv-matrix\n  rows: 5\n  cols: 1\n  dt: d\n"
+      "  data: [ 0.01, 0., 0., 0., 0. ]\n");
+  const CommandResult r = Recognize((out_ / "images").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json h = Hypotheses("g");
+  EXPECT_NE(h["camera"]["source"].get<std::string>().find("g.camera.yml"), std::string::npos);
+  EXPECT_DOUBLE_EQ(h["camera"]["K"][1][1].get<double>(), 710);
+  EXPECT_DOUBLE_EQ(h["camera"]["distortion"][0].get<double>(), 0.01);
+  EXPECT_EQ(r.err.find("default camera"), std::string::npos) << r.err;
+}
+
+TEST_F(Recognition, BadPhotosFailAloneAndBlankPhotosHaveNoHypotheses) {
+  fs::create_directories(out_ / "images");
+  fs::copy_file(testing::SampleData("real/graf3.png"), out_ / "images" / "good.png");
+  WriteFileAtomic(out_ / "images" / "broken.png", "not a picture");
+  cv::imwrite((out_ / "images" / "blank.png").string(),
+              cv::Mat(200, 300, CV_8UC1, cv::Scalar(128)));
+  const CommandResult r = Recognize((out_ / "images").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("broken.png"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("1 of 3 photo(s) failed"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out_.path() / "broken"));
+  EXPECT_EQ(Names(Hypotheses("good"))[0], "graffiti");
+  const Json blank = Hypotheses("blank");
+  EXPECT_EQ(blank["num_features"], 0);
+  EXPECT_TRUE(blank["hypotheses"].empty());
+  EXPECT_NE(r.err.find("blank.png: no features found"), std::string::npos) << r.err;
+  EXPECT_NE(Recognize((out_ / "nothing-here").string()).exit_code, 0);
+}
+
+TEST_F(Recognition, DatabaseWithoutCurrentIndexSaysToRunIndexVocab) {
+  const fs::path copy = out_ / "copy.db";
+  {
+    // A database with objects but no index.
+    ObjectDatabase source(Db(), ObjectDatabase::Mode::kReadOnly);
+    ObjectDatabase db(copy, ObjectDatabase::Mode::kCreate);
+    db.PutObject(source.LoadEntry("box"));
+  }
+  const std::string photo = testing::SampleData("real/graf3.png").string();
+  CommandResult r = Recognize(photo, copy);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no recognition index; run 'index-vocab --db"), std::string::npos) << r.err;
+
+  ASSERT_EQ(testing::RunTool("index-vocab", "-q --db " + copy.string()).exit_code, 0);
+  EXPECT_EQ(Recognize(photo, copy).exit_code, 0);
+  {
+    ObjectDatabase db(copy, ObjectDatabase::Mode::kReadWrite);
+    db.connection().Exec("UPDATE vocab_tree SET format_version = 0");
+  }
+  const std::string before = testing::FileBytes(copy);
+  r = Recognize(photo, copy);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("format version 0"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("index-vocab --db " + copy.string() + " --rebuild"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(testing::FileBytes(copy), before);
+  // --add retrains an index of an older format.
+  r = testing::RunTool("index-vocab", "--db " + copy.string() + " --add");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("trained a tree"), std::string::npos) << r.err;
+  EXPECT_EQ(Recognize(photo, copy).exit_code, 0);
+}
+
+TEST(RecognitionTools, HelpAndUsage) {
+  for (const char* tool : {"index-vocab", "recognize"}) {
+    const CommandResult help = testing::RunTool(tool, "--help");
+    EXPECT_EQ(help.exit_code, 0) << tool;
+    EXPECT_NE(help.out.find("--db"), std::string::npos) << tool;
+    EXPECT_EQ(testing::RunTool(tool, "--no-such-option").exit_code, 2) << tool;
+  }
+  EXPECT_EQ(testing::RunTool("index-vocab", "--db x.db --add --rebuild").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace defrecon
