@@ -14,7 +14,7 @@ DEMO_OUT ?= demo_out
 DEB_PACKAGES := build-essential cmake pkg-config \
   libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libopenmesh-dev \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
-  libgtest-dev colmap opencv-doc
+  libgtest-dev colmap opencv-doc python3-skimage
 
 .PHONY: all deps build test demo install bench format clean
 
