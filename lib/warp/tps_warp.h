@@ -71,9 +71,9 @@ struct TpsFitOptions {
   // mu >= 0: fixed; mu < 0: chosen by the closed-form leave-one-out cross-validation
   // CV(mu) = (1/n) sum |r_i|^2 / (1 - H_ii)^2 over a log grid [10^min, 10^max].
   double mu = -1;
-  double log10_mu_min = -7;
+  double log10_mu_min = -9;
   double log10_mu_max = 1;
-  int mu_steps = 33;
+  int mu_steps = 41;
 };
 
 // The least-squares fit: minimises sum_i |W(p_i) - x_i|^2 + n mu E_bend(W), E_bend the
