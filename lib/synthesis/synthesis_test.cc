@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -93,6 +94,11 @@ TEST(Renderer, FlatSheetMatchesTheHomographyWarpWithinTheNoise) {
     const Difference clean = Compare(ApplySensor(r.image, 1, 0, 0, 1), reference, r.id_mask);
     const Difference noisy = Compare(ApplySensor(r.image, 1, 0, sigma, 1), reference, r.id_mask);
     ASSERT_GT(clean.pixels, 100000);
+    std::printf(
+        "rotation %s: photo - warped texture over %d values: noise-free rms %.3f, "
+        "with sigma %.1f noise mean %.3f rms %.3f\n",
+        rotation.isZero() ? "fronto" : "tilted", clean.pixels, clean.rms, sigma, noisy.mean,
+        noisy.rms);
     // Without noise only rounding and OpenCV's fixed-point interpolation remain.
     EXPECT_LT(clean.rms, 1.0) << rotation.transpose();
     EXPECT_NEAR(noisy.mean, 0, 0.1);
