@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "common/tool_main.h"
+#include "synthesis/random_scene.h"
 #include "synthesis/scene.h"
 #include "util/error.h"
 #include "util/files.h"
@@ -13,6 +14,8 @@ using namespace defrecon;
 int main(int argc, char** argv) {
   std::string spec_file, objects_dir, images_dir, gt_dir, truth_results;
   double truth_spacing = 5;
+  std::string random_spec;
+  RandomSceneOptions random;
   std::vector<std::string> only;
   return RunTool(
       "synth-scene",
@@ -22,9 +25,27 @@ int main(int argc, char** argv) {
       "and poses, id mask, visible part of each template).",
       argc, argv,
       [&](CLI::App& app) {
-        app.add_option("spec", spec_file, "Scene specification (JSON)")
-            ->required()
-            ->check(CLI::ExistingFile);
+        CLI::Option* spec = app.add_option("spec", spec_file, "Scene specification (JSON)")
+                                ->check(CLI::ExistingFile);
+        CLI::Option* random_opt = app.add_option(
+            "--random-spec", random_spec,
+            "Instead of reading a spec, draw one from --texture and --seed, write it here, "
+            "and render from it");
+        random_opt->excludes(spec);
+        app.add_option("--seed", random.seed, "Seed of --random-spec")->capture_default_str();
+        app.add_option("--photos", random.photos, "Photos of --random-spec")
+            ->capture_default_str()
+            ->check(CLI::Range(0, 100000));
+        app.add_option("--texture", random.textures,
+                       "Textures of --random-spec: one developable object each");
+        app.add_option("--distractors", random.distractors,
+                       "The last N textures are distractors, not in the database")
+            ->capture_default_str();
+        app.add_option("--background", random.backgrounds, "Background photos of --random-spec");
+        app.add_option("--width", random.width, "Photo width of --random-spec")
+            ->capture_default_str();
+        app.add_option("--height", random.height, "Photo height of --random-spec")
+            ->capture_default_str();
         app.add_option("--objects", objects_dir, "Write the database objects' folders here");
         CLI::Option* images =
             app.add_option("--images", images_dir, "Write the query photos and cameras here");
@@ -41,11 +62,22 @@ int main(int argc, char** argv) {
         gt->needs(images);
         app.add_option("--only", only, "Render only these objects / photo stems")->delimiter(',');
         app.callback([&]() {
-          if (objects_dir.empty() && images_dir.empty())
+          if (spec_file.empty() && random_spec.empty())
+            throw CLI::ValidationError("give a scene specification or --random-spec");
+          if (objects_dir.empty() && images_dir.empty() && random_spec.empty())
             throw CLI::ValidationError("nothing to do: give --objects and/or --images with --gt");
+          if (!random_spec.empty() && random.textures.empty())
+            throw CLI::ValidationError("--random-spec needs --texture files");
         });
       },
       [&]() {
+        if (!random_spec.empty()) {
+          // Absolute paths: the spec may live elsewhere than the working folder.
+          for (auto* list : {&random.textures, &random.backgrounds})
+            for (std::string& f : *list) f = fs::absolute(f).string();
+          WriteJsonFile(random_spec, RandomSceneSpec(random));
+          spec_file = random_spec;
+        }
         const SceneSpec spec = ReadSceneSpec(spec_file);
         auto wanted = [&](const std::string& name) {
           return only.empty() || std::find(only.begin(), only.end(), name) != only.end();

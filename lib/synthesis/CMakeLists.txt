@@ -1,4 +1,4 @@
 defrecon_module(synthesis
-  SOURCES renderer.cc scene.cc
+  SOURCES renderer.cc scene.cc random_scene.cc
   DEPS defrecon_results defrecon_geometry TBB::tbb opencv_imgproc opencv_imgcodecs
   TEST_DEPS defrecon_objects)

@@ -10,6 +10,7 @@
 #include "objects/manifest.h"
 #include "objects/sheet_template.h"
 #include "results/ground_truth.h"
+#include "synthesis/random_scene.h"
 #include "synthesis/renderer.h"
 #include "synthesis/scene.h"
 #include "testing.h"
@@ -357,6 +358,43 @@ TEST(Scene, BadSpecsNameTheField) {
   EXPECT_NE(
       error_of(R"({"objects": [], "photos": [{"stem": "a", "jpeg": 3}]})").find("photos[0].jpeg"),
       std::string::npos);
+}
+
+}  // namespace
+}  // namespace defrecon
+
+namespace defrecon {
+namespace {
+
+TEST(RandomScene, IsAValidSpecFixedByTheSeed) {
+  testing::TempDir tmp;
+  RandomSceneOptions o;
+  o.seed = 11;
+  o.photos = 30;
+  for (const char* t : {"starry_night.jpg", "fruits.jpg", "building.jpg", "messi5.jpg"})
+    o.textures.push_back(testing::SampleData(std::string("textures/") + t).string());
+  o.distractors = 1;
+  o.backgrounds = {testing::SampleData("textures/home.jpg").string()};
+  const Json a = RandomSceneSpec(o);
+  EXPECT_EQ(a, RandomSceneSpec(o));
+  o.seed = 12;
+  EXPECT_NE(a, RandomSceneSpec(o));
+  WriteJsonFile(tmp / "random.json", a);
+  const SceneSpec spec = ReadSceneSpec(tmp / "random.json");
+  ASSERT_EQ(spec.photos.size(), 30u);
+  EXPECT_FALSE(spec.objects.back().in_database);
+  std::vector<int> counts(5, 0);
+  for (const ScenePhoto& p : spec.photos) {
+    int in_db = 0;
+    for (const SceneInstance& s : p.instances) {
+      in_db += spec.Find(s.object)->in_database;
+      EXPECT_GE(s.center_px.x(), 0);
+      EXPECT_LE(s.center_px.x(), p.width);
+    }
+    ASSERT_LE(in_db, 3);
+    ++counts[in_db];
+  }
+  for (int k = 0; k <= 3; ++k) EXPECT_GT(counts[k], 0) << k;  // empty to three-object photos
 }
 
 }  // namespace

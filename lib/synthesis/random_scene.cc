@@ -1,0 +1,92 @@
+#include "synthesis/random_scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "util/error.h"
+
+namespace defrecon {
+
+Json RandomSceneSpec(const RandomSceneOptions& o) {
+  if (o.textures.empty()) Fail("", "textures", "expected at least one texture");
+  if (o.distractors < 0 || o.distractors >= static_cast<int>(o.textures.size()))
+    Fail("", "distractors", "expected fewer distractors than textures");
+  std::mt19937_64 rng(o.seed);
+  auto uniform = [&](double a, double b) {
+    return std::uniform_real_distribution<double>(a, b)(rng);
+  };
+  auto index = [&](int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng); };
+  const int in_db = static_cast<int>(o.textures.size()) - o.distractors;
+  Json objects = Json::array();
+  std::vector<double> long_side;
+  for (size_t i = 0; i < o.textures.size(); ++i) {
+    const bool distractor = static_cast<int>(i) >= in_db;
+    const double w = uniform(150, 400), aspect = uniform(0.6, 1.0);
+    char name[32];
+    std::snprintf(name, sizeof(name), "%s%02zu", distractor ? "distractor" : "sheet", i);
+    Json obj = {{"name", name},
+                {"kind", "developable"},
+                {"material", "paper"},
+                {"texture", o.textures[i]},
+                {"size_mm", {std::round(w), std::round(w * aspect)}}};
+    if (distractor) obj["in_database"] = false;
+    if (!distractor && i % 2 == 1)
+      obj["sheet_photo"] = {
+          {"angled", true},
+          {"width", 1024},
+          {"height", 768},
+          {"rotation_deg", {uniform(-25, 25), uniform(-25, 25), uniform(-10, 10)}}};
+    objects.push_back(obj);
+    long_side.push_back(std::round(w));
+  }
+  Json photos = Json::array();
+  for (int p = 0; p < o.photos; ++p) {
+    char stem[32];
+    std::snprintf(stem, sizeof(stem), "r%03d", p);
+    Json photo = {{"stem", stem}, {"width", o.width}, {"height", o.height}, {"fx", o.fx}};
+    if (!o.backgrounds.empty())
+      photo["background"] = o.backgrounds[index(static_cast<int>(o.backgrounds.size()))];
+    photo["noise_sigma"] = uniform(1, 5);
+    photo["gain"] = uniform(0.8, 1.2);
+    photo["bias"] = uniform(-15, 15);
+    photo["jpeg_quality"] = static_cast<int>(uniform(75, 95));
+    photo["ambient"] = uniform(0.4, 0.8);
+    photo["light_direction"] = {uniform(-0.5, 0.5), uniform(-0.5, 0.5), 1.0};
+    // Distinct objects: a shuffled prefix of the database ones, plus maybe one distractor.
+    std::vector<int> order(in_db);
+    for (int i = 0; i < in_db; ++i) order[i] = i;
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<int> chosen(order.begin(),
+                            order.begin() + std::min(in_db, index(o.max_objects + 1)));
+    if (o.distractors > 0 && uniform(0, 1) < 0.4) chosen.push_back(in_db + index(o.distractors));
+    Json instances = Json::array();
+    for (int k : chosen) {
+      // Depth such that the sheet's long side spans 25-55% of the image width.
+      const double span = uniform(0.25, 0.55) * o.width;
+      const double depth = o.fx * long_side[k] / span;
+      const double margin = 0.5 * span;
+      const double total = std::abs(uniform(0, 1.2));  // total bend angle, radians
+      const double c0 = total / long_side[k] * (index(2) ? 1 : -1);
+      instances.push_back({{"object", objects[k]["name"]},
+                           {"center_px",
+                            {std::round(uniform(std::min(margin, 0.5 * o.width),
+                                                std::max(o.width - margin, 0.5 * o.width))),
+                             std::round(uniform(std::min(margin, 0.5 * o.height),
+                                                std::max(o.height - margin, 0.5 * o.height)))}},
+                           {"depth_mm", std::round(depth)},
+                           {"rotation_deg", {uniform(-30, 30), uniform(-30, 30), uniform(-45, 45)}},
+                           {"bend",
+                            {{"direction_deg", std::round(uniform(-90, 90))},
+                             {"curvature_per_mm", {c0, uniform(-0.5, 0.5) * std::abs(c0)}}}}});
+    }
+    photo["instances"] = instances;
+    photos.push_back(photo);
+  }
+  return {{"seed", o.seed},
+          {"notes", "drawn at random by synth-scene --random-spec"},
+          {"objects", objects},
+          {"photos", photos}};
+}
+
+}  // namespace defrecon

@@ -1,0 +1,28 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "util/json_io.h"
+
+namespace defrecon {
+
+// Options of a scene drawn at random from textures and a seed.
+struct RandomSceneOptions {
+  uint64_t seed = 1;
+  int photos = 10;
+  std::vector<std::string> textures;     // one developable object each (sheets of 150-400 mm)
+  int distractors = 0;                   // the last this many textures are not in the database
+  std::vector<std::string> backgrounds;  // empty: plain grey
+  int width = 1280, height = 720;
+  double fx = 1300;
+  int max_objects = 3;  // per photo, drawn uniformly in 0..max (distractors come on top)
+};
+
+// A scene specification (schemas/scene.schema.json) with random sheet sizes, poses, bends
+// and sensor settings; the same options and seed always give the same spec. Texture and
+// background paths are written as given.
+Json RandomSceneSpec(const RandomSceneOptions& options);
+
+}  // namespace defrecon
