@@ -262,6 +262,39 @@ int main() {
     if (n == tiles.size()) big = LoadRecognitionIndex(db);
   }
 
+  // Where the misses go: to another tile of the same photo (same texture), or elsewhere.
+  {
+    RankOptions one;
+    one.max_hypotheses = 1;
+    one.min_relative_score = 0;
+    size_t misses = 0, same_photo = 0;
+    for (const Query& q : queries) {
+      const auto h = RankObjects(
+          big, big.index.Score(CountWords(big.tree.Quantize(q.features.descriptors))), one);
+      if (h.empty() || h[0].name == names[q.object]) continue;
+      ++misses;
+      const size_t got = std::stoul(h[0].name.substr(4));
+      same_photo += tiles[got].photo == tiles[q.object].photo;
+    }
+    std::printf("\n%zu objects: %zu rank-1 misses, %zu of them another tile of the same photo\n",
+                tiles.size(), misses, same_photo);
+    for (int first_level = 2; first_level <= big.tree.depth(); ++first_level) {
+      RecognitionIndex variant;
+      variant.tree = big.tree;
+      variant.objects = big.objects;
+      const fs::path path = dir / ("objects_" + std::to_string(tiles.size()) + ".db");
+      ObjectDatabase db(path, ObjectDatabase::Mode::kReadOnly);
+      std::vector<WordCounts> words;
+      for (const IndexedObject& o : big.objects)
+        words.push_back(CountWords(big.tree.Quantize(db.LoadFeatures(o.id).descriptors)));
+      variant.index = InvertedIndex(variant.tree, words, first_level);
+      size_t count = 0;
+      const auto [r1, r5] = Recall(variant, queries, names, tiles.size(), &count);
+      std::printf("  scoring levels %d-%d only: recall@1 %.3f, recall@5 %.3f\n", first_level,
+                  big.tree.depth(), r1, r5);
+    }
+  }
+
   // The same (1000-object) tree with 10, 100, 1000 objects in the inverted files: the
   // index-vocab --add workflow, where the tree stays and the database grows.
   std::printf("\nsame tree (trained on all %zu objects), objects in the inverted files:\n",

@@ -13,14 +13,19 @@ namespace {
 
 using testing::CommandResult;
 
-// One database of the three sample objects, built once through pipelines/ingest.mk.
+// One database of the three developable sample objects, built through pipelines/ingest.mk.
 class Recognition : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
+    // The developable sample objects (the others need COLMAP, slow for a fixture).
+    fs::create_directories(dir_->path() / "objects");
+    for (const char* name : {"box", "graffiti", "sudoku"})
+      fs::copy(testing::SampleData("objects") / name, dir_->path() / "objects" / name,
+               fs::copy_options::recursive);
     const CommandResult r = testing::RunShell(
         "make --no-print-directory -f " + (testing::SourceDir() / "pipelines/ingest.mk").string() +
-        " OBJECTS=" + testing::SampleData("objects").string() + " DB=" + Db().string() + " WORK=" +
+        " OBJECTS=" + (dir_->path() / "objects").string() + " DB=" + Db().string() + " WORK=" +
         (dir_->path() / "work").string() + " BIN=" + testing::BinDir().string() + " -j2");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     ASSERT_NE(r.out.find("index-vocab"), std::string::npos) << r.out;

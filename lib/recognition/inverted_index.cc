@@ -65,7 +65,8 @@ void InvertedIndex::AccumulateNodes(const WordCounts& words, std::vector<uint32_
   }
 }
 
-InvertedIndex::InvertedIndex(const VocabTree& tree, const std::vector<WordCounts>& objects)
+InvertedIndex::InvertedIndex(const VocabTree& tree, const std::vector<WordCounts>& objects,
+                             int first_level)
     : num_objects_(objects.size()) {
   const int num_nodes = tree.num_nodes();
   parents_.resize(num_nodes);
@@ -88,8 +89,10 @@ InvertedIndex::InvertedIndex(const VocabTree& tree, const std::vector<WordCounts
   }
   weights_.assign(num_nodes, 0.0);
   const double m = static_cast<double>(objects.size());
+  std::vector<int> level(num_nodes, 0);
+  for (int i = 1; i < num_nodes; ++i) level[i] = level[parents_[i]] + 1;  // parents come first
   for (int i = 1; i < num_nodes; ++i)
-    if (objects_at[i]) weights_[i] = std::log(m / objects_at[i]);
+    if (objects_at[i] && level[i] >= first_level) weights_[i] = std::log(m / objects_at[i]);
 
   // Inverted files of the nodes with a non-zero weight, objects in index order.
   std::vector<uint32_t> list_size(num_nodes, 0);

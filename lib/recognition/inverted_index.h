@@ -28,7 +28,9 @@ WordCounts DeserializeWords(const std::vector<unsigned char>& blob, const VocabT
 class InvertedIndex {
  public:
   InvertedIndex() = default;
-  InvertedIndex(const VocabTree& tree, const std::vector<WordCounts>& objects);
+  // first_level > 1 leaves the nodes above that level out (weight 0), for experiments with
+  // scoring on the finer levels only; 1 is BRIEF §4 (every node but the root).
+  InvertedIndex(const VocabTree& tree, const std::vector<WordCounts>& objects, int first_level = 1);
 
   size_t num_objects() const { return num_objects_; }
   double weight(int node) const { return weights_[node]; }

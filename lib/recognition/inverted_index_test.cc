@@ -78,6 +78,29 @@ TEST(InvertedIndex, ScoresEqualTheDenseL1Computation) {
   }
 }
 
+TEST(InvertedIndex, FirstLevelDropsTheUpperLevelsOnly) {
+  const VocabTree tree = RandomTree(3, 3, 6);
+  const std::vector<int> leaves = Leaves(tree);
+  std::mt19937_64 rng(9);
+  std::vector<WordCounts> objects;
+  for (int o = 0; o < 12; ++o) objects.push_back(RandomWords(leaves, 50, rng));
+  const InvertedIndex all(tree, objects), fine(tree, objects, 3);
+  for (int i = 1; i < tree.num_nodes(); ++i) {
+    int level = 0;
+    for (int n = i; n > 0; n = tree.node(n).parent) ++level;
+    if (level < 3) {
+      EXPECT_EQ(fine.weight(i), 0.0) << i;
+    } else {
+      EXPECT_EQ(fine.weight(i), all.weight(i)) << i;
+    }
+  }
+  const WordCounts query = RandomWords(leaves, 80, rng);
+  const std::vector<double> scores = fine.Score(query);
+  const Eigen::VectorXd q = fine.DenseVector(query);
+  for (size_t o = 0; o < objects.size(); ++o)
+    EXPECT_NEAR(scores[o], 1.0 - (q - fine.DenseVector(objects[o])).lpNorm<1>() / 2, 1e-6);
+}
+
 TEST(InvertedIndex, AnObjectMatchesItselfBest) {
   const VocabTree tree = RandomTree(4, 3, 3);
   const std::vector<int> leaves = Leaves(tree);
