@@ -93,13 +93,6 @@ double Median(std::vector<double> v) {
   return v[mid];
 }
 
-std::vector<double> Residuals(const TpsWarp& warp, const std::vector<Eigen::Vector2d>& uv,
-                              const std::vector<Eigen::Vector2d>& px) {
-  std::vector<double> r(uv.size());
-  for (size_t i = 0; i < uv.size(); ++i) r[i] = (warp(uv[i]) - px[i]).norm();
-  return r;
-}
-
 // Residual norms of 2D Gaussian noise follow a Rayleigh law: median = 1.1774 sigma.
 double Threshold(const std::vector<double>& residuals, const std::vector<int>& set,
                  const RejectionOptions& o) {
@@ -107,17 +100,6 @@ double Threshold(const std::vector<double>& residuals, const std::vector<int>& s
   for (int i : set) r.push_back(residuals[i]);
   const double sigma = Median(r) / 1.1774;
   return std::clamp(o.mad_factor * sigma, o.min_threshold_px, o.max_threshold_px);
-}
-
-TpsFit FitSubset(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& uv,
-                 const std::vector<Eigen::Vector2d>& px, const std::vector<int>& set,
-                 const TpsFitOptions& options) {
-  std::vector<Eigen::Vector2d> p, x;
-  for (int i : set) {
-    p.push_back(uv[i]);
-    x.push_back(px[i]);
-  }
-  return FitTps(grid, p, x, options);
 }
 
 }  // namespace
@@ -185,22 +167,23 @@ RejectionResult RejectOutliers(const std::vector<Eigen::Vector2d>& uv,
   if (o.method == RejectionMethod::kNeighbourhood) {
     for (int i : candidates) result.inlier[i] = true;
     if (static_cast<int>(candidates.size()) >= std::max(o.min_points, 3)) {
-      result.fit = FitSubset(grid, uv, px, candidates, fit_options);
+      const TpsDesign design(grid, uv);
+      result.fit = design.Fit(px, candidates, fit_options);
       result.has_fit = true;
-      result.residuals_px = Residuals(result.fit.warp, uv, px);
+      result.residuals_px = design.Residuals(result.fit.warp, px);
     }
     return result;
   }
   if (static_cast<int>(candidates.size()) < o.min_points) return result;
 
   // Strong smoothing first: a near-affine fit is hard for outliers to bend.
-  const TpsGrid coarse = MakeTpsGrid(grid.box_min, grid.box_max, o.coarse_grid_long_side);
+  const TpsDesign coarse(MakeTpsGrid(grid.box_min, grid.box_max, o.coarse_grid_long_side), uv);
   std::vector<int> set = candidates;
   for (double mu : o.mu_schedule) {
     TpsFitOptions fixed = fit_options;
     fixed.mu = mu;
-    const TpsFit fit = FitSubset(coarse, uv, px, set, fixed);
-    const std::vector<double> r = Residuals(fit.warp, uv, px);
+    const TpsFit fit = coarse.Fit(px, set, fixed);
+    const std::vector<double> r = coarse.Residuals(fit.warp, px);
     const double threshold = Threshold(r, set, o);
     std::vector<int> next;
     for (int i : candidates)
@@ -211,11 +194,15 @@ RejectionResult RejectOutliers(const std::vector<Eigen::Vector2d>& uv,
   // The fine spline with cross-validated smoothing, then passes over every match (also
   // those the neighbourhood test dropped) against it until the inliers settle: matches the
   // stiff early fits dropped where the surface bends most come back.
+  // Cross-validation picks mu on the first pass; the re-classifications keep it.
+  const TpsDesign fine(grid, uv);
   std::vector<int> final_set = set;
   double threshold = 0;
+  TpsFitOptions pass_options = fit_options;
   for (int pass = 0; pass < o.final_passes; ++pass) {
-    const TpsFit fit = FitSubset(grid, uv, px, final_set, fit_options);
-    const std::vector<double> r = Residuals(fit.warp, uv, px);
+    const TpsFit fit = fine.Fit(px, final_set, pass_options);
+    if (pass == 0) pass_options.mu = fit.mu;
+    const std::vector<double> r = fine.Residuals(fit.warp, px);
     threshold = Threshold(r, final_set, o);
     std::vector<int> next;
     for (int i = 0; i < n; ++i)
@@ -225,10 +212,10 @@ RejectionResult RejectOutliers(const std::vector<Eigen::Vector2d>& uv,
     final_set = std::move(next);
     if (settled) break;
   }
-  result.fit = FitSubset(grid, uv, px, final_set, fit_options);
+  result.fit = fine.Fit(px, final_set, fit_options);
   result.has_fit = true;
   result.threshold_px = threshold;
-  result.residuals_px = Residuals(result.fit.warp, uv, px);
+  result.residuals_px = fine.Residuals(result.fit.warp, px);
   for (int i : final_set) result.inlier[i] = true;
   return result;
 }

@@ -99,43 +99,68 @@ std::string ToString(SmoothingMethod method) {
   return method == SmoothingMethod::kFixed ? "fixed" : "leave-one-out-cv";
 }
 
-TpsFit FitTps(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& p,
-              const std::vector<Eigen::Vector2d>& x, const TpsFitOptions& options) {
-  if (p.size() != x.size()) Fail("FitTps", "points", "expected as many image as template points");
-  if (p.size() < 3) Fail("FitTps", "points", "expected at least 3 points");
-  const std::vector<Eigen::Vector2d> centres = grid.Centres();
-  const Eigen::Vector2d origin = 0.5 * (grid.box_min + grid.box_max);
-  const double scale = 0.5 * (grid.box_max - grid.box_min).maxCoeff();
-  const int l = static_cast<int>(centres.size());
+TpsDesign::TpsDesign(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& p)
+    : centres_(grid.Centres()),
+      origin_(0.5 * (grid.box_min + grid.box_max)),
+      scale_(0.5 * (grid.box_max - grid.box_min).maxCoeff()) {
+  const int l = static_cast<int>(centres_.size());
   const int n = static_cast<int>(p.size());
   const int nz = l - 3;
-
+  if (!(scale_ > 0) || l < 4) Fail("TpsDesign", "grid", "expected a non-empty box and 4+ centres");
   // Kernel weights a = N z with N an orthonormal basis of the side conditions' null space,
   // so the unknowns theta = (z, affine) are free and the bending energy is z^T R z.
   Eigen::MatrixXd side(l, 3);
   std::vector<Eigen::Vector2d> qc(l);
   for (int k = 0; k < l; ++k) {
-    qc[k] = (centres[k] - origin) / scale;
+    qc[k] = (centres_[k] - origin_) / scale_;
     side.row(k) << qc[k].x(), qc[k].y(), 1.0;
   }
   const Eigen::HouseholderQR<Eigen::MatrixXd> qr(side);
-  const Eigen::MatrixXd basis = (qr.householderQ() * Eigen::MatrixXd::Identity(l, l)).rightCols(nz);
+  basis_ = (qr.householderQ() * Eigen::MatrixXd::Identity(l, l)).rightCols(nz);
   Eigen::MatrixXd kcc(l, l);
   for (int i = 0; i < l; ++i)
     for (int j = 0; j < l; ++j) kcc(i, j) = TpsWarp::Rho((qc[i] - qc[j]).squaredNorm());
-  Eigen::MatrixXd bending = basis.transpose() * kcc * basis;
+  Eigen::MatrixXd bending = basis_.transpose() * kcc * basis_;
+  bending.diagonal().array() += 1e-12 * std::max(bending.trace() / nz, 1e-30);
+  bending_llt_.compute(bending);
+  if (bending_llt_.info() != Eigen::Success)
+    Fail("TpsDesign", "centres", "the bending energy is not definite (duplicate centres?)");
 
-  Eigen::MatrixXd kernel(n, l);
-  Eigen::MatrixXd affine_design(n, 3);
+  kernel_.resize(n, l);
+  affine_.resize(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d q = (p[i] - origin_) / scale_;
+    for (int k = 0; k < l; ++k) kernel_(i, k) = TpsWarp::Rho((q - qc[k]).squaredNorm());
+    affine_.row(i) << q.x(), q.y(), 1.0;
+  }
+  kernel_basis_ = kernel_ * basis_;
+}
+
+std::vector<double> TpsDesign::Residuals(const TpsWarp& warp,
+                                         const std::vector<Eigen::Vector2d>& x) const {
+  if (x.size() != size()) Fail("TpsDesign", "points", "expected one image point per point");
+  const Eigen::MatrixX2d w = kernel_ * warp.kernel_weights() + affine_ * warp.affine().transpose();
+  std::vector<double> r(x.size());
+  for (size_t i = 0; i < x.size(); ++i) r[i] = (w.row(i).transpose() - x[i]).norm();
+  return r;
+}
+
+TpsFit TpsDesign::Fit(const std::vector<Eigen::Vector2d>& x, const std::vector<int>& subset,
+                      const TpsFitOptions& options) const {
+  if (x.size() != size()) Fail("FitTps", "points", "expected as many image as template points");
+  std::vector<int> rows = subset;
+  if (rows.empty())
+    for (int i = 0; i < static_cast<int>(x.size()); ++i) rows.push_back(i);
+  const int n = static_cast<int>(rows.size());
+  const int nz = static_cast<int>(basis_.cols());
+  if (n < 3) Fail("FitTps", "points", "expected at least 3 points");
+  Eigen::MatrixXd kernel_design(n, nz), affine_design(n, 3);
   Eigen::MatrixX2d target(n, 2);
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector2d q = (p[i] - origin) / scale;
-    for (int k = 0; k < l; ++k) kernel(i, k) = TpsWarp::Rho((q - qc[k]).squaredNorm());
-    affine_design.row(i) << q.x(), q.y(), 1.0;
-    target.row(i) = x[i].transpose();
+    kernel_design.row(i) = kernel_basis_.row(rows[i]);
+    affine_design.row(i) = affine_.row(rows[i]);
+    target.row(i) = x[rows[i]].transpose();
   }
-  const Eigen::MatrixXd kernel_design = kernel * basis;
-
   // The affine part is unpenalised: project it out exactly (Wahba's construction), so an
   // affine map is reproduced to rounding whatever mu. With R = L L^T and the projected,
   // whitened design X'' = (I - P_A) X_z L^-T = V-diagonalised as X''^T X'' = V diag(s2) V^T,
@@ -149,12 +174,8 @@ TpsFit FitTps(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& p,
   const Eigen::MatrixXd projected = kernel_design - qa * (qa.transpose() * kernel_design);
   const Eigen::MatrixX2d affine_fit = qa * (qa.transpose() * target);
   const Eigen::MatrixX2d projected_target = target - affine_fit;
-  bending.diagonal().array() += 1e-12 * std::max(bending.trace() / nz, 1e-30);
-  const Eigen::LLT<Eigen::MatrixXd> bending_llt(bending);
-  if (bending_llt.info() != Eigen::Success)
-    Fail("FitTps", "centres", "the bending energy is not definite (duplicate centres?)");
   const Eigen::MatrixXd whitened =
-      bending_llt.matrixL().solve(projected.transpose()).transpose();  // n x nz
+      bending_llt_.matrixL().solve(projected.transpose()).transpose();  // n x nz
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(whitened.transpose() * whitened);
   const Eigen::VectorXd s2 = eig.eigenvalues().cwiseMax(0.0);
   const Eigen::MatrixXd f = whitened * eig.eigenvectors();
@@ -190,30 +211,39 @@ TpsFit FitTps(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& p,
     fit.method = SmoothingMethod::kFixed;
   } else {
     fit.method = SmoothingMethod::kLeaveOneOutCv;
-    double best = std::numeric_limits<double>::infinity();
-    const int steps = std::max(options.mu_steps, 2);
-    for (int k = 0; k < steps; ++k) {
-      const double log_mu =
-          options.log10_mu_min + (options.log10_mu_max - options.log10_mu_min) * k / (steps - 1);
-      const double mu = std::pow(10.0, log_mu);
-      const double cv = score(mu, nullptr);
+    // Whole decades first, then quarter decades around the best one.
+    double best = std::numeric_limits<double>::infinity(), best_log = options.log10_mu_min;
+    const auto try_log = [&](double log_mu) {
+      log_mu = std::clamp(log_mu, options.log10_mu_min, options.log10_mu_max);
+      const double cv = score(std::pow(10.0, log_mu), nullptr);
       if (cv < best) {
         best = cv;
-        fit.mu = mu;
+        best_log = log_mu;
       }
-    }
+    };
+    for (double e = options.log10_mu_min; e <= options.log10_mu_max + 1e-9; e += 1.0) try_log(e);
+    const double centre = best_log;
+    for (double d : {-0.75, -0.5, -0.25, 0.25, 0.5, 0.75}) try_log(centre + d);
+    fit.mu = std::pow(10.0, best_log);
   }
   Eigen::MatrixX2d fitted;
   fit.cv_score = score(fit.mu, &fitted);
   const Eigen::MatrixX2d w = eig.eigenvectors() * (shrinkage(fit.mu).asDiagonal() * c);
-  const Eigen::MatrixX2d z = bending_llt.matrixU().solve(w);
-  const Eigen::MatrixX2d weights = basis * z;
+  const Eigen::MatrixX2d z = bending_llt_.matrixU().solve(w);
+  const Eigen::MatrixX2d weights = basis_ * z;
   const Eigen::MatrixX2d affine_rhs = qa.transpose() * (target - kernel_design * z);
   const Eigen::Matrix<double, 3, 2> d = ra.triangularView<Eigen::Upper>().solve(affine_rhs);
-  fit.warp = TpsWarp(centres, origin, scale, weights, d.transpose());
+  fit.warp = TpsWarp(centres_, origin_, scale_, weights, d.transpose());
   fit.residuals.resize(n);
   for (int i = 0; i < n; ++i) fit.residuals[i] = (target.row(i) - fitted.row(i)).norm();
   return fit;
+}
+
+TpsFit FitTps(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& p,
+              const std::vector<Eigen::Vector2d>& x, const TpsFitOptions& options) {
+  if (p.size() != x.size()) Fail("FitTps", "points", "expected as many image as template points");
+  if (p.size() < 3) Fail("FitTps", "points", "expected at least 3 points");
+  return TpsDesign(grid, p).Fit(x, {}, options);
 }
 
 }  // namespace defrecon

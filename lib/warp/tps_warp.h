@@ -1,5 +1,6 @@
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <array>
 #include <string>
@@ -69,11 +70,12 @@ std::string ToString(SmoothingMethod method);
 
 struct TpsFitOptions {
   // mu >= 0: fixed; mu < 0: chosen by the closed-form leave-one-out cross-validation
-  // CV(mu) = (1/n) sum |r_i|^2 / (1 - H_ii)^2 over a log grid [10^min, 10^max].
+  // CV(mu) = (1/n) sum |r_i|^2 / (1 - H_ii)^2 over whole decades of [10^min, 10^max], then
+  // quarter decades around the best. With many matches CV may pick the lower bound: the
+  // grid of centres is then what regularises.
   double mu = -1;
   double log10_mu_min = -9;
   double log10_mu_max = 1;
-  int mu_steps = 41;
 };
 
 // The least-squares fit: minimises sum_i |W(p_i) - x_i|^2 + n mu E_bend(W), E_bend the
@@ -90,5 +92,27 @@ struct TpsFit {
 // 3 non-collinear points). Fails (defrecon::Error) on mismatched or too few points.
 TpsFit FitTps(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& p,
               const std::vector<Eigen::Vector2d>& x, const TpsFitOptions& options);
+
+// The same for repeated fits on subsets of fixed template points (robust fitting): their
+// kernel values against the centres are computed once, so refits and residuals of every
+// point are matrix products.
+class TpsDesign {
+ public:
+  TpsDesign(const TpsGrid& grid, const std::vector<Eigen::Vector2d>& p);
+  // Fits to the points `subset` (all when empty) of image points `x` (one per template point).
+  TpsFit Fit(const std::vector<Eigen::Vector2d>& x, const std::vector<int>& subset,
+             const TpsFitOptions& options) const;
+  // |W(p_i) - x_i| for every point, for a warp fitted with this design.
+  std::vector<double> Residuals(const TpsWarp& warp, const std::vector<Eigen::Vector2d>& x) const;
+  size_t size() const { return static_cast<size_t>(kernel_.rows()); }
+
+ private:
+  std::vector<Eigen::Vector2d> centres_;
+  Eigen::Vector2d origin_;
+  double scale_;
+  Eigen::MatrixXd basis_;  // l x (l - 3), the side conditions' null space
+  Eigen::LLT<Eigen::MatrixXd> bending_llt_;
+  Eigen::MatrixXd kernel_, kernel_basis_, affine_;  // per point: rho to centres, (q; 1)
+};
 
 }  // namespace defrecon
