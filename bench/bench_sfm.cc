@@ -43,17 +43,19 @@ int main(int argc, char** argv) {
   try {
     const fs::path source = DEFRECON_SOURCE_DIR;
     const fs::path bin = DEFRECON_BIN_DIR;
-    const fs::path object = argc > 1 ? fs::path(argv[1]) : source / "sample_data/eval/objects/cushion";
-    const fs::path scene_file = argc > 2 ? fs::path(argv[2]) : source / "sample_data/eval/scene.json";
+    const fs::path object =
+        argc > 1 ? fs::path(argv[1]) : source / "sample_data/eval/objects/cushion";
+    const fs::path scene_file =
+        argc > 2 ? fs::path(argv[2]) : source / "sample_data/eval/scene.json";
     const ObjectManifest m = ReadManifest(object);
-    const fs::path tmp = fs::temp_directory_path() / ("defrecon-bench-sfm-" + std::to_string(getpid()));
+    const fs::path tmp =
+        fs::temp_directory_path() / ("defrecon-bench-sfm-" + std::to_string(getpid()));
     fs::remove_all(tmp);
     fs::create_directories(tmp / "colmap" / "sparse");
     const std::string q = "'";
 
-    const double ours_ms =
-        RunMs((bin / "sfm-template").string() + " -q -f -w " + q + (tmp / "work").string() + q +
-              " " + q + object.string() + q);
+    const double ours_ms = RunMs((bin / "sfm-template").string() + " -q -f -w " + q +
+                                 (tmp / "work").string() + q + " " + q + object.string() + q);
 
     // COLMAP on its own: its SIFT (CPU), the same camera, the same matcher and mapper.
     const std::string db = q + (tmp / "colmap" / "database.db").string() + q;
@@ -61,25 +63,25 @@ int main(int argc, char** argv) {
     if (m.camera) {
       std::string params;
       for (double p : m.camera->params) params += (params.empty() ? "" : ",") + std::to_string(p);
-      camera += " --ImageReader.camera_model " + m.camera->model + " --ImageReader.camera_params " + params;
+      camera += " --ImageReader.camera_model " + m.camera->model + " --ImageReader.camera_params " +
+                params;
     }
     const std::string log = " > " + q + (tmp / "colmap" / "log.txt").string() + q + " 2>&1";
-    const double extract_ms = RunMs("colmap feature_extractor --database_path " + db +
-                                    " --image_path " + q + m.folder.string() + q + camera +
-                                    " --SiftExtraction.use_gpu 0" + log);
-    const double match_ms =
-        RunMs("colmap exhaustive_matcher --database_path " + db + " --SiftMatching.use_gpu 0" + log);
+    const double extract_ms =
+        RunMs("colmap feature_extractor --database_path " + db + " --image_path " + q +
+              m.folder.string() + q + camera + " --SiftExtraction.use_gpu 0" + log);
+    const double match_ms = RunMs("colmap exhaustive_matcher --database_path " + db +
+                                  " --SiftMatching.use_gpu 0" + log);
     std::string mapper = "colmap mapper --database_path " + db + " --image_path " + q +
                          m.folder.string() + q + " --output_path " + q +
                          (tmp / "colmap" / "sparse").string() + q;
-    if (m.camera)
-      mapper += " --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_extra_params 0";
+    if (m.camera) mapper += " --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_extra_params 0";
     const double map_ms = RunMs(mapper + log);
     const double colmap_ms = extract_ms + match_ms + map_ms;
 
-    const double mesh_ms = RunMs((bin / "mesh-and-flatten").string() + " -q --db " + q +
-                                 (tmp / "objects.db").string() + q + " " + q +
-                                 (tmp / "work" / m.name).string() + q);
+    const double mesh_ms =
+        RunMs((bin / "mesh-and-flatten").string() + " -q --db " + q +
+              (tmp / "objects.db").string() + q + " " + q + (tmp / "work" / m.name).string() + q);
     const TemplateDescription t = ReadTemplateDescription(tmp / "work" / m.name);
     const ObjectDatabase database(tmp / "objects.db", ObjectDatabase::Mode::kReadOnly);
     const ObjectEntry e = database.LoadEntry(m.name);
@@ -93,7 +95,8 @@ int main(int argc, char** argv) {
     std::printf("bench_sfm: %s, %zu views\n", m.name.c_str(), m.images.size());
     std::printf("  registered views          %d of %zu\n", t.extra.value("registered_views", 0),
                 m.images.size());
-    std::printf("  mean reprojection error   %.3f px\n", t.extra.value("mean_reprojection_error_px", 0.0));
+    std::printf("  mean reprojection error   %.3f px\n",
+                t.extra.value("mean_reprojection_error_px", 0.0));
     std::printf("  template points           %d\n", t.extra.value("num_points", 0));
     std::printf("  mesh                      %zu vertices, %zu faces, %zu features located\n",
                 e.mesh.NumVertices(), e.mesh.NumFaces(), e.features.size());
@@ -106,9 +109,10 @@ int main(int argc, char** argv) {
     std::printf("  sfm-template              %.1f s (features %.1f, matching %.1f, mapping %.1f)\n",
                 ours_ms / 1000, t.extra.value("features_ms", 0.0) / 1000,
                 t.extra.value("matching_ms", 0.0) / 1000, t.extra.value("mapping_ms", 0.0) / 1000);
-    std::printf("  COLMAP alone              %.1f s (feature_extractor %.1f, exhaustive_matcher %.1f, "
-                "mapper %.1f)\n",
-                colmap_ms / 1000, extract_ms / 1000, match_ms / 1000, map_ms / 1000);
+    std::printf(
+        "  COLMAP alone              %.1f s (feature_extractor %.1f, exhaustive_matcher %.1f, "
+        "mapper %.1f)\n",
+        colmap_ms / 1000, extract_ms / 1000, match_ms / 1000, map_ms / 1000);
     std::printf("  ratio sfm-template/COLMAP %.2f (target <= 1.2)\n", ours_ms / colmap_ms);
     std::printf("  mesh-and-flatten          %.1f s\n", mesh_ms / 1000);
     fs::remove_all(tmp);
