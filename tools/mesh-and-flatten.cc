@@ -24,12 +24,13 @@ struct Options {
   std::string db;
   double spacing_mm = 0;
   int vertices = 400;
+  SurfaceOptions surface;
 };
 
 ObjectEntry BuildEntry(const fs::path& dir, const Options& o) {
   const TemplateDescription t = ReadTemplateDescription(dir);
   if (t.kind == ObjectKind::kNonDevelopable) {
-    SurfaceOptions so;
+    SurfaceOptions so = o.surface;
     so.target_vertices = o.vertices;
     std::string summary;
     ObjectEntry e = MakeSurfaceEntryFromTemplate(t, so, &summary);
@@ -79,6 +80,10 @@ int main(int argc, char** argv) {
         app.add_option("--vertices", o.vertices, "Target vertex count of the mesh")
             ->capture_default_str()
             ->check(CLI::Range(4, 1000000));
+        app.add_option("--sliver-angle", o.surface.min_angle_deg,
+                       "Non-developable: raw reconstruction faces with a smaller angle (degrees) "
+                       "are dropped before hole filling")
+            ->capture_default_str();
       },
       [&]() {
         Progress progress("mesh-and-flatten", o.templates.size());
