@@ -19,7 +19,7 @@ struct FeatureMatch {
 struct MatchOptions {
   double ratio = 0.8;  // Lowe's test: nearest / second nearest distance
   int trees = 4;       // randomized kd-trees
-  int checks = 64;     // leaves visited per query
+  int checks = 32;     // leaves visited per query (cost is linear in it; bench_warp)
 };
 
 // FLANN randomized kd-trees over one object's descriptors, built once and reused for every
