@@ -207,6 +207,11 @@ TEST(Renderer, VisibleTruePointsLandOnTheirObjectInTheIdMask) {
         }
       }
     }
+    std::printf(
+        "object %zu: %d visible points, %.2f%% on its id, %.2f%% within one pixel, "
+        "%d away from boundaries all on it; %d hidden, %.2f%% on another id\n",
+        k, visible, 100.0 * exact / visible, 100.0 * near / visible, interior_visible, hidden,
+        hidden ? 100.0 * hidden_elsewhere / hidden : 0.0);
     ASSERT_GT(interior_visible, 1000) << k;
     EXPECT_GE(exact, 0.98 * visible) << k;
     EXPECT_GE(near, 0.999 * visible) << k;
