@@ -69,8 +69,8 @@ ObjectEntry MakeEntry(const std::string& name, const Features& f) {
   return e;
 }
 
-// The tile warped by a random homography (rotation, scale, perspective) onto a 400 x 300 crop
-// of another photo, covering 30-60% of it, with noise and JPEG compression.
+// The tile warped by a random homography (rotation, scale, perspective) onto a mirrored
+// 400 x 300 crop of another photo, covering 30-60% of it, with noise and JPEG compression.
 cv::Mat QueryPhoto(const cv::Mat& tile, const cv::Mat& background, uint64_t seed) {
   std::mt19937_64 rng(seed);
   auto uniform = [&](double a, double b) { return a + (b - a) * ((rng() >> 11) * 0x1.0p-53); };
@@ -80,7 +80,9 @@ cv::Mat QueryPhoto(const cv::Mat& tile, const cv::Mat& background, uint64_t seed
   if (bg.cols < size.width || bg.rows < size.height) cv::resize(bg, bg, size);
   const int x0 = static_cast<int>(uniform(0, bg.cols - size.width));
   const int y0 = static_cast<int>(uniform(0, bg.rows - size.height));
-  bg(cv::Rect(x0, y0, size.width, size.height)).copyTo(canvas);
+  // Mirrored, so the clutter is not itself a database object (the tiles come from these
+  // photos; SIFT descriptors of a mirror image do not match the original's).
+  cv::flip(bg(cv::Rect(x0, y0, size.width, size.height)), canvas, 1);
   const double side = std::sqrt(uniform(0.3, 0.6) * size.area());
   const double angle = uniform(-0.5, 0.5);
   const cv::Point2f centre(static_cast<float>(uniform(0.4, 0.6) * size.width),
