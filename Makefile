@@ -16,7 +16,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
   libgtest-dev colmap opencv-doc python3-skimage
 
-.PHONY: all deps build test demo install bench format clean
+.PHONY: all deps build test demo eval install bench format clean
 
 all: build
 
@@ -48,13 +48,24 @@ demo: build
 	$(MAKE) --no-print-directory -f pipelines/ingest.mk OBJECTS=sample_data/objects \
 	  DB=$(DEMO_OUT)/objects.db WORK=$(DEMO_OUT)/work BIN=$(BIN) -j$(JOBS)
 	$(BIN)/objectdb --db $(DEMO_OUT)/objects.db list
-	@for o in $$($(BIN)/objectdb --db $(DEMO_OUT)/objects.db list --json | \
-	    sed -n 's/^ *"name": "\(.*\)",/\1/p'); do \
-	  $(BIN)/objectdb -q --db $(DEMO_OUT)/objects.db export $$o -o $(DEMO_OUT)/templates; done
+	$(MAKE) --no-print-directory -f pipelines/reconstruct.mk IMAGES=sample_data/real \
+	  DB=$(DEMO_OUT)/objects.db OUT=$(DEMO_OUT)/out BIN=$(BIN) -j$(JOBS)
 	@echo
-	@echo "demo: object database  $(DEMO_OUT)/objects.db  (objectdb --db $(DEMO_OUT)/objects.db list)"
-	@echo "demo: templates        $(DEMO_OUT)/templates/<name>.ply and textured <name>.obj"
-	@echo "demo: work folders     $(DEMO_OUT)/work/<name>/ (rectified.png, features.feat, template.json)"
+	@echo "demo: object database   $(DEMO_OUT)/objects.db  ($(BIN)/objectdb --db $(DEMO_OUT)/objects.db list)"
+	@echo "demo: results per photo $(DEMO_OUT)/out/<stem>/result.json, <name>.ply, overlay.png"
+	@for d in $(DEMO_OUT)/out/*/; do [ -f $$d/result.json ] && echo "   $$d: $$(sed -n 's/^ *"name": "\(.*\)",/\1/p' $$d/result.json | tr '\n' ' ')"; done; true
+	@echo "demo: batch summary     $(DEMO_OUT)/out/summary.json"
+	@echo "demo: measured accuracy on the synthetic evaluation set: make eval"
+
+# The fixed synthetic evaluation set (sample_data/eval): ingest, reconstruct, compare with
+# the ground truth.
+EVAL_OUT ?= eval_out
+eval: build
+	$(MAKE) --no-print-directory -f pipelines/ingest.mk OBJECTS=sample_data/eval/objects \
+	  DB=$(EVAL_OUT)/objects.db WORK=$(EVAL_OUT)/work BIN=$(BIN) -j$(JOBS)
+	$(MAKE) --no-print-directory -f pipelines/reconstruct.mk IMAGES=sample_data/eval/images \
+	  DB=$(EVAL_OUT)/objects.db OUT=$(EVAL_OUT)/out BIN=$(BIN) -j$(JOBS)
+	$(BIN)/evaluate $(EVAL_OUT)/out sample_data/eval/gt --write-json $(EVAL_OUT)/evaluation.json
 
 bench: build
 	cmake --build $(BUILD_DIR) -j$(JOBS) --target benchmarks
@@ -67,4 +78,4 @@ format:
 	find lib tools tests bench -name '*.h' -o -name '*.cc' | xargs clang-format -i
 
 clean:
-	rm -rf $(BUILD_DIR) $(DEMO_OUT)
+	rm -rf $(BUILD_DIR) $(DEMO_OUT) $(EVAL_OUT)

@@ -2,6 +2,7 @@
 // result.json, <name>.ply per accepted object, overlay.png (and textured OBJs on request).
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 
@@ -31,6 +32,7 @@ struct Options {
   bool no_refine = false;
   bool obj = false;
   bool force = false;
+  bool refine_focal = true;
   ReconstructionOptions reconstruction;
 };
 
@@ -86,7 +88,6 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
   std::vector<Job> jobs;
   ImageResult result;
   result.image = in.hypotheses.image.string();
-  result.camera = camera;
   for (const WarpResult& w : in.warps) {
     if (w.status != WarpStatus::kAccepted) {
       result.rejected.push_back({w.name, "detect-warp: " + w.reason, Json::object()});
@@ -107,11 +108,47 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
     jobs.push_back(std::move(job));
   }
   // Objects of a photo are independent.
-  tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t i) {
-    Job& j = jobs[i];
-    j.result =
-        ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, o.reconstruction);
-  });
+  const auto reconstruct_all = [&](const Camera& cam, const ReconstructionOptions& options) {
+    tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t i) {
+      Job& j = jobs[i];
+      j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, cam, options);
+    });
+  };
+  Camera used = camera;
+  std::string focal_note;
+  if (camera.source == "default" && o.reconstruction.refine && o.refine_focal) {
+    // Uncalibrated photo: each object estimates the focal length with its shape; the photo
+    // takes the inlier-weighted median, and every object is refined again with it fixed, so
+    // all meshes share one camera.
+    ReconstructionOptions free_focal = o.reconstruction;
+    free_focal.refine_options.refine_focal = true;
+    reconstruct_all(camera, free_focal);
+    std::vector<std::pair<double, int>> estimates;
+    for (const Job& j : jobs)
+      if (j.result.accepted)
+        estimates.emplace_back(j.result.refine.focal_scale,
+                               static_cast<int>(j.warp->inliers.size()));
+    if (!estimates.empty()) {
+      std::sort(estimates.begin(), estimates.end());
+      int total = 0, seen = 0;
+      for (const auto& e : estimates) total += e.second;
+      double scale = estimates.back().first;
+      for (const auto& e : estimates) {
+        seen += e.second;
+        if (2 * seen >= total) {
+          scale = e.first;
+          break;
+        }
+      }
+      used.K.topRows<2>().leftCols<2>() *= scale;
+      char note[120];
+      std::snprintf(note, sizeof(note), "default, focal length refined to %.1f px", used.fx());
+      focal_note = note;
+    }
+  }
+  reconstruct_all(used, o.reconstruction);
+  if (!focal_note.empty()) used.source = focal_note;
+  result.camera = used;
 
   std::map<std::string, TriMesh> meshes;
   std::vector<OverlayMesh> overlay;
@@ -156,7 +193,7 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
 
   const cv::Mat photo = ReadImage(in.hypotheses.image, false);
   WriteResultFolder(dir, result, meshes, [&](const fs::path& out) {
-    const cv::Mat picture = DrawOverlay(photo, camera, overlay);
+    const cv::Mat picture = DrawOverlay(photo, used, overlay);
     WriteAtomic(out / "overlay.png", [&](const fs::path& tmp) {
       if (!cv::imwrite(tmp.string(), picture)) Fail(tmp.string(), "", "cannot write image");
     });
@@ -203,6 +240,9 @@ int main(int argc, char** argv) {
         app.add_option("--db", o.db, "Object database")->check(CLI::ExistingFile);
         app.add_flag("--no-refine", o.no_refine, "Keep the analytical solution (no Ceres)");
         app.add_flag("--obj", o.obj, "Also write a textured <name>.obj per object");
+        app.add_flag("!--fixed-focal", o.refine_focal,
+                     "Keep the default focal length of photos without calibration (by default it "
+                     "is refined with the shapes)");
         app.add_flag("-f,--force", o.force, "Redo photos whose results are up to date");
         app.add_option("--isometry-weight", o.reconstruction.refine_options.isometry_weight,
                        "Weight of the edge-length isometry residuals")

@@ -15,19 +15,31 @@ namespace {
 struct ReprojectionCost {
   ReprojectionCost(const Eigen::Vector3d& b, const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K)
       : b_(b), pixel_(pixel), K_(K) {}
+  // `scale` multiplies fx and fy: 1 for a calibrated camera, free when the focal length is
+  // refined for a photo without calibration.
   template <typename T>
-  bool operator()(const T* x0, const T* x1, const T* x2, T* r) const {
+  bool operator()(const T* x0, const T* x1, const T* x2, const T* scale, T* r) const {
     T p[3];
     for (int c = 0; c < 3; ++c) p[c] = T(b_[0]) * x0[c] + T(b_[1]) * x1[c] + T(b_[2]) * x2[c];
     if (p[2] <= T(1e-9)) p[2] = T(1e-9);  // behind the camera: keep finite, loss is large
     const T x = p[0] / p[2], y = p[1] / p[2];
-    r[0] = T(K_(0, 0)) * x + T(K_(0, 1)) * y + T(K_(0, 2)) - T(pixel_.x());
-    r[1] = T(K_(1, 1)) * y + T(K_(1, 2)) - T(pixel_.y());
+    r[0] = scale[0] * (T(K_(0, 0)) * x + T(K_(0, 1)) * y) + T(K_(0, 2)) - T(pixel_.x());
+    r[1] = scale[0] * T(K_(1, 1)) * y + T(K_(1, 2)) - T(pixel_.y());
     return true;
   }
   Eigen::Vector3d b_;
   Eigen::Vector2d pixel_;
   Eigen::Matrix3d K_;
+};
+
+struct FocalPriorCost {
+  explicit FocalPriorCost(double weight) : weight_(weight) {}
+  template <typename T>
+  bool operator()(const T* scale, T* r) const {
+    r[0] = T(weight_) * log(scale[0]);
+    return true;
+  }
+  double weight_;
 };
 
 struct EdgeLengthCost {
@@ -127,6 +139,8 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
   problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   for (auto& v : x) problem.AddParameterBlock(v.data(), 3);
+  double focal_scale = 1.0;
+  problem.AddParameterBlock(&focal_scale, 1);
 
   // Residual weights are per term, so the balance does not change with mesh density: each
   // family is normalised by its count relative to the number of observations.
@@ -137,10 +151,10 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
 
   for (const MeshObservation& o : observations) {
     const auto& f = mesh.faces[o.face];
-    auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 3, 3, 3>(
+    auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 3, 3, 3, 1>(
         new ReprojectionCost(o.barycentric, o.pixel, K));
     problem.AddResidualBlock(cost, new ceres::HuberLoss(options.huber_px), x[f[0]].data(),
-                             x[f[1]].data(), x[f[2]].data());
+                             x[f[1]].data(), x[f[2]].data(), &focal_scale);
   }
   double mean_edge = 0;
   for (const auto& [a, b] : edges) {
@@ -169,6 +183,17 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
     }
   }
 
+  if (options.refine_focal) {
+    // A weak prior keeps the focal length where the data say nothing (near-affine views).
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FocalPriorCost, 1, 1>(
+                                 new FocalPriorCost(options.focal_prior_weight)),
+                             nullptr, &focal_scale);
+    problem.SetParameterLowerBound(&focal_scale, 0, 0.25);
+    problem.SetParameterUpperBound(&focal_scale, 0, 4.0);
+  } else {
+    problem.SetParameterBlockConstant(&focal_scale);
+  }
+
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
   solver.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
@@ -189,7 +214,10 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
   r.converged = summary.termination_type == ceres::CONVERGENCE;
   r.initial_cost = summary.initial_cost;
   r.final_cost = summary.final_cost;
-  r.reprojection_rms_px = ReprojectionRms(mesh, x, observations, K);
+  r.focal_scale = focal_scale;
+  Eigen::Matrix3d K_refined = K;
+  K_refined.topRows<2>().leftCols<2>() *= focal_scale;
+  r.reprojection_rms_px = ReprojectionRms(mesh, x, observations, K_refined);
   r.isometry_rms = IsometryRms(mesh, x);
   r.time_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

@@ -25,6 +25,10 @@ struct RefineOptions {
   // Relative cost change that ends the solve. Depth along the rays is weakly observed
   // (slow to converge); a looser tolerance stops mid-way along it (measured in sft_test).
   double function_tolerance = 1e-5;
+  // Photos without calibration (default camera): refine the focal length with the shape.
+  // Isometry and perspective determine it; a weak log prior holds it in near-affine views.
+  bool refine_focal = false;
+  double focal_prior_weight = 1.0;
 };
 
 struct RefineReport {
@@ -34,6 +38,7 @@ struct RefineReport {
   double reprojection_rms_px = 0;  // over the observations, after refinement
   double initial_reprojection_rms_px = 0;
   double isometry_rms = 0;  // RMS relative edge-length error, after
+  double focal_scale = 1.0;  // refined fx, fy over the given ones
   double time_ms = 0;
 };
 

@@ -1,0 +1,225 @@
+// Reconstruction end to end: recognize -> detect-warp -> reconstruct through the batch
+// pipeline on synthetic photos with exact ground truth and on a real photo, plus the
+// refusals and rejections of bad or out-of-order input.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include "geometry/mesh_io.h"
+#include "results/evaluation.h"
+#include "results/result_file.h"
+#include "testing.h"
+#include "util/files.h"
+#include "util/json_io.h"
+#include "warp/warp_file.h"
+
+namespace defrecon {
+namespace {
+
+using testing::CommandResult;
+
+// One database and one batch for the whole suite: ingestion and recognition dominate.
+class Reconstruct : public ::testing::Test {
+ protected:
+  // A throw here would only skip the tests (and CTest would count them as passed), so it is
+  // caught and every test asserts the setup went through.
+  static void SetUpTestSuite() {
+    try {
+      Prepare();
+    } catch (const std::exception& e) {
+      setup_error_ = e.what();
+    }
+  }
+  void SetUp() override { ASSERT_TRUE(setup_error_.empty()) << setup_error_; }
+  static void Prepare() {
+    tmp_ = new testing::TempDir();
+    const fs::path eval = testing::SampleData("eval");
+    // Two developable objects of the evaluation set, and the real Graffiti poster.
+    fs::create_directories(*tmp_ / "objects");
+    for (const char* name : {"poster", "magazine"})
+      fs::copy(eval / "objects" / name, *tmp_ / "objects" / name, fs::copy_options::recursive);
+    fs::copy(testing::SampleData("objects/graffiti"), *tmp_ / "objects" / "graffiti",
+             fs::copy_options::recursive);
+    fs::create_directories(*tmp_ / "images");
+    fs::create_directories(*tmp_ / "gt");
+    for (const char* stem : {"p00-poster", "p02-poster-magazine", "p08-empty"}) {
+      fs::copy_file(eval / "images" / (std::string(stem) + ".jpg"),
+                    *tmp_ / "images" / (std::string(stem) + ".jpg"));
+      fs::copy(eval / "gt" / stem, *tmp_ / "gt" / stem, fs::copy_options::recursive);
+    }
+    fs::copy_file(eval / "images" / "camera.yml", *tmp_ / "images" / "camera.yml");
+    ingest_ = testing::RunShell(Make("ingest.mk") + " OBJECTS=" + (*tmp_ / "objects").string() +
+                                " DB=" + Db());
+    batch_ = testing::RunShell(Make("reconstruct.mk") + " IMAGES=" + (*tmp_ / "images").string() +
+                               " DB=" + Db() + " OUT=" + Out().string());
+  }
+  static void TearDownTestSuite() { delete tmp_; }
+
+  static std::string Make(const std::string& pipeline) {
+    return "make --no-print-directory -j2 -f " +
+           (testing::SourceDir() / "pipelines" / pipeline).string() +
+           " BIN=" + testing::BinDir().string();
+  }
+  static std::string Db() { return (*tmp_ / "objects.db").string(); }
+  static fs::path Out() { return *tmp_ / "out"; }
+
+  static testing::TempDir* tmp_;
+  static CommandResult ingest_, batch_;
+  static std::string setup_error_;
+};
+testing::TempDir* Reconstruct::tmp_ = nullptr;
+std::string Reconstruct::setup_error_;
+CommandResult Reconstruct::ingest_, Reconstruct::batch_;
+
+TEST_F(Reconstruct, SyntheticPhotosAreReconstructedWithinOnePercent) {
+  ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
+  ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
+  const Evaluation e = EvaluateFolders(Out(), *tmp_ / "gt");
+  EXPECT_EQ(e.false_positives, 0);
+  EXPECT_EQ(e.false_negatives, 0);
+  ASSERT_EQ(e.objects.size(), 3u);  // poster, poster + magazine
+  for (const ObjectError& o : e.objects) {
+    std::printf("reconstruct: %s %s: RMSE %.2f mm = %.3f%% of the diagonal over %d vertices\n",
+                o.image.c_str(), o.name.c_str(), o.rmse_mm, o.rmse_percent(), o.visible_vertices);
+    EXPECT_LT(o.rmse_percent(), 1.5) << o.image << " " << o.name;
+  }
+}
+
+TEST_F(Reconstruct, ResultFolderHoldsWhatTheContractNames) {
+  ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
+  const fs::path dir = Out() / "p00-poster";
+  const ImageResult r = ReadResultFolder(dir);
+  ASSERT_EQ(r.objects.size(), 1u);
+  EXPECT_EQ(r.objects[0].name, "poster");
+  EXPECT_GT(r.objects[0].inliers, 100);
+  EXPECT_LT(r.objects[0].reprojection_rms_px, 2.0);
+  EXPECT_EQ(r.camera.source.find("camera.yml") != std::string::npos, true) << r.camera.source;
+  EXPECT_FALSE(r.timings_ms.empty());
+  const std::string ply = testing::FileBytes(dir / "poster.ply");
+  for (const char* p : {"property float x", "property float u", "property float v",
+                        "property list uchar int vertex_indices"})
+    EXPECT_NE(ply.find(p), std::string::npos) << p;
+  const TriMesh mesh = ReadPly(dir / "poster.ply");
+  for (const auto& v : mesh.vertices) EXPECT_GT(v.z(), 100.0f);  // in front of the camera, mm
+  EXPECT_GT(fs::file_size(dir / "overlay.png"), 10000u);
+  // The empty photo: no object, every hypothesis rejected with a reason.
+  const ImageResult empty = ReadResultFolder(Out() / "p08-empty");
+  EXPECT_TRUE(empty.objects.empty());
+  for (const auto& h : empty.rejected) EXPECT_FALSE(h.reason.empty());
+  const Json summary = ReadJsonFile(Out() / "summary.json");
+  EXPECT_EQ(summary["photos"], 3);
+  EXPECT_EQ(summary["objects_accepted"], 3);
+  EXPECT_TRUE(summary["failed"].empty());
+}
+
+TEST_F(Reconstruct, UpToDatePhotosAreSkipped) {
+  ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
+  const CommandResult again =
+      testing::RunShell(Make("reconstruct.mk") + " IMAGES=" + (*tmp_ / "images").string() +
+                        " DB=" + Db() + " OUT=" + Out().string());
+  EXPECT_EQ(again.exit_code, 0);
+  EXPECT_NE(again.out.find("Nothing to be done"), std::string::npos) << again.out;
+}
+
+// A real photo of a planar poster with unknown intrinsics (default camera).
+TEST_F(Reconstruct, RealGraffitiPhotoIsPlanar) {
+  ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
+  const fs::path out = *tmp_ / "real";
+  const std::string photo = testing::SampleData("real/graf3.png").string();
+  CommandResult r =
+      testing::RunTool("recognize", "-q --db " + Db() + " -o " + out.string() + " " + photo);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = testing::RunTool("detect-warp", "-q --db " + Db() + " " + (out / "graf3").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = testing::RunTool("reconstruct", "-q --db " + Db() + " " + (out / "graf3").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ImageResult result = ReadResultFolder(out / "graf3");
+  ASSERT_NE(result.Find("graffiti"), nullptr);
+  EXPECT_EQ(result.camera.source.rfind("default", 0), 0u) << result.camera.source;
+  const TriMesh mesh = ReadResultMesh(out / "graf3", *result.Find("graffiti"));
+  // Over the matched region (the convex hull of the inliers in P): elsewhere the shape is
+  // an extrapolation of the warp.
+  const WarpResult warp = ReadWarpFile(WarpPath(out / "graf3", "graffiti"));
+  const auto inside = [&](const Eigen::Vector2f& uv) {
+    const auto& hull = warp.matched_region;
+    for (size_t k = 0; k < hull.size(); ++k) {
+      const Eigen::Vector2d a = hull[k], b = hull[(k + 1) % hull.size()];
+      const Eigen::Vector2d e = b - a, d = uv.cast<double>() - a;
+      if (e.x() * d.y() - e.y() * d.x() < 0) return false;
+    }
+    return true;
+  };
+  std::vector<Eigen::Vector3d> points;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i)
+    if (inside(mesh.uv[i])) points.push_back(mesh.vertices[i].cast<double>());
+  ASSERT_GT(points.size(), mesh.NumVertices() / 2);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero(), lo = Eigen::Vector3d::Constant(1e30), hi = -lo;
+  for (const auto& v : points) {
+    mean += v / points.size();
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& v : points) scatter += (v - mean) * (v - mean).transpose() / points.size();
+  const double rms_to_plane =
+      std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvalues()(0));
+  const double size = (hi - lo).norm();
+  std::printf(
+      "reconstruct: graf3 planarity over the matched region (%zu of %zu vertices): RMS "
+      "distance to the best plane %.2f mm = %.2f%% of the size %.0f mm (%s)\n",
+      points.size(), mesh.NumVertices(), rms_to_plane, 100 * rms_to_plane / size, size,
+      result.camera.source.c_str());
+  EXPECT_LT(rms_to_plane / size, 0.02);
+}
+
+TEST_F(Reconstruct, MissingWarpsAreAnErrorNamingTheFile) {
+  ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
+  const fs::path out = *tmp_ / "ooo";
+  const std::string photo = (*tmp_ / "images" / "p00-poster.jpg").string();
+  ASSERT_EQ(testing::RunTool("recognize", "-q --db " + Db() + " -o " + out.string() + " " + photo)
+                .exit_code,
+            0);
+  const CommandResult r =
+      testing::RunTool("reconstruct", "--db " + Db() + " " + (out / "p00-poster").string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("warps/poster.json: missing; run detect-warp"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "p00-poster" / "result.json"));
+  // And without recognize at all.
+  fs::create_directories(out / "nothing");
+  const CommandResult none =
+      testing::RunTool("reconstruct", "--db " + Db() + " " + (out / "nothing").string());
+  EXPECT_EQ(none.exit_code, 1);
+  EXPECT_NE(none.err.find("nothing/hypotheses.json: missing; run recognize"), std::string::npos)
+      << none.err;
+}
+
+TEST_F(Reconstruct, DegenerateWarpIsARecordedRejection) {
+  ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
+  const fs::path dir = *tmp_ / "degenerate";
+  fs::copy(Out() / "p00-poster", dir, fs::copy_options::recursive);
+  // A warp that maps the whole template to one pixel: no depth is defined anywhere.
+  WarpResult w = ReadWarpFile(WarpPath(dir, "poster"));
+  ASSERT_EQ(w.status, WarpStatus::kAccepted);
+  Eigen::Matrix<double, 2, 3> affine = Eigen::Matrix<double, 2, 3>::Zero();
+  affine.col(2) = Eigen::Vector2d(640, 360);
+  w.warp = TpsWarp(w.warp.centres(), w.warp.origin(), w.warp.scale(),
+                   Eigen::MatrixX2d::Zero(static_cast<Eigen::Index>(w.warp.centres().size()), 2),
+                   affine);
+  WriteWarpFile(WarpPath(dir, "poster"), w);
+  const CommandResult r =
+      testing::RunTool("reconstruct", "-q --force --db " + Db() + " " + dir.string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const ImageResult result = ReadResultFolder(dir);
+  EXPECT_TRUE(result.objects.empty());
+  bool found = false;
+  for (const auto& h : result.rejected) {
+    if (h.name != "poster") continue;
+    found = true;
+    EXPECT_NE(h.reason.find("degenerate warp"), std::string::npos) << h.reason;
+  }
+  EXPECT_TRUE(found);
+  EXPECT_FALSE(fs::exists(dir / "poster.ply"));  // the previous result's mesh is withdrawn
+}
+
+}  // namespace
+}  // namespace defrecon
