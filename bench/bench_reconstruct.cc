@@ -1,0 +1,120 @@
+// Per-object reconstruction time (analytical SfT + Ceres refinement) for a ~500-vertex
+// template, with the feature-extraction floor of a 1280x720 photo measured in the same run.
+// Issue target: <= 50 ms per object. Accuracy is printed too, so a faster setting that
+// loses accuracy shows.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "features/sift_extractor.h"
+#include "objectdb/object_database.h"
+#include "reconstruction/object_reconstruction.h"
+#include "warp/tps_warp.h"
+
+using namespace defrecon;
+
+namespace {
+
+double Ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// A 250 x 200 mm sheet rolled (radius 150 mm) and posed at 600 mm.
+Eigen::Vector3d Truth(const Eigen::Vector2d& p) {
+  static const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.35, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  const double r = 150, a = (p.x() - 125) / r;
+  return R * Eigen::Vector3d(r * std::sin(a), p.y() - 100, r * (1 - std::cos(a))) +
+         Eigen::Vector3d(-20, 10, 600);
+}
+
+}  // namespace
+
+int main() {
+  Camera camera = DefaultCamera(1280, 720);
+  camera.K(0, 0) = camera.K(1, 1) = 1000;
+  TriMesh templ = MakeGridMesh(250, 200, GridSpacingFor(250, 200, 500));
+  // 1500 features spread over the sheet, seen with 1 px noise.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 250), v(0, 200);
+  std::normal_distribution<double> noise(0, 1.0);
+  const UvLocator locator(templ);
+  ObjectFeatures features;
+  std::vector<Eigen::Vector2d> uv, px;
+  WarpResult warp;
+  for (int i = 0; i < 1500; ++i) {
+    const Eigen::Vector2d p(u(rng), v(rng));
+    const auto where = locator.Locate(p.cast<float>());
+    if (!where) continue;
+    const Eigen::Vector3d x = camera.K * Truth(p);
+    const Eigen::Vector2d pixel = x.head<2>() / x.z() + Eigen::Vector2d(noise(rng), noise(rng));
+    features.keypoints.push_back({float(p.x()), float(p.y()), 1, 0});
+    features.points.emplace_back(float(p.x()), float(p.y()), 0.0f);
+    features.locations.push_back(*where);
+    WarpMatch m;
+    m.object_feature = static_cast<int>(features.locations.size()) - 1;
+    m.uv = p;
+    m.px = m.px_undistorted = pixel;
+    warp.inliers.push_back(m);
+    uv.push_back(p);
+    px.push_back(pixel);
+  }
+  features.descriptors =
+      Descriptors::Zero(static_cast<Eigen::Index>(features.keypoints.size()), kDescriptorDim);
+  const auto t_fit = std::chrono::steady_clock::now();
+  const TpsFit fit = FitTps(MakeTpsGrid({0, 0}, {250, 200}, 8), uv, px, TpsFitOptions());
+  const double fit_ms = Ms(t_fit);
+  warp.name = "sheet";
+  warp.status = WarpStatus::kAccepted;
+  warp.has_warp = true;
+  warp.warp = fit.warp;
+
+  // The floor: SIFT on a 1280x720 photo (one core, as the reconstruction).
+  cv::setNumThreads(1);
+  cv::Mat photo(720, 1280, CV_8UC3);
+  cv::randu(photo, 0, 255);
+  cv::GaussianBlur(photo, photo, cv::Size(0, 0), 2.0);
+  const auto t_sift = std::chrono::steady_clock::now();
+  const size_t num_features = ExtractFeatures(photo, SiftOptions()).size();
+  const double sift_ms = Ms(t_sift);
+
+  std::printf("template: %zu vertices, %zu faces; %zu matches (1 px noise); TPS fit %.1f ms\n",
+              templ.NumVertices(), templ.NumFaces(), warp.inliers.size(), fit_ms);
+  std::printf("floor: SIFT on 1280x720, %zu features: %.1f ms\n", num_features, sift_ms);
+  std::printf("%-22s %10s %10s %10s %12s %8s\n", "setting", "analytic", "refine", "total",
+              "rmse mm", "ratio");
+  struct Setting {
+    const char* name;
+    bool refine;
+    double bending;
+  } settings[] = {{"analytic only", false, 0},
+                  {"refined (default)", true, 0},
+                  {"refined + bending 0.5", true, 0.5}};
+  double default_total = 0;
+  for (const Setting& s : settings) {
+    ReconstructionOptions options;
+    options.refine = s.refine;
+    options.refine_options.bending_weight = s.bending;
+    std::vector<double> totals;
+    ObjectReconstruction r;
+    for (int repeat = 0; repeat < 5; ++repeat) {
+      const auto t0 = std::chrono::steady_clock::now();
+      r = ReconstructObject(templ, {}, features, warp, camera, options);
+      totals.push_back(Ms(t0));
+    }
+    std::sort(totals.begin(), totals.end());
+    double sum = 0;
+    for (size_t i = 0; i < templ.NumVertices(); ++i)
+      sum += (r.mesh.vertices[i].cast<double>() - Truth(templ.uv[i].cast<double>())).squaredNorm();
+    const double total = totals[totals.size() / 2];
+    if (s.refine && s.bending == 0) default_total = total;
+    std::printf("%-22s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
+                total, std::sqrt(sum / templ.NumVertices()), total / sift_ms);
+  }
+  std::printf("bench_reconstruct: %.1f ms per object (target <= 50), %.2fx the SIFT floor\n",
+              default_total, default_total / sift_ms);
+  return 0;
+}
