@@ -90,14 +90,18 @@ int main() {
     const char* name;
     bool refine;
     double bending;
-  } settings[] = {{"analytic only", false, 0},
-                  {"refined (default)", true, 0},
-                  {"refined + bending 0.5", true, 0.5}};
+    double isometry;
+  } settings[] = {{"analytic only", false, 0, 100},
+                  {"refined (default)", true, 0, 100},
+                  {"refined, isometry 1000", true, 0, 1000},
+                  {"refined, isometry 10", true, 0, 10},
+                  {"refined + bending 0.5", true, 0.5, 100}};
   double default_total = 0;
   for (const Setting& s : settings) {
     ReconstructionOptions options;
     options.refine = s.refine;
     options.refine_options.bending_weight = s.bending;
+    options.refine_options.isometry_weight = s.isometry;
     std::vector<double> totals;
     ObjectReconstruction r;
     for (int repeat = 0; repeat < 5; ++repeat) {
@@ -110,7 +114,7 @@ int main() {
     for (size_t i = 0; i < templ.NumVertices(); ++i)
       sum += (r.mesh.vertices[i].cast<double>() - Truth(templ.uv[i].cast<double>())).squaredNorm();
     const double total = totals[totals.size() / 2];
-    if (s.refine && s.bending == 0) default_total = total;
+    if (s.refine && s.bending == 0 && s.isometry == 100) default_total = total;
     std::printf("%-22s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
                 total, std::sqrt(sum / templ.NumVertices()), total / sift_ms);
   }

@@ -24,12 +24,15 @@ EXTENSIONS := jpg jpeg png JPG JPEG PNG tif tiff
 PHOTOS := $(foreach e,$(EXTENSIONS),$(wildcard $(IMAGES)/*.$(e)))
 STEMS := $(sort $(basename $(notdir $(PHOTOS))))
 RESULTS := $(STEMS:%=$(OUT)/%/result.json)
+# Named explicitly so they are not intermediate files: a deleted step output is redone.
+STEPS := $(STEMS:%=$(OUT)/%/hypotheses.json) $(STEMS:%=$(OUT)/%/warps/.done)
 
 .PHONY: all
 .DELETE_ON_ERROR:
 .SECONDEXPANSION:
 
 all: $(OUT)/summary.json
+$(OUT)/summary.json: | $(STEPS)
 
 # The camera files that apply to a photo (BRIEF §3) are inputs too.
 CAMERAS = $$(wildcard $(IMAGES)/$$*.camera.yml $(IMAGES)/camera.yml)

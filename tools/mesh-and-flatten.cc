@@ -101,7 +101,6 @@ int main(int argc, char** argv) {
         if (std::any_of(entries.begin(), entries.end(),
                         [](const auto& e) { return e.has_value(); }))
           db = std::make_unique<ObjectDatabase>(o.db, ObjectDatabase::Mode::kCreate);
-        int failed = 0;
         for (size_t i = 0; i < entries.size(); ++i) {
           if (entries[i]) {
             try {
@@ -114,18 +113,9 @@ int main(int argc, char** argv) {
               errors[i] = e.what();
             }
           }
-          if (!errors[i].empty()) {
-            std::fprintf(stderr, "mesh-and-flatten: error: %s\n", errors[i].c_str());
-            ++failed;
-          }
           progress.Step();
         }
         progress.Done();
-        if (failed) {
-          std::fprintf(stderr, "mesh-and-flatten: %d of %zu template(s) failed\n", failed,
-                       o.templates.size());
-          return 1;
-        }
-        return 0;
+        return ReportBatch("mesh-and-flatten", errors, "template(s)");
       });
 }

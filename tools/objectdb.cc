@@ -104,8 +104,8 @@ int main(int argc, char** argv) {
             const auto f = db.LoadFeatures(r.id);
             const auto m = db.LoadMesh(r.id, nullptr);
             std::printf("%-24s %-16s %-12s %-18s %9zu %9zu  %s\n", r.name.c_str(),
-                        ToString(r.kind).c_str(), r.material.c_str(), SizeText(r).c_str(),
-                        f.size(), m.NumVertices(), r.created_at.c_str());
+                        ToString(r.kind).c_str(), r.material.c_str(), SizeText(r).c_str(), f.size(),
+                        m.NumVertices(), r.created_at.c_str());
           }
           return 0;
         }
@@ -149,7 +149,8 @@ int main(int argc, char** argv) {
         }
         if (check->parsed()) {
           const auto problems = db.Check();
-          for (const auto& p : problems) std::fprintf(stderr, "objectdb: %s: %s\n", db_path.c_str(), p.c_str());
+          for (const auto& p : problems)
+            std::fprintf(stderr, "objectdb: %s: %s\n", db_path.c_str(), p.c_str());
           const size_t n = db.ListObjects().size();
           if (problems.empty()) {
             std::printf("%s: ok, schema version %d, %zu object(s)\n", db_path.c_str(),

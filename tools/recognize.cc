@@ -71,16 +71,6 @@ int main(int argc, char** argv) {
           progress.Step();
         });
         progress.Done();
-        int failed = 0;
-        for (const std::string& e : errors) {
-          if (e.empty()) continue;
-          std::fprintf(stderr, "recognize: error: %s\n", e.c_str());
-          ++failed;
-        }
-        if (failed) {
-          std::fprintf(stderr, "recognize: %d of %zu photo(s) failed\n", failed, images.size());
-          return 1;
-        }
-        return 0;
+        return ReportBatch("recognize", errors, "photo(s)");
       });
 }

@@ -279,17 +279,7 @@ int main(int argc, char** argv) {
           }
           progress.Step();
         });
-        int failed = 0;
-        for (const std::string& e : errors) {
-          if (e.empty()) continue;
-          std::fprintf(stderr, "reconstruct: error: %s\n", e.c_str());
-          ++failed;
-        }
         progress.Done();
-        if (failed) {
-          std::fprintf(stderr, "reconstruct: %d of %zu photo(s) failed\n", failed, o.stems.size());
-          return 1;
-        }
-        return 0;
+        return ReportBatch("reconstruct", errors, "photo(s)");
       });
 }

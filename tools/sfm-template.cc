@@ -180,18 +180,7 @@ int main(int argc, char** argv) {
           }
           progress.Step();
         });
-        int failed = 0;
-        for (size_t i = 0; i < errors.size(); ++i) {
-          if (errors[i].empty()) continue;
-          std::fprintf(stderr, "sfm-template: error: %s\n", errors[i].c_str());
-          ++failed;
-        }
         progress.Done();
-        if (failed) {
-          std::fprintf(stderr, "sfm-template: %d of %zu object(s) failed\n", failed,
-                       o.objects.size());
-          return 1;
-        }
-        return 0;
+        return ReportBatch("sfm-template", errors, "object(s)");
       });
 }

@@ -51,6 +51,11 @@ class UvLocator {
 Eigen::Vector3f Barycentric2D(const Eigen::Vector2f& p, const Eigen::Vector2f& a,
                               const Eigen::Vector2f& b, const Eigen::Vector2f& c);
 
+// Per face, (g11, g12, g22) of the metric G = J^T J of the affine map from the face's uv
+// triangle to its 3D triangle: how the parameterization P stretches onto the template T.
+// A face degenerate in uv keeps G = I.
+std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh);
+
 // Undirected edges, each once (i < j).
 std::vector<std::pair<int, int>> MeshEdges(const TriMesh& mesh);
 

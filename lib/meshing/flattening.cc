@@ -15,29 +15,6 @@ Eigen::Vector3d Lift(const Eigen::Vector2f& p) { return {p.x(), p.y(), 0.0}; }
 
 }  // namespace
 
-std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh) {
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(mesh.NumFaces());
-  for (const Eigen::Vector3i& f : mesh.faces) {
-    Eigen::Matrix<double, 3, 2> t;
-    Eigen::Matrix2d p;
-    t.col(0) = (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cast<double>();
-    t.col(1) = (mesh.vertices[f[2]] - mesh.vertices[f[0]]).cast<double>();
-    p.col(0) = (mesh.uv[f[1]] - mesh.uv[f[0]]).cast<double>();
-    p.col(1) = (mesh.uv[f[2]] - mesh.uv[f[0]]).cast<double>();
-    // J p = t for both edges; a face degenerate in P keeps G = I rather than infinity.
-    if (std::abs(p.determinant()) < 1e-12) {
-      out.emplace_back(1.0f, 0.0f, 1.0f);
-      continue;
-    }
-    const Eigen::Matrix<double, 3, 2> j = t * p.inverse();
-    const Eigen::Matrix2d g = j.transpose() * j;
-    out.emplace_back(static_cast<float>(g(0, 0)), static_cast<float>(g(0, 1)),
-                     static_cast<float>(g(1, 1)));
-  }
-  return out;
-}
-
 double SurfaceArea(const TriMesh& mesh) {
   double area = 0;
   for (const Eigen::Vector3i& f : mesh.faces)

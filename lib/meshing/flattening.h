@@ -7,9 +7,7 @@
 
 namespace defrecon {
 
-// Per face g11 g12 g22 of G = J^T J, J (3x2) the Jacobian of the affine map P -> T on that
-// face (the template metric of BRIEF §4; G = I where P is an isometric flattening).
-std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh);
+// The template metric per face (BRIEF §4) is geometry/mesh.h FaceMetrics.
 
 // How far P is from T: per face corner angles and per face areas compared.
 struct FlatteningDistortion {

@@ -121,10 +121,11 @@ TEST(ReconstructDiskSurface, SphericalCapAreaShapeAndConformalFlattening) {
   // A sphere has no isometric flattening: the angles survive, the areas cannot all.
   EXPECT_LT(d.mean_angle_deg, 3.0) << d.mean_angle_deg;
   EXPECT_GT(d.mean_area, 0.02) << d.mean_area;
-  // Faces keep one orientation in P (positive signed area).
+  // Faces keep one orientation in P, mirrored against T's winding (which faces +z, the
+  // cameras): P's (u, v) axes read like an image's, as on a developable sheet.
   for (const Eigen::Vector3i& f : mesh.faces) {
     const Eigen::Vector2f a = mesh.uv[f[1]] - mesh.uv[f[0]], b = mesh.uv[f[2]] - mesh.uv[f[0]];
-    EXPECT_GT(a.x() * b.y() - a.y() * b.x(), 0);
+    EXPECT_LT(a.x() * b.y() - a.y() * b.x(), 0);
   }
 }
 

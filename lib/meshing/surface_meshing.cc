@@ -260,7 +260,10 @@ void FlattenConformal(TriMesh* t, const std::string& where) {
   for (auto& p : uv) p = r * (p - centre);
   t->uv.assign(uv.size(), Eigen::Vector2f::Zero());
   for (size_t i = 0; i < uv.size(); ++i) t->uv[i] = uv[i].cast<float>();
-  // LSCM keeps orientation; T's faces seen from +z run counter-clockwise, so do P's in (u, v).
+  // LSCM keeps orientation; T's faces seen from +z (the cameras' side) run counter-clockwise.
+  // P takes the developable convention instead: (u, v) like image axes (v down), so a warp
+  // P -> photo keeps det J > 0 where the surface faces the camera. That is P clockwise in
+  // (u, v) with v up, i.e. mirrored against T's winding.
   double signed_area = 0;
   for (const Eigen::Vector3i& f : t->faces) {
     const Eigen::Vector2d a = uv[f[1]] - uv[f[0]], b = uv[f[2]] - uv[f[0]];
@@ -270,7 +273,7 @@ void FlattenConformal(TriMesh* t, const std::string& where) {
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300);
   for (auto& p : uv) {
     p *= scale;
-    if (signed_area < 0) p.y() = -p.y();
+    if (signed_area > 0) p.y() = -p.y();
     lo = lo.cwiseMin(p);
   }
   for (size_t i = 0; i < uv.size(); ++i) t->uv[i] = (uv[i] - lo).cast<float>();

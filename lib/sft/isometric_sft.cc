@@ -39,28 +39,6 @@ IsometricPoint SolveIsometricPoint(const WarpSample& w, const Eigen::Matrix2d& m
   return out;
 }
 
-std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh) {
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(mesh.faces.size());
-  for (const auto& f : mesh.faces) {
-    Eigen::Matrix2d duv;
-    duv.col(0) = (mesh.uv[f[1]] - mesh.uv[f[0]]).cast<double>();
-    duv.col(1) = (mesh.uv[f[2]] - mesh.uv[f[0]]).cast<double>();
-    Eigen::Matrix<double, 3, 2> dx;
-    dx.col(0) = (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cast<double>();
-    dx.col(1) = (mesh.vertices[f[2]] - mesh.vertices[f[0]]).cast<double>();
-    if (std::abs(duv.determinant()) < 1e-12) {
-      out.emplace_back(1.0f, 0.0f, 1.0f);
-      continue;
-    }
-    const Eigen::Matrix<double, 3, 2> J = dx * duv.inverse();
-    const Eigen::Matrix2d G = J.transpose() * J;
-    out.emplace_back(static_cast<float>(G(0, 0)), static_cast<float>(G(0, 1)),
-                     static_cast<float>(G(1, 1)));
-  }
-  return out;
-}
-
 std::vector<Eigen::Matrix2d> VertexMetrics(const TriMesh& mesh,
                                            const std::vector<Eigen::Vector3f>& face_metric) {
   std::vector<Eigen::Matrix2d> out(mesh.vertices.size(), Eigen::Matrix2d::Identity());

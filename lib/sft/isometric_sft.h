@@ -37,8 +37,7 @@ IsometricPoint SolveIsometricPoint(const WarpSample& warp, const Eigen::Matrix2d
 std::vector<Eigen::Matrix2d> VertexMetrics(const TriMesh& mesh,
                                            const std::vector<Eigen::Vector3f>& face_metric);
 
-// Per face: (g11, g12, g22) of G = J^T J for the affine map from uv to the 3D vertices.
-std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh);
+// (The per-face metric itself is geometry/mesh.h FaceMetrics.)
 
 struct AnalyticShape {
   std::vector<Eigen::Vector3d> vertices;  // camera frame

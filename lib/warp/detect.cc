@@ -12,9 +12,9 @@
 namespace defrecon {
 namespace {
 
-std::string Format(const char* format, double a, double b = 0, double c = 0) {
+std::string Format(const char* format, double a, double b = 0, double c = 0, double d = 0) {
   char buffer[256];
-  std::snprintf(buffer, sizeof buffer, format, a, b, c);
+  std::snprintf(buffer, sizeof buffer, format, a, b, c, d);
   return buffer;
 }
 
@@ -31,13 +31,17 @@ std::vector<Eigen::Vector2d> Hull(const std::vector<WarpMatch>& inliers) {
 }
 
 // The smallest det J over the matched region: the inliers themselves and a regular sample of
-// the hull's inside. det J <= 0 somewhere is a fold-over (or a mirrored view).
+// the hull's inside. det J <= 0 is a fold-over (or a mirrored view); `folded` receives the
+// fraction of probes where it happens.
 double MinJacobianDet(const TpsWarp& warp, const std::vector<WarpMatch>& inliers,
-                      const std::vector<Eigen::Vector2d>& hull, int samples,
-                      Eigen::Vector2d* where) {
+                      const std::vector<Eigen::Vector2d>& hull, int samples, Eigen::Vector2d* where,
+                      double* folded) {
   double best = std::numeric_limits<double>::infinity();
+  int probes = 0, negative = 0;
   const auto probe = [&](const Eigen::Vector2d& p) {
     const double det = warp.Jacobian(p).determinant();
+    ++probes;
+    if (!(det > 0)) ++negative;
     if (det < best) {
       best = det;
       *where = p;
@@ -61,6 +65,7 @@ double MinJacobianDet(const TpsWarp& warp, const std::vector<WarpMatch>& inliers
           probe(p);
       }
   }
+  *folded = probes ? static_cast<double>(negative) / probes : 0.0;
   return best;
 }
 
@@ -178,16 +183,21 @@ WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query, 
   r.cv_score_px2 = rejection.fit.cv_score;
   r.matched_region = Hull(r.inliers);
   Eigen::Vector2d fold_at = Eigen::Vector2d::Zero();
+  double folded = 0;
   r.min_jacobian_det =
-      MinJacobianDet(r.warp, r.inliers, r.matched_region, options.fold_samples, &fold_at);
+      MinJacobianDet(r.warp, r.inliers, r.matched_region, options.fold_samples, &fold_at, &folded);
   r.timings_ms["total"] = total.Ms();
 
   if (static_cast<int>(r.inliers.size()) < need) {
     r.reason = "only " + std::to_string(r.inliers.size()) + " inliers of " +
                std::to_string(r.num_putative) + " matches (need " + std::to_string(need) + ")";
-  } else if (!(r.min_jacobian_det > 0)) {
-    r.reason = Format("the warp folds over: det J = %.3g at (%.1f, %.1f) mm", r.min_jacobian_det,
-                      fold_at.x(), fold_at.y());
+  } else if (folded > (object.record.kind == ObjectKind::kNonDevelopable
+                           ? options.max_fold_fraction_non_developable
+                           : options.max_fold_fraction)) {
+    r.reason = Format(
+        "the warp folds over on %.1f%% of the matched region: det J = %.3g at "
+        "(%.1f, %.1f) mm",
+        100 * folded, r.min_jacobian_det, fold_at.x(), fold_at.y());
   } else {
     r.status = WarpStatus::kAccepted;
   }

@@ -23,6 +23,11 @@ struct DetectOptions {
   int grid_long_side = 8;  // spline centres along the template's longer side
   int min_inliers = 25;    // the seed's range is about 20-30
   int fold_samples = 24;   // det J is checked on this many points per side of the region
+  // A developable sheet never folds in the image where it is matched; a non-developable
+  // surface seen obliquely does, just before its occluding contour, and LSCM may leave a few
+  // flipped faces in P. Folds over more than this fraction of the region reject the warp.
+  double max_fold_fraction = 0.0;  // developable objects
+  double max_fold_fraction_non_developable = 0.05;
 };
 
 // An object ready to be matched against any number of photos: its template features and

@@ -37,6 +37,20 @@ int RunTool(const std::string& name, const std::string& description, int argc, c
   }
 }
 
+int ReportBatch(const std::string& tool, const std::vector<std::string>& errors,
+                const std::string& noun) {
+  size_t failed = 0;
+  for (const std::string& e : errors) {
+    if (e.empty()) continue;
+    std::fprintf(stderr, "%s: error: %s\n", tool.c_str(), e.c_str());
+    ++failed;
+  }
+  if (!failed) return 0;
+  std::fprintf(stderr, "%s: %zu of %zu %s failed\n", tool.c_str(), failed, errors.size(),
+               noun.c_str());
+  return 1;
+}
+
 void AddSiftOptions(CLI::App& app, SiftCliOptions& options) {
   app.add_option("--max-features", options.max_features,
                  "Strongest SIFT features kept per image (0: all)")

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace defrecon {
 
@@ -17,6 +18,11 @@ struct CommonOptions {
 // tool's name), 2 on a usage error. `define` adds the tool's own options and subcommands.
 int RunTool(const std::string& name, const std::string& description, int argc, char** argv,
             const std::function<void(CLI::App&)>& define, const std::function<int()>& run);
+
+// The end of a batch: prints each item's error ("tool: error: ..."), then "N of M <noun>
+// failed"; returns the exit code (1 when any failed). Empty strings are successes.
+int ReportBatch(const std::string& tool, const std::vector<std::string>& errors,
+                const std::string& noun);
 
 // The options a tool that reads images shares with the others that do.
 struct SiftCliOptions {
