@@ -53,7 +53,6 @@ demo: build
 	@echo
 	@echo "demo: object database   $(DEMO_OUT)/objects.db  ($(BIN)/objectdb --db $(DEMO_OUT)/objects.db list)"
 	@echo "demo: results per photo $(DEMO_OUT)/out/<stem>/result.json, <name>.ply, overlay.png"
-	@for d in $(DEMO_OUT)/out/*/; do [ -f $$d/result.json ] && echo "   $$d: $$(sed -n 's/^ *"name": "\(.*\)",/\1/p' $$d/result.json | tr '\n' ' ')"; done; true
 	@echo "demo: batch summary     $(DEMO_OUT)/out/summary.json"
 	@echo "demo: measured accuracy on the synthetic evaluation set: make eval"
 

@@ -258,6 +258,12 @@ int main(int argc, char** argv) {
         if (!o.summarize.empty()) {
           const Json summary = SummarizeBatch(o.summarize, o.summary_photos);
           WriteJsonFile(fs::path(o.summarize) / "summary.json", summary);
+          for (const Json& photo : summary["per_photo"]) {
+            std::string names;
+            for (const Json& n : photo["objects"]) names += " " + n.get<std::string>();
+            Info("reconstruct: " + photo["photo"].get<std::string>() + ":" +
+                 (names.empty() ? " no object" : names));
+          }
           Info("reconstruct: " + (fs::path(o.summarize) / "summary.json").string() + ": " +
                std::to_string(summary["photos"].get<int>()) + " photo(s), " +
                std::to_string(summary["objects_accepted"].get<int>()) + " object(s), " +
