@@ -4,7 +4,9 @@
 
 BUILD_DIR ?= build
 BUILD_TYPE ?= Release
-WERROR ?= OFF
+# WERROR=ON|OFF sets warnings-as-errors; unset keeps what the build folder has (no rebuild).
+WERROR ?=
+CMAKE_FLAGS := $(if $(WERROR),-DDEFRECON_WERROR=$(WERROR))
 JOBS ?= 2
 PREFIX ?= /usr/local
 BIN := $(abspath $(BUILD_DIR))/bin
@@ -34,10 +36,10 @@ deps:
 	fi
 
 $(BUILD_DIR)/CMakeCache.txt:
-	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) -DDEFRECON_WERROR=$(WERROR)
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(CMAKE_FLAGS)
 
 build: deps $(BUILD_DIR)/CMakeCache.txt
-	cmake -S . -B $(BUILD_DIR) -DDEFRECON_WERROR=$(WERROR) > /dev/null
+	cmake -S . -B $(BUILD_DIR) $(CMAKE_FLAGS) > /dev/null
 	cmake --build $(BUILD_DIR) -j$(JOBS)
 
 test: build
