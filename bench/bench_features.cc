@@ -7,26 +7,10 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "bench_timing.h"
 #include "features/sift_extractor.h"
 
 using namespace defrecon;
-
-namespace {
-
-template <typename F>
-double MedianMs(int repeats, F&& f) {
-  std::vector<double> ms;
-  for (int r = 0; r < repeats; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                     .count());
-  }
-  std::sort(ms.begin(), ms.end());
-  return ms[ms.size() / 2];
-}
-
-}  // namespace
 
 int main() {
   cv::setNumThreads(1);  // one core for both, so the ratio is about our code only
