@@ -1,5 +1,6 @@
 #include "recognition/hypotheses_file.h"
 
+#include "results/camera_json.h"
 #include "util/error.h"
 #include "util/json_io.h"
 
@@ -23,8 +24,6 @@ const Json& RequireArray(const Json& value, size_t size, const std::string& wher
 }  // namespace
 
 void WriteHypothesesFile(const std::filesystem::path& path, const HypothesesFile& f) {
-  Json k = Json::array();
-  for (int r = 0; r < 3; ++r) k.push_back({f.camera.K(r, 0), f.camera.K(r, 1), f.camera.K(r, 2)});
   Json hypotheses = Json::array();
   for (const Hypothesis& h : f.hypotheses)
     hypotheses.push_back(
@@ -34,12 +33,7 @@ void WriteHypothesesFile(const std::filesystem::path& path, const HypothesesFile
   const Json j = {{"format_version", kHypothesesFormatVersion},
                   {"image", f.image.string()},
                   {"image_size", {f.image_width, f.image_height}},
-                  {"camera",
-                   {{"source", f.camera.source},
-                    {"width", f.camera.width},
-                    {"height", f.camera.height},
-                    {"K", k},
-                    {"distortion", f.camera.distortion}}},
+                  {"camera", CameraToJson(f.camera)},
                   {"features", f.features},
                   {"num_features", f.num_features},
                   {"hypotheses", hypotheses},
@@ -62,23 +56,8 @@ HypothesesFile ReadHypothesesFile(const std::filesystem::path& path) {
   f.image_width = RequireInt(size[0], where, "image_size[0]");
   f.image_height = RequireInt(size[1], where, "image_size[1]");
 
-  const Json& cam = RequireField(j, "camera", where);
-  if (!cam.is_object()) Fail(where, "camera", "expected an object");
-  f.camera.source = RequireString(RequireField(cam, "source", where), where, "camera.source");
-  f.camera.width = RequireInt(RequireField(cam, "width", where), where, "camera.width");
-  f.camera.height = RequireInt(RequireField(cam, "height", where), where, "camera.height");
-  const Json& k = RequireArray(RequireField(cam, "K", where), 3, where, "camera.K");
-  for (int r = 0; r < 3; ++r) {
-    const std::string row = "camera.K[" + std::to_string(r) + "]";
-    RequireArray(k[r], 3, where, row);
-    for (int c = 0; c < 3; ++c)
-      f.camera.K(r, c) = RequireNumber(k[r][c], where, row + "[" + std::to_string(c) + "]");
-  }
-  const Json& dist =
-      RequireArray(RequireField(cam, "distortion", where), 0, where, "camera.distortion");
-  for (size_t i = 0; i < dist.size(); ++i)
-    f.camera.distortion.push_back(
-        RequireNumber(dist[i], where, "camera.distortion[" + std::to_string(i) + "]"));
+  // The camera layout is the one result.json uses (results/camera_json.h).
+  f.camera = CameraFromJson(RequireField(j, "camera", where), where, "camera");
 
   f.features = RequireString(RequireField(j, "features", where), where, "features");
   f.num_features = RequireInt(RequireField(j, "num_features", where), where, "num_features");
