@@ -9,51 +9,85 @@ namespace defrecon {
 namespace {
 
 // The k nearest of `points` (indices into it) to each query, itself excluded when the query
-// is one of the points (`self[i]` its index there, or -1). Exact and deterministic: a sweep
-// over the points sorted by x, stopped once the x gap alone exceeds the k-th distance.
+// is one of the points (`self[i]` its index there, or -1). Exact and deterministic (ties go to
+// the lower index): points are bucketed in a uniform grid of about two per cell, and each
+// query visits rings of cells outwards until the ring's distance exceeds its k-th nearest.
 std::vector<std::vector<int>> KNearest(const std::vector<Eigen::Vector2d>& points,
                                        const std::vector<Eigen::Vector2d>& queries,
                                        const std::vector<int>& self, int k) {
   std::vector<std::vector<int>> result(queries.size());
   const int n = static_cast<int>(points.size());
   if (n == 0 || k <= 0) return result;
-  std::vector<int> order(n);
-  for (int i = 0; i < n; ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    return points[a].x() < points[b].x() || (points[a].x() == points[b].x() && a < b);
-  });
-  std::vector<double> xs(n);
-  for (int i = 0; i < n; ++i) xs[i] = points[order[i]].x();
+  Eigen::Vector2d lo = points[0], hi = points[0];
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector2d size = (hi - lo).cwiseMax(1e-9);
+  // About two points a cell, and never more than 4n + 1 cells along a side (points on a line).
+  const double cell = std::max(std::sqrt(size.x() * size.y() * 2.0 / n), size.maxCoeff() / (4 * n));
+  const int nx = static_cast<int>(size.x() / cell) + 1, ny = static_cast<int>(size.y() / cell) + 1;
+  // Cell coordinates on the unbounded lattice (a query may lie outside the points' box).
+  const auto cell_of = [&](double x, double origin) {
+    return static_cast<int>(std::clamp(std::floor((x - origin) / cell), -1e8, 1e8));
+  };
+  // Counting sort of the points into cells.
+  std::vector<int> start(static_cast<size_t>(nx) * ny + 1, 0), order(n);
+  std::vector<int> cell_index(n);
+  for (int i = 0; i < n; ++i) {
+    const int cx = std::min(cell_of(points[i].x(), lo.x()), nx - 1);
+    const int cy = std::min(cell_of(points[i].y(), lo.y()), ny - 1);
+    cell_index[i] = cy * nx + cx;
+    ++start[cell_index[i] + 1];
+  }
+  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int i = 0; i < n; ++i) order[fill[cell_index[i]]++] = i;
+
   std::vector<std::pair<double, int>> heap;  // max-heap of (distance^2, index)
   for (size_t qi = 0; qi < queries.size(); ++qi) {
     const Eigen::Vector2d& q = queries[qi];
     heap.clear();
     const auto consider = [&](int j) {
       if (j == self[qi]) return;
-      const double d = (points[j] - q).squaredNorm();
+      const std::pair<double, int> candidate((points[j] - q).squaredNorm(), j);
       if (static_cast<int>(heap.size()) < k) {
-        heap.emplace_back(d, j);
+        heap.push_back(candidate);
         std::push_heap(heap.begin(), heap.end());
-      } else if (std::make_pair(d, j) < heap.front()) {
+      } else if (candidate < heap.front()) {
         std::pop_heap(heap.begin(), heap.end());
-        heap.back() = {d, j};
+        heap.back() = candidate;
         std::push_heap(heap.begin(), heap.end());
       }
     };
-    const auto full_and_beyond = [&](double dx) {
-      return static_cast<int>(heap.size()) == k && dx * dx > heap.front().first;
+    const auto visit = [&](int cx, int cy) {
+      if (cx < 0 || cy < 0 || cx >= nx || cy >= ny) return;
+      const int c = cy * nx + cx;
+      for (int s = start[c]; s < start[c + 1]; ++s) consider(order[s]);
     };
-    const int start = static_cast<int>(std::lower_bound(xs.begin(), xs.end(), q.x()) - xs.begin());
-    int lo = start - 1, hi = start;
-    while (lo >= 0 || hi < n) {
-      const double dlo = lo >= 0 ? q.x() - xs[lo] : 1e300;
-      const double dhi = hi < n ? xs[hi] - q.x() : 1e300;
-      if (dlo <= dhi) {
-        if (full_and_beyond(dlo)) break;
-        consider(order[lo--]);
-      } else {
-        if (full_and_beyond(dhi)) break;
-        consider(order[hi++]);
+    const int qx = cell_of(q.x(), lo.x()), qy = cell_of(q.y(), lo.y());
+    // Rings out to the farthest cell. Once rings 0..r-1 are seen, every point not yet seen
+    // lies outside their square of cells, at least `unseen` from q.
+    const int last =
+        std::max({std::abs(qx), std::abs(nx - 1 - qx), std::abs(qy), std::abs(ny - 1 - qy)});
+    for (int r = 0; r <= last; ++r) {
+      if (r > 0 && static_cast<int>(heap.size()) == k) {
+        const double unseen =
+            std::min({q.x() - (lo.x() + (qx - r + 1) * cell), lo.x() + (qx + r) * cell - q.x(),
+                      q.y() - (lo.y() + (qy - r + 1) * cell), lo.y() + (qy + r) * cell - q.y()});
+        if (heap.front().first <= unseen * unseen) break;
+      }
+      if (r == 0) {
+        visit(qx, qy);
+        continue;
+      }
+      for (int cx = qx - r; cx <= qx + r; ++cx) {
+        visit(cx, qy - r);
+        visit(cx, qy + r);
+      }
+      for (int cy = qy - r + 1; cy <= qy + r - 1; ++cy) {
+        visit(qx - r, cy);
+        visit(qx + r, cy);
       }
     }
     std::sort_heap(heap.begin(), heap.end());

@@ -178,6 +178,68 @@ TEST(OutlierRejection, PureOutliersGiveFewInliers) {
   EXPECT_LT(kept, 10);
 }
 
+// The neighbourhood test from brute-force k nearest neighbours (ties to the lower index).
+std::vector<bool> BruteForceNeighbourhood(const std::vector<Eigen::Vector2d>& uv,
+                                          const std::vector<Eigen::Vector2d>& px,
+                                          const RejectionOptions& o) {
+  const int n = static_cast<int>(uv.size());
+  const auto nearest = [&](const std::vector<Eigen::Vector2d>& pts, const std::vector<int>& ref,
+                           int i, int k) {
+    std::vector<std::pair<double, int>> d;
+    for (int j : ref)
+      if (j != i) d.emplace_back((pts[j] - pts[i]).squaredNorm(), j);
+    std::sort(d.begin(), d.end());
+    std::vector<int> out;
+    for (int t = 0; t < std::min<int>(k, d.size()); ++t) out.push_back(d[t].second);
+    return out;
+  };
+  const auto shared = [&](const std::vector<int>& ref, int k) {
+    std::vector<double> s(n, 0.0);
+    for (int i = 0; i < n; ++i) {
+      const auto a = nearest(uv, ref, i, k), b = nearest(px, ref, i, k);
+      int common = 0;
+      for (int j : a) common += std::find(b.begin(), b.end(), j) != b.end();
+      s[i] = a.empty() ? 0.0 : static_cast<double>(common) / k;
+    }
+    return s;
+  };
+  std::vector<int> all(n), survivors;
+  for (int i = 0; i < n; ++i) all[i] = i;
+  const auto first = shared(all, o.k_first);
+  for (int i = 0; i < n; ++i)
+    if (first[i] >= o.min_shared_first - 1e-9) survivors.push_back(i);
+  std::vector<bool> keep(n, false);
+  if (static_cast<int>(survivors.size()) <= o.k_second) {
+    for (int i : survivors) keep[i] = true;
+    return keep;
+  }
+  const auto second = shared(survivors, o.k_second);
+  for (int i = 0; i < n; ++i) keep[i] = second[i] >= o.min_shared_second - 1e-9;
+  return keep;
+}
+
+TEST(OutlierRejection, NeighbourhoodTestEqualsBruteForce) {
+  // Clustered, duplicated, collinear and scattered points: the grid search must find exactly
+  // the brute-force neighbours whatever the layout.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (int layout = 0; layout < 4; ++layout) {
+    std::vector<Eigen::Vector2d> uv, px;
+    for (int i = 0; i < 300; ++i) {
+      Eigen::Vector2d p(400 * unit(rng), 300 * unit(rng));
+      if (layout == 1) p.y() = 150;                                   // collinear
+      if (layout == 2 && i % 3 == 0) p = uv.empty() ? p : uv[i / 2];  // duplicates
+      if (layout == 3) p = i % 2 ? p * 0.01 : p;                      // a dense cluster
+      uv.push_back(p);
+      px.push_back(i % 4 == 0 ? Eigen::Vector2d(1280 * unit(rng), 720 * unit(rng))
+                              : Eigen::Vector2d(200 + 1.5 * p.x(), 100 + 1.4 * p.y()));
+    }
+    const RejectionOptions o;
+    EXPECT_EQ(NeighbourhoodConsistency(uv, px, o), BruteForceNeighbourhood(uv, px, o))
+        << "layout " << layout;
+  }
+}
+
 TEST(OutlierRejection, ParsesMethodNames) {
   EXPECT_EQ(ParseRejectionMethod("spline", "x"), RejectionMethod::kRobustSpline);
   EXPECT_EQ(ParseRejectionMethod("neighbourhood+spline", "x"),

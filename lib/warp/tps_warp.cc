@@ -163,79 +163,105 @@ TpsFit TpsDesign::Fit(const std::vector<Eigen::Vector2d>& x, const std::vector<i
   }
   // The affine part is unpenalised: project it out exactly (Wahba's construction), so an
   // affine map is reproduced to rounding whatever mu. With R = L L^T and the projected,
-  // whitened design X'' = (I - P_A) X_z L^-T = V-diagonalised as X''^T X'' = V diag(s2) V^T,
-  // the smoother for any mu is H = P_A + F diag(1 / (s2 + n mu)) F^T, F = X'' V, so the
-  // leave-one-out score of each candidate mu costs O(n l).
-  const Eigen::HouseholderQR<Eigen::MatrixXd> affine_qr(affine_design);
-  const Eigen::MatrixXd qa = affine_qr.householderQ() * Eigen::MatrixXd::Identity(n, 3);
-  const Eigen::Matrix3d ra = affine_qr.matrixQR().topRows(3).triangularView<Eigen::Upper>();
-  if (std::abs(ra.diagonal().prod()) < 1e-12 * std::pow(ra.diagonal().cwiseAbs().maxCoeff(), 3))
+  // whitened design W = (I - P_A) X_z L^-T, the fit for mu solves (W^T W + n mu I) w = W^T t.
+  // Cross-validation diagonalises W^T W = V diag(s2) V^T once: the smoother is then
+  // H = P_A + F diag(1 / (s2 + n mu)) F^T with F = W V, and each candidate mu costs O(n l).
+  // A fixed mu needs only a Cholesky factorisation.
+  // P_A = Q_A Q_A^T with Q_A = A R_A^-1, R_A^T R_A = A^T A (3 x 3; A is well conditioned in
+  // the normalised coordinates, and its Cholesky is far cheaper than a QR of n rows).
+  const Eigen::LLT<Eigen::Matrix3d> gram(affine_design.transpose() * affine_design);
+  const Eigen::Matrix3d ra = gram.matrixU();
+  if (gram.info() != Eigen::Success ||
+      std::abs(ra.diagonal().prod()) < 1e-12 * std::pow(ra.diagonal().cwiseAbs().maxCoeff(), 3))
     Fail("FitTps", "points", "the template points are collinear");
-  const Eigen::MatrixXd projected = kernel_design - qa * (qa.transpose() * kernel_design);
+  const Eigen::MatrixXd qa =
+      ra.transpose().triangularView<Eigen::Lower>().solve(affine_design.transpose()).transpose();
+  Eigen::MatrixXd whitened = kernel_design - qa * (qa.transpose() * kernel_design);
+  bending_llt_.matrixL().solveInPlace(whitened.transpose());  // now n x nz, whitened
   const Eigen::MatrixX2d affine_fit = qa * (qa.transpose() * target);
   const Eigen::MatrixX2d projected_target = target - affine_fit;
-  const Eigen::MatrixXd whitened =
-      bending_llt_.matrixL().solve(projected.transpose()).transpose();  // n x nz
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(whitened.transpose() * whitened);
-  const Eigen::VectorXd s2 = eig.eigenvalues().cwiseMax(0.0);
-  const Eigen::MatrixXd f = whitened * eig.eigenvectors();
-  const Eigen::MatrixX2d c = f.transpose() * projected_target;
-  const Eigen::MatrixXd f2 = f.cwiseAbs2();
   const Eigen::VectorXd affine_leverage = qa.rowwise().squaredNorm();
-  const double s2_floor = 1e-13 * std::max(s2.maxCoeff(), 1e-300);
+  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(nz, nz);
+  normal.selfadjointView<Eigen::Lower>().rankUpdate(whitened.transpose());
+  normal.triangularView<Eigen::StrictlyUpper>() = normal.transpose();
+  const Eigen::MatrixX2d rhs = whitened.transpose() * projected_target;
 
-  const auto shrinkage = [&](double mu) {
-    Eigen::VectorXd shrink(nz);
-    for (int j = 0; j < nz; ++j) {
-      const double d = s2(j) + n * mu;
-      shrink(j) = d > s2_floor ? 1.0 / d : 0.0;
-    }
-    return shrink;
-  };
-  const auto score = [&](double mu, Eigen::MatrixX2d* fitted_out) {
-    const Eigen::VectorXd shrink = shrinkage(mu);
-    const Eigen::MatrixX2d fitted = affine_fit + f * (shrink.asDiagonal() * c);
-    const Eigen::VectorXd leverage = affine_leverage + f2 * shrink;
+  // The CV score of a fit: fitted values and the smoother's diagonal.
+  const auto cv_of = [&](const Eigen::MatrixX2d& fitted, const Eigen::VectorXd& leverage) {
     double cv = 0;
     for (int i = 0; i < n; ++i) {
       const double one_minus = std::max(1.0 - leverage(i), 1e-6);
       cv += (target.row(i) - fitted.row(i)).squaredNorm() / (one_minus * one_minus);
     }
-    if (fitted_out) *fitted_out = fitted;
     return cv / n;
   };
 
   TpsFit fit;
+  Eigen::MatrixX2d w;  // whitened kernel coefficients
+  Eigen::LLT<Eigen::MatrixXd> regularised;
   if (options.mu >= 0) {
     fit.mu = options.mu;
     fit.method = SmoothingMethod::kFixed;
-  } else {
-    fit.method = SmoothingMethod::kLeaveOneOutCv;
-    // Whole decades first, then quarter decades around the best one.
-    double best = std::numeric_limits<double>::infinity(), best_log = options.log10_mu_min;
-    const auto try_log = [&](double log_mu) {
-      log_mu = std::clamp(log_mu, options.log10_mu_min, options.log10_mu_max);
-      const double cv = score(std::pow(10.0, log_mu), nullptr);
-      if (cv < best) {
-        best = cv;
-        best_log = log_mu;
-      }
-    };
-    for (double e = options.log10_mu_min; e <= options.log10_mu_max + 1e-9; e += 1.0) try_log(e);
-    const double centre = best_log;
-    for (double d : {-0.75, -0.5, -0.25, 0.25, 0.5, 0.75}) try_log(centre + d);
-    fit.mu = std::pow(10.0, best_log);
+    regularised.compute(normal + n * fit.mu * Eigen::MatrixXd::Identity(nz, nz));
   }
-  Eigen::MatrixX2d fitted;
-  fit.cv_score = score(fit.mu, &fitted);
-  const Eigen::MatrixX2d w = eig.eigenvectors() * (shrinkage(fit.mu).asDiagonal() * c);
+  if (options.mu >= 0 && regularised.info() == Eigen::Success) {
+    w = regularised.solve(rhs);
+    const Eigen::MatrixX2d fitted = affine_fit + whitened * w;
+    Eigen::MatrixXd y = whitened.transpose();
+    regularised.matrixL().solveInPlace(y);
+    fit.cv_score = cv_of(fitted, affine_leverage + y.colwise().squaredNorm().transpose());
+    fit.residuals.resize(n);
+    for (int i = 0; i < n; ++i) fit.residuals[i] = (target.row(i) - fitted.row(i)).norm();
+  } else {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(normal);
+    const Eigen::VectorXd s2 = eig.eigenvalues().cwiseMax(0.0);
+    const Eigen::MatrixXd f = whitened * eig.eigenvectors();
+    const Eigen::MatrixX2d c = eig.eigenvectors().transpose() * rhs;
+    const Eigen::MatrixXd f2 = f.cwiseAbs2();
+    const double s2_floor = 1e-13 * std::max(s2.maxCoeff(), 1e-300);
+    const auto shrinkage = [&](double mu) {
+      Eigen::VectorXd shrink(nz);
+      for (int j = 0; j < nz; ++j) {
+        const double d = s2(j) + n * mu;
+        shrink(j) = d > s2_floor ? 1.0 / d : 0.0;
+      }
+      return shrink;
+    };
+    const auto score = [&](double mu, Eigen::MatrixX2d* fitted_out) {
+      const Eigen::VectorXd shrink = shrinkage(mu);
+      const Eigen::MatrixX2d fitted = affine_fit + f * (shrink.asDiagonal() * c);
+      if (fitted_out) *fitted_out = fitted;
+      return cv_of(fitted, affine_leverage + f2 * shrink);
+    };
+    if (options.mu < 0) {
+      fit.method = SmoothingMethod::kLeaveOneOutCv;
+      // Whole decades first, then quarter decades around the best one.
+      double best = std::numeric_limits<double>::infinity(), best_log = options.log10_mu_min;
+      const auto try_log = [&](double log_mu) {
+        log_mu = std::clamp(log_mu, options.log10_mu_min, options.log10_mu_max);
+        const double cv = score(std::pow(10.0, log_mu), nullptr);
+        if (cv < best) {
+          best = cv;
+          best_log = log_mu;
+        }
+      };
+      for (double e = options.log10_mu_min; e <= options.log10_mu_max + 1e-9; e += 1.0) try_log(e);
+      const double centre = best_log;
+      for (double d : {-0.75, -0.5, -0.25, 0.25, 0.5, 0.75}) try_log(centre + d);
+      fit.mu = std::pow(10.0, best_log);
+    }
+    Eigen::MatrixX2d fitted;
+    fit.cv_score = score(fit.mu, &fitted);
+    w = eig.eigenvectors() * (shrinkage(fit.mu).asDiagonal() * c);
+    fit.residuals.resize(n);
+    for (int i = 0; i < n; ++i) fit.residuals[i] = (target.row(i) - fitted.row(i)).norm();
+  }
   const Eigen::MatrixX2d z = bending_llt_.matrixU().solve(w);
   const Eigen::MatrixX2d weights = basis_ * z;
-  const Eigen::MatrixX2d affine_rhs = qa.transpose() * (target - kernel_design * z);
+  // Affine coefficients d from Q_A^T (t - X_z z) = R_A d.
+  const Eigen::Matrix<double, 3, 2> affine_rhs = qa.transpose() * (target - kernel_design * z);
   const Eigen::Matrix<double, 3, 2> d = ra.triangularView<Eigen::Upper>().solve(affine_rhs);
   fit.warp = TpsWarp(centres_, origin_, scale_, weights, d.transpose());
-  fit.residuals.resize(n);
-  for (int i = 0; i < n; ++i) fit.residuals[i] = (target.row(i) - fitted.row(i)).norm();
   return fit;
 }
 
