@@ -84,24 +84,35 @@ int main() {
   std::printf("template: %zu vertices, %zu faces; %zu matches (1 px noise); TPS fit %.1f ms\n",
               templ.NumVertices(), templ.NumFaces(), warp.inliers.size(), fit_ms);
   std::printf("floor: SIFT on 1280x720, %zu features: %.1f ms\n", num_features, sift_ms);
-  std::printf("%-22s %10s %10s %10s %12s %8s\n", "setting", "analytic", "refine", "total",
+  std::printf("%-24s %10s %10s %10s %12s %8s\n", "setting", "analytic", "refine", "total",
               "rmse mm", "ratio");
+  // Each setting changes the defaults (RefineOptions) in one respect.
+  const RefineOptions defaults;
   struct Setting {
     const char* name;
     bool refine;
-    double bending;
-    double isometry;
-  } settings[] = {{"analytic only", false, 0, 100},
-                  {"refined (default)", true, 0, 100},
-                  {"refined, isometry 1000", true, 0, 1000},
-                  {"refined, isometry 10", true, 0, 10},
-                  {"refined + bending 0.5", true, 0.5, 100}};
+    RefineOptions refine_options;
+  };
+  const auto with = [&](auto change) {
+    RefineOptions o = defaults;
+    change(o);
+    return o;
+  };
+  const Setting settings[] = {
+      {"analytic only", false, defaults},
+      {"refined (default)", true, defaults},
+      {"converged (1e-5, 100 it)", true, with([](RefineOptions& o) {
+         o.function_tolerance = 1e-5;
+         o.max_iterations = 100;
+       })},
+      {"isometry 100", true, with([](RefineOptions& o) { o.isometry_weight = 100; })},
+      {"isometry 10000", true, with([](RefineOptions& o) { o.isometry_weight = 10000; })},
+      {"+ bending 0.5", true, with([](RefineOptions& o) { o.bending_weight = 0.5; })}};
   double default_total = 0;
   for (const Setting& s : settings) {
     ReconstructionOptions options;
     options.refine = s.refine;
-    options.refine_options.bending_weight = s.bending;
-    options.refine_options.isometry_weight = s.isometry;
+    options.refine_options = s.refine_options;
     std::vector<double> totals;
     ObjectReconstruction r;
     for (int repeat = 0; repeat < 5; ++repeat) {
@@ -114,8 +125,8 @@ int main() {
     for (size_t i = 0; i < templ.NumVertices(); ++i)
       sum += (r.mesh.vertices[i].cast<double>() - Truth(templ.uv[i].cast<double>())).squaredNorm();
     const double total = totals[totals.size() / 2];
-    if (s.refine && s.bending == 0 && s.isometry == 100) default_total = total;
-    std::printf("%-22s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
+    if (&s == &settings[1]) default_total = total;
+    std::printf("%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
                 total, std::sqrt(sum / templ.NumVertices()), total / sift_ms);
   }
   std::printf("bench_reconstruct: %.1f ms per object (target <= 50), %.2fx the SIFT floor\n",

@@ -33,6 +33,9 @@ struct Options {
   bool obj = false;
   bool force = false;
   bool refine_focal = true;
+  // A guessed K (default camera) cannot make a real photo exactly isometric: with stiff edges
+  // the error goes into the reprojection (graf3: 8 px at weight 1000, 2.8 px at 100).
+  double uncalibrated_isometry_weight = 100;
   ReconstructionOptions reconstruction;
 };
 
@@ -116,11 +119,14 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
   };
   Camera used = camera;
   std::string focal_note;
-  if (camera.source == "default" && o.reconstruction.refine && o.refine_focal) {
+  ReconstructionOptions options = o.reconstruction;
+  if (camera.source == "default")
+    options.refine_options.isometry_weight = o.uncalibrated_isometry_weight;
+  if (camera.source == "default" && options.refine && o.refine_focal) {
     // Uncalibrated photo: each object estimates the focal length with its shape; the photo
     // takes the inlier-weighted median, and every object is refined again with it fixed, so
     // all meshes share one camera.
-    ReconstructionOptions free_focal = o.reconstruction;
+    ReconstructionOptions free_focal = options;
     free_focal.refine_options.refine_focal = true;
     reconstruct_all(camera, free_focal);
     std::vector<std::pair<double, int>> estimates;
@@ -146,7 +152,7 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
       focal_note = note;
     }
   }
-  reconstruct_all(used, o.reconstruction);
+  reconstruct_all(used, options);
   if (!focal_note.empty()) used.source = focal_note;
   result.camera = used;
 
@@ -246,6 +252,10 @@ int main(int argc, char** argv) {
         app.add_flag("-f,--force", o.force, "Redo photos whose results are up to date");
         app.add_option("--isometry-weight", o.reconstruction.refine_options.isometry_weight,
                        "Weight of the edge-length isometry residuals")
+            ->capture_default_str();
+        app.add_option("--uncalibrated-isometry-weight", o.uncalibrated_isometry_weight,
+                       "The same for photos without calibration (default camera), whose guessed "
+                       "intrinsics cannot be exactly isometric")
             ->capture_default_str();
         app.add_option("--bending-weight", o.reconstruction.refine_options.bending_weight,
                        "Weight of the Laplacian bending residuals")

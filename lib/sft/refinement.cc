@@ -201,6 +201,10 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
   solver.num_threads = 1;  // objects are refined in parallel, one per thread
   solver.function_tolerance = options.function_tolerance;
   solver.parameter_tolerance = 1e-7;
+  // The start is the analytical solution, close to the optimum: near Gauss-Newton steps
+  // from the first iteration. Ceres' default radius (1e4) makes them gradient-like along the
+  // weak depth direction; a 4% depth-scale error then took > 46 iterations, not 24 (sft_test).
+  solver.initial_trust_region_radius = 1e8;
   solver.logging_type =
       std::getenv("DEFRECON_CERES_REPORT") ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;
   solver.minimizer_progress_to_stdout = std::getenv("DEFRECON_CERES_REPORT") != nullptr;

@@ -16,15 +16,19 @@ struct MeshObservation {
 };
 
 struct RefineOptions {
-  double huber_px = 2.0;           // robust loss scale of the reprojection residuals
-  double isometry_weight = 100.0;  // on (|Xi - Xj| - Lij) / Lij: 1% strain ~ 1 px
+  double huber_px = 2.0;  // robust loss scale of the reprojection residuals
+  // On (|Xi - Xj| - Lij) / Lij: 0.1% strain ~ 1 px. 1000 measured better than 100 on
+  // sample_data/eval (median 0.52% vs 0.60% of the diagonal) and in bench_reconstruct.
+  double isometry_weight = 1000.0;
   // On the Laplacian over the mean edge length. Off by default: on sample_data/eval it
   // changed the RMSE by < 0.05% of the diagonal and made each solver iteration ~6x dearer.
   double bending_weight = 0.0;
-  int max_iterations = 100;
-  // Relative cost change that ends the solve. Depth along the rays is weakly observed
-  // (slow to converge); a looser tolerance stops mid-way along it (measured in sft_test).
-  double function_tolerance = 1e-5;
+  // The solve ends at whichever comes first. Past them the solver crawls along the weakly
+  // observed depth (cost changes of 0.2% an iteration for 70 more iterations on
+  // sample_data/eval): `make eval` measured 0.60% -> 0.67% of the diagonal (median) for a
+  // third of the time, bench_reconstruct the same RMSE.
+  int max_iterations = 30;
+  double function_tolerance = 1e-4;
   // Photos without calibration (default camera): refine the focal length with the shape.
   // Isometry and perspective determine it; a weak log prior holds it in near-affine views.
   bool refine_focal = false;
@@ -37,7 +41,7 @@ struct RefineReport {
   double initial_cost = 0, final_cost = 0;
   double reprojection_rms_px = 0;  // over the observations, after refinement
   double initial_reprojection_rms_px = 0;
-  double isometry_rms = 0;  // RMS relative edge-length error, after
+  double isometry_rms = 0;   // RMS relative edge-length error, after
   double focal_scale = 1.0;  // refined fx, fy over the given ones
   double time_ms = 0;
 };
