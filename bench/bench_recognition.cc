@@ -132,8 +132,7 @@ std::pair<double, double> Recall(const RecognitionIndex& index, const std::vecto
   for (const Query& q : queries) {
     if (q.object >= n) continue;
     ++*count;
-    const auto h = RankObjects(
-        index, index.index.Score(CountWords(index.tree.Quantize(q.features.descriptors))), options);
+    const auto h = RecognizeDescriptors(index, q.features.descriptors, options);
     for (size_t r = 0; r < h.size(); ++r) {
       if (h[r].name != names[q.object]) continue;
       at1 += r == 0;
@@ -144,18 +143,23 @@ std::pair<double, double> Recall(const RecognitionIndex& index, const std::vecto
 }
 
 // Quantize + score time per query in ms (median over the timing queries), on this thread.
+// Scoring is the tf-idf score and the word matches (what recognize ranks by).
 std::pair<double, double> QueryTime(const RecognitionIndex& index,
                                     const std::vector<Descriptors>& timing) {
   std::vector<double> quantize, score;
+  const RankOptions options;
   for (int rep = 0; rep < 3; ++rep) {
     for (const Descriptors& d : timing) {
       Stopwatch q;
-      const WordCounts words = CountWords(index.tree.Quantize(d));
+      const std::vector<int> leaves = index.tree.Quantize(d);
+      const WordCounts words = CountWords(leaves);
       quantize.push_back(q.Ms());
       Stopwatch s;
       const std::vector<double> scores = index.index.Score(words);
+      const std::vector<uint32_t> matches =
+          index.matcher.Votes(d, leaves, options.word_match_ratio);
       score.push_back(s.Ms());
-      if (scores.empty()) std::printf("?");
+      if (scores.empty() || matches.size() != scores.size()) std::printf("?");
     }
   }
   return {Median(quantize), Median(score)};
@@ -271,8 +275,7 @@ int main() {
     one.min_relative_score = 0;
     size_t misses = 0, same_photo = 0;
     for (const Query& q : queries) {
-      const auto h = RankObjects(
-          big, big.index.Score(CountWords(big.tree.Quantize(q.features.descriptors))), one);
+      const auto h = RecognizeDescriptors(big, q.features.descriptors, one);
       if (h.empty() || h[0].name == names[q.object]) continue;
       ++misses;
       const size_t got = std::stoul(h[0].name.substr(4));
@@ -284,6 +287,7 @@ int main() {
       RecognitionIndex variant;
       variant.tree = big.tree;
       variant.objects = big.objects;
+      variant.matcher = big.matcher;
       const fs::path path = dir / ("objects_" + std::to_string(tiles.size()) + ".db");
       ObjectDatabase db(path, ObjectDatabase::Mode::kReadOnly);
       std::vector<WordCounts> words;
@@ -311,12 +315,16 @@ int main() {
     const fs::path path = dir / ("objects_" + std::to_string(tiles.size()) + ".db");
     ObjectDatabase db(path, ObjectDatabase::Mode::kReadOnly);
     std::vector<WordCounts> words;
+    std::vector<Descriptors> object_descriptors;
+    std::vector<std::vector<int>> leaves;
     for (size_t i = 0; i < n; ++i) {
       sub.objects.push_back(big.objects[i]);
-      words.push_back(
-          CountWords(sub.tree.Quantize(db.LoadFeatures(big.objects[i].id).descriptors)));
+      object_descriptors.push_back(db.LoadFeatures(big.objects[i].id).descriptors);
+      leaves.push_back(sub.tree.Quantize(object_descriptors.back()));
+      words.push_back(CountWords(leaves.back()));
     }
     sub.index = InvertedIndex(sub.tree, words);
+    sub.matcher = WordMatcher(sub.tree.num_nodes(), object_descriptors, leaves);
     size_t count = 0;
     const auto [r1, r5] = Recall(sub, queries, names, n, &count);
     std::pair<double, double> t;
@@ -356,8 +364,7 @@ int main() {
     for (const auto& [photo, name] : std::vector<std::pair<std::string, std::string>>{
              {"real/graf3.png", "graffiti"}, {"real/box_in_scene.png", "box"}}) {
       const Features f = ExtractFeaturesFromFile(samples / photo, sift);
-      const auto h = RankObjects(
-          index, index.index.Score(CountWords(index.tree.Quantize(f.descriptors))), top);
+      const auto h = RecognizeDescriptors(index, f.descriptors, top);
       int rank = 0;
       for (const Hypothesis& x : h)
         if (x.name == name) rank = x.rank;

@@ -75,13 +75,20 @@ TEST_F(Recognition, FindsTheObjectsOfRealPhotos) {
   // features.feat: header (28 bytes) + 16 + 128 bytes per feature.
   EXPECT_EQ(fs::file_size(out_.path() / "graf3" / "features.feat"),
             28u + 144u * graf3["num_features"].get<size_t>());
-  double previous = 2;
+  // Ranked by word matches (then score); the true object has by far the most.
+  int previous = 1 << 30;
   for (const Json& h : graf3["hypotheses"]) {
-    EXPECT_LE(h["score"].get<double>(), previous);
+    EXPECT_LE(h["word_matches"].get<int>(), previous);
     EXPECT_GT(h["score"].get<double>(), 0);
-    previous = h["score"].get<double>();
+    previous = h["word_matches"].get<int>();
   }
-  for (const char* stage : {"features", "quantize", "score"})
+  ASSERT_GE(graf3["hypotheses"].size(), 1u);
+  const int best = graf3["hypotheses"][0]["word_matches"].get<int>();
+  EXPECT_GT(best, 100);
+  if (graf3["hypotheses"].size() > 1) {
+    EXPECT_GT(best, 5 * graf3["hypotheses"][1]["word_matches"].get<int>());
+  }
+  for (const char* stage : {"features", "quantize", "score", "word_matches"})
     EXPECT_TRUE(graf3["timings_ms"].contains(stage)) << stage;
 }
 

@@ -26,8 +26,11 @@ const Json& RequireArray(const Json& value, size_t size, const std::string& wher
 void WriteHypothesesFile(const std::filesystem::path& path, const HypothesesFile& f) {
   Json hypotheses = Json::array();
   for (const Hypothesis& h : f.hypotheses)
-    hypotheses.push_back(
-        {{"rank", h.rank}, {"name", h.name}, {"object_id", h.object_id}, {"score", h.score}});
+    hypotheses.push_back({{"rank", h.rank},
+                          {"name", h.name},
+                          {"object_id", h.object_id},
+                          {"score", h.score},
+                          {"word_matches", h.word_matches}});
   Json timings = Json::object();
   for (const auto& [stage, ms] : f.timings_ms) timings[stage] = ms;
   const Json j = {{"format_version", kHypothesesFormatVersion},
@@ -72,6 +75,8 @@ HypothesesFile ReadHypothesesFile(const std::filesystem::path& path) {
     if (!id.is_number_integer()) Fail(where, field + ".object_id", "expected an integer");
     h.object_id = id.get<int64_t>();
     h.score = RequireNumber(RequireField(hs[i], "score", where), where, field + ".score");
+    if (hs[i].contains("word_matches"))  // absent in files of earlier versions
+      h.word_matches = RequireInt(hs[i]["word_matches"], where, field + ".word_matches");
     f.hypotheses.push_back(h);
   }
   if (j.contains("timings_ms")) {

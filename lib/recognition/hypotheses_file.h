@@ -18,7 +18,8 @@ struct Hypothesis {
   int rank = 0;  // 1 = best
   std::string name;
   int64_t object_id = 0;
-  double score = 0;  // similarity 1 - ||q - d||_1 / 2, in [0, 1], higher is better
+  double score = 0;      // similarity 1 - ||q - d||_1 / 2, in [0, 1], higher is better
+  int word_matches = 0;  // photo descriptors matched to it inside their visual words
 };
 
 struct HypothesesFile {

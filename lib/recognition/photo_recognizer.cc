@@ -72,15 +72,22 @@ PhotoRecognition RecognizePhoto(const RecognitionIndex& index, const std::filesy
   h.num_features = static_cast<int>(r.features.size());
 
   Stopwatch quantize;
-  const WordCounts words = CountWords(index.tree.Quantize(r.features.descriptors));
+  const std::vector<int> leaves = index.tree.Quantize(r.features.descriptors);
   h.timings_ms["quantize"] = quantize.Ms();
   Stopwatch score;
   if (r.features.size() == 0) {
     r.warnings.push_back(image.string() + ": no features found; no hypotheses");
   } else {
-    h.hypotheses = RankObjects(index, index.index.Score(words), options.rank);
+    const std::vector<double> scores = index.index.Score(CountWords(leaves));
+    h.timings_ms["score"] = score.Ms();
+    Stopwatch word_matches;
+    h.hypotheses = RankObjects(
+        index, scores,
+        index.matcher.Votes(r.features.descriptors, leaves, options.rank.word_match_ratio),
+        options.rank);
+    h.timings_ms["word_matches"] = word_matches.Ms();
   }
-  h.timings_ms["score"] = score.Ms();
+  if (!h.timings_ms.count("score")) h.timings_ms["score"] = score.Ms();
   return r;
 }
 

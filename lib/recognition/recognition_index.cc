@@ -205,23 +205,51 @@ RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db) {
   if (r.objects.empty())
     Fail(where, "object_words", "no object is indexed; " + RunIndexVocab(db, " --add"));
   r.index = InvertedIndex(r.tree, words);
+  // The word matcher needs each descriptor's leaf; the stored words keep only counts, so the
+  // descriptors are quantized again (in parallel; deterministic).
+  std::vector<Descriptors> descriptors(r.objects.size());
+  std::vector<std::vector<int>> leaves(r.objects.size());
+  for (size_t o = 0; o < r.objects.size(); ++o)
+    descriptors[o] = db.LoadFeatures(r.objects[o].id).descriptors;
+  tbb::parallel_for(size_t{0}, r.objects.size(),
+                    [&](size_t o) { leaves[o] = r.tree.Quantize(descriptors[o]); });
+  r.matcher = WordMatcher(r.tree.num_nodes(), descriptors, leaves);
   return r;
 }
 
 std::vector<Hypothesis> RankObjects(const RecognitionIndex& index,
-                                    const std::vector<double>& scores, const RankOptions& options) {
+                                    const std::vector<double>& scores,
+                                    const std::vector<uint32_t>& word_matches,
+                                    const RankOptions& options) {
+  const auto matches = [&](size_t i) { return word_matches.empty() ? 0u : word_matches[i]; };
   std::vector<size_t> order(scores.size());
   std::iota(order.begin(), order.end(), size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return scores[a] > scores[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return matches(a) != matches(b) ? matches(a) > matches(b) : scores[a] > scores[b];
+  });
+  const double best_score = scores.empty() ? 0.0 : *std::max_element(scores.begin(), scores.end());
   std::vector<Hypothesis> out;
   for (size_t i : order) {
-    if (static_cast<int>(out.size()) >= options.max_hypotheses || scores[i] <= 0) break;
-    if (scores[i] < options.min_relative_score * scores[order[0]]) break;
-    out.push_back(
-        {static_cast<int>(out.size()) + 1, index.objects[i].name, index.objects[i].id, scores[i]});
+    if (static_cast<int>(out.size()) >= options.max_hypotheses) break;
+    if (matches(i) == 0 && (scores[i] <= 0 || scores[i] < options.min_relative_score * best_score))
+      continue;
+    out.push_back({static_cast<int>(out.size()) + 1, index.objects[i].name, index.objects[i].id,
+                   scores[i], static_cast<int>(matches(i))});
   }
   return out;
+}
+
+std::vector<Hypothesis> RankObjects(const RecognitionIndex& index,
+                                    const std::vector<double>& scores, const RankOptions& options) {
+  return RankObjects(index, scores, {}, options);
+}
+
+std::vector<Hypothesis> RecognizeDescriptors(const RecognitionIndex& index,
+                                             const Descriptors& descriptors,
+                                             const RankOptions& options) {
+  const std::vector<int> leaves = index.tree.Quantize(descriptors);
+  return RankObjects(index, index.index.Score(CountWords(leaves)),
+                     index.matcher.Votes(descriptors, leaves, options.word_match_ratio), options);
 }
 
 }  // namespace defrecon

@@ -1,0 +1,38 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "features/features.h"
+
+namespace defrecon {
+
+// Matches verified inside visual words, in the spirit of Hamming embedding (Jegou et al.,
+// ECCV 2008): a tf-idf histogram says which words a photo shares with an object, not whether
+// its descriptors are close. In a small database whose large objects reach nearly every word,
+// their histograms look like any cluttered photo's (sample_data/eval: the 8000-feature
+// poster ranked first in 9 of 10 photos). Here each photo descriptor is compared with the
+// database descriptors of its own leaf, and counts for the object of the nearest one when it
+// passes Lowe's ratio test against the second nearest there.
+class WordMatcher {
+ public:
+  WordMatcher() = default;
+  // `leaves[o][r]`: the leaf of object o's descriptor r (the tree's Quantize).
+  WordMatcher(int num_nodes, const std::vector<Descriptors>& descriptors,
+              const std::vector<std::vector<int>>& leaves);
+
+  // Per object (index order): how many of the query descriptors match it. A leaf holding a
+  // single database descriptor has no second nearest to test against: it never counts.
+  std::vector<uint32_t> Votes(const Descriptors& query, const std::vector<int>& query_leaves,
+                              double ratio) const;
+  size_t num_objects() const { return num_objects_; }
+  size_t num_descriptors() const { return object_.size(); }
+
+ private:
+  size_t num_objects_ = 0;
+  std::vector<uint32_t> leaf_start_;  // leaf i's items: [leaf_start_[i], leaf_start_[i + 1])
+  std::vector<int32_t> object_;       // per item
+  std::vector<uint8_t> data_;         // per item, kDescriptorDim bytes
+};
+
+}  // namespace defrecon
