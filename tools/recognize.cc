@@ -1,4 +1,5 @@
-// recognize: photos -> OUT/<stem>/{features.feat, hypotheses.json} (objects ranked by tf-idf).
+// recognize: photos -> OUT/<stem>/{features.feat, hypotheses.json} (objects ranked by word
+// matches, then tf-idf).
 #include <tbb/parallel_for.h>
 
 #include <cstdio>
@@ -18,8 +19,9 @@ int main(int argc, char** argv) {
   return RunTool(
       "recognize",
       "Finds which database objects each photo may show: extracts its features (kept in "
-      "OUT/<stem>/features.feat for detect-warp), quantizes them through the vocabulary tree and "
-      "ranks the objects by their L1 tf-idf score into OUT/<stem>/hypotheses.json. Photos are "
+      "OUT/<stem>/features.feat for detect-warp), quantizes them through the vocabulary tree, "
+      "scores the objects with the L1 tf-idf score and ranks them by their matches inside visual "
+      "words (then that score) into OUT/<stem>/hypotheses.json. Photos are "
       "processed in parallel; a photo that fails does not stop the others.",
       argc, argv,
       [&](CLI::App& app) {
@@ -36,8 +38,13 @@ int main(int argc, char** argv) {
             ->check(CLI::Range(1, 1000))
             ->capture_default_str();
         app.add_option("--min-relative-score", options.rank.min_relative_score,
-                       "Drop objects scoring below this fraction of the best one")
+                       "Drop objects without word matches scoring below this fraction of the best "
+                       "one")
             ->check(CLI::Range(0.0, 1.0))
+            ->capture_default_str();
+        app.add_option("--word-match-ratio", options.rank.word_match_ratio,
+                       "Lowe's ratio for the matches inside visual words")
+            ->check(CLI::Range(0.1, 1.0))
             ->capture_default_str();
         AddSiftOptions(app, sift);
       },
@@ -62,7 +69,8 @@ int main(int argc, char** argv) {
             std::string best = r.hypotheses.hypotheses.empty()
                                    ? "no hypothesis"
                                    : "best " + r.hypotheses.hypotheses[0].name + " (" +
-                                         std::to_string(r.hypotheses.hypotheses[0].score) + ")";
+                                         std::to_string(r.hypotheses.hypotheses[0].word_matches) +
+                                         " word matches)";
             Info("recognize: " + images[i].string() + ": " +
                  std::to_string(r.hypotheses.num_features) + " features, " + best);
           } catch (const std::exception& e) {
