@@ -257,6 +257,10 @@ int main(int argc, char** argv) {
                        "The same for photos without calibration (default camera), whose guessed "
                        "intrinsics cannot be exactly isometric")
             ->capture_default_str();
+        app.add_option("--max-iterations", o.reconstruction.refine_options.max_iterations,
+                       "Solver iterations of the refinement, at most")
+            ->check(CLI::Range(1, 10000))
+            ->capture_default_str();
         app.add_option("--bending-weight", o.reconstruction.refine_options.bending_weight,
                        "Weight of the Laplacian bending residuals")
             ->capture_default_str();

@@ -2,10 +2,13 @@
 // template measured against the true surface. Small views so that it runs in seconds.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 
 #include "meshing/surface_entry.h"
 #include "sfm/sfm_template.h"
+#include "sfm/sparse_model.h"
 #include "sfm/template_accuracy.h"
 #include "synthesis/scene.h"
 #include "testing.h"
@@ -48,10 +51,37 @@ TEST(SfmPipeline, RenderedHeightfieldRegistersAndMatchesTheTrueSurface) {
   EXPECT_GE(t.registered.size(), 0.9 * 8);
   EXPECT_LT(t.mean_reprojection_error_px, 1.0);
   EXPECT_EQ(t.points.size(), t.features.size());
-  // Scaled: the points' principal-axes box has extent_mm as its longest side.
-  std::vector<Eigen::Vector3d> points;
-  for (const auto& p : t.points) points.push_back(p.cast<double>());
-  EXPECT_NEAR(PrincipalExtent(points, nullptr, nullptr), m.extent_mm, 1e-3 * m.extent_mm);
+  // The metric scale against an independent truth: the registered cameras, mapped into the
+  // template frame, lie as far apart as synth-scene placed them (a ring at distance
+  // fx * extent / (0.8 min(w, h)), elevations alternating 40 and 55 degrees).
+  {
+    const SparseModel model = ReadSparseModelText(dir / "colmap" / "sparse_txt");
+    const ViewRingSpec& ring = spec.objects[0].views;
+    const double distance = ring.fx * m.extent_mm / (0.8 * std::min(ring.width, ring.height));
+    std::vector<int> view;                // index in the ring
+    std::vector<Eigen::Vector3d> centre;  // in mm, template axes
+    for (const auto& [id, image] : model.images) {
+      view.push_back(std::stoi(image.name.substr(5, 2)));
+      centre.push_back(t.mm_per_model_unit * (image.Centre() - t.centroid));
+    }
+    const auto truth = [&](int i) -> Eigen::Vector3d {
+      const double a = 2 * M_PI * i / ring.count;
+      const double e = (ring.elevation_deg + (i % 2 ? 15.0 : 0.0)) * M_PI / 180;
+      return Eigen::Vector3d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), -std::sin(e)) *
+             distance;
+    };
+    double ratio_sum = 0;
+    int pairs = 0;
+    for (size_t a = 0; a < view.size(); ++a)
+      for (size_t b = a + 1; b < view.size(); ++b) {
+        ratio_sum += (centre[a] - centre[b]).norm() / (truth(view[a]) - truth(view[b])).norm();
+        ++pairs;
+      }
+    ASSERT_GT(pairs, 10);
+    const double scale = ratio_sum / pairs;
+    std::printf("bump: metric scale of the template %.4f of the truth (camera distances)\n", scale);
+    EXPECT_NEAR(scale, 1.0, 0.02);  // was 0.93 with the covariance axes and max - min
+  }
 
   ObjectRecord record = MakeObjectRecord(m);
   SurfaceOptions so;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <opencv2/imgproc.hpp>
 
 #include "features/feature_file.h"
 #include "geometry/mesh_io.h"
@@ -73,7 +74,7 @@ size_t NumRegisteredImages(const std::filesystem::path& model_dir) {
 }  // namespace
 
 double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix3d* rotation,
-                       Eigen::Vector3d* centroid) {
+                       Eigen::Vector3d* centroid, double trim) {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& p : points) c += p;
   c /= static_cast<double>(std::max<size_t>(1, points.size()));
@@ -84,15 +85,39 @@ double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix
   r.row(0) = eig.eigenvectors().col(2).transpose();
   r.row(1) = eig.eigenvectors().col(1).transpose();
   r.row(2) = r.row(0).cross(r.row(1));
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
-  for (const auto& p : points) {
-    const Eigen::Vector3d q = r * (p - c);
-    lo = lo.cwiseMin(q);
-    hi = hi.cwiseMax(q);
+  // The in-plane axes of the covariance follow where the features are dense, not the object's
+  // sides: a 240 x 180 mm cushion sampled by its texture had them 5 degrees off, and its box
+  // 5% too long. The smallest rectangle around the points in that plane gives the sides.
+  if (points.size() >= 3) {
+    std::vector<cv::Point2f> plane;
+    for (const auto& p : points)
+      plane.emplace_back(static_cast<float>(r.row(0).dot(p - c)),
+                         static_cast<float>(r.row(1).dot(p - c)));
+    const cv::RotatedRect box = cv::minAreaRect(plane);
+    double angle = box.angle * M_PI / 180;  // of the box's width side from the first axis
+    if (box.size.height > box.size.width) angle += M_PI / 2;  // the longer side first
+    const Eigen::RowVector3d a = std::cos(angle) * r.row(0) + std::sin(angle) * r.row(1);
+    const Eigen::RowVector3d b = -std::sin(angle) * r.row(0) + std::cos(angle) * r.row(1);
+    r.row(0) = a;
+    r.row(1) = b;
   }
   if (rotation) *rotation = r;
   if (centroid) *centroid = c;
-  return points.empty() ? 0.0 : (hi - lo).maxCoeff();
+  if (points.empty()) return 0.0;
+  trim = std::clamp(trim, 0.0, 0.25);
+  double longest = 0;
+  std::vector<double> along(points.size());
+  for (int axis = 0; axis < 3; ++axis) {
+    for (size_t i = 0; i < points.size(); ++i) along[i] = r.row(axis).dot(points[i] - c);
+    const size_t last = points.size() - 1;
+    const size_t k = static_cast<size_t>(std::floor(trim * last));
+    std::nth_element(along.begin(), along.begin() + k, along.end());
+    const double lo = along[k];
+    std::nth_element(along.begin(), along.begin() + (last - k), along.end());
+    const double hi = along[last - k];
+    longest = std::max(longest, (hi - lo) / (1.0 - 2.0 * trim));
+  }
+  return longest;
 }
 
 Eigen::Matrix<uint8_t, 1, kDescriptorDim> AverageRootSift(
@@ -206,7 +231,7 @@ SfmTemplate BuildSfmTemplate(const ObjectManifest& m, const SfmOptions& o,
 
   std::vector<Eigen::Vector3d> positions;
   for (const SparsePoint* p : kept) positions.push_back(p->position);
-  const double extent = PrincipalExtent(positions, &out.rotation, &out.centroid);
+  const double extent = PrincipalExtent(positions, &out.rotation, &out.centroid, o.extent_trim);
   if (!(extent > 0)) Fail(where, "images", "the 3D points are degenerate (zero extent)");
   out.mm_per_model_unit = m.extent_mm / extent;
   // z towards the cameras, so the template faces the way it was photographed.

@@ -19,6 +19,8 @@ struct SfmOptions {
   double min_registered_fraction = 0.5;
   int min_points = 100;             // fewer 3D points is a failure
   double max_point_error_px = 4.0;  // points reprojecting worse are dropped
+  // Quantiles the metric extent is measured between (PrincipalExtent's trim).
+  double extent_trim = 0.01;
 };
 
 // A non-developable object's template points, in millimetres, in the principal-axes frame of
@@ -54,10 +56,15 @@ std::string BuildSfmTemplateFolder(const ObjectManifest& manifest, const SfmOpti
                                    const std::string& recipe, const std::filesystem::path& dir,
                                    TemplateDescription description);
 
-// The longest side of the principal-axes bounding box of `points` and the frame: rows of
-// `rotation` are the axes, longest first, right-handed.
+// The longest side of the oriented bounding box of `points` and its frame: rows of `rotation`
+// are the axes, longest first, right-handed; the third is the least-variance (normal)
+// direction, the first two the sides of the smallest rectangle around the points in that plane.
+// With `trim` > 0 the side is the range between the trim and 1 - trim quantiles along each axis
+// over 1 - 2 trim: exact for a uniformly covered box, and blind to the few stray points of a sparse
+// SfM model (the cushion's max-min range overshot its true extent by 3.5%, and the reconstructions
+// were that much too close).
 double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix3d* rotation,
-                       Eigen::Vector3d* centroid);
+                       Eigen::Vector3d* centroid, double trim = 0.0);
 
 // The mean of RootSIFT descriptors (unit L2 norm before COLMAP's 512x quantisation),
 // renormalised and quantised again.

@@ -19,7 +19,10 @@ struct FeatureMatch {
 struct MatchOptions {
   double ratio = 0.8;  // Lowe's test: nearest / second nearest distance
   int trees = 4;       // randomized kd-trees
-  int checks = 32;     // leaves visited per query (cost is linear in it; bench_warp)
+  // Leaves visited per query; the cost is linear in it (bench_warp). 8 instead of 32 kept
+  // graf3's transfer error (595 of 693 inliers) but lost a magazine in sample_data/eval and
+  // raised two developable RMSEs from 0.95-1.0% to 1.25-1.5%: the inliers matter downstream.
+  int checks = 32;
 };
 
 // FLANN randomized kd-trees over one object's descriptors, built once and reused for every

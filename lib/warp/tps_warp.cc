@@ -42,7 +42,17 @@ Eigen::Vector2d TpsWarp::operator()(const Eigen::Vector2d& p) const {
   return w;
 }
 
-Eigen::Matrix2d TpsWarp::Jacobian(const Eigen::Vector2d& p) const { return Evaluate(p).jacobian; }
+Eigen::Matrix2d TpsWarp::Jacobian(const Eigen::Vector2d& p) const {
+  // Evaluate's first derivatives alone (the fold-over test probes ~1000 points per warp).
+  const Eigen::Vector2d q = (p - origin_) / scale_;
+  Eigen::Matrix2d jq = affine_.leftCols<2>();
+  for (size_t k = 0; k < normalized_centres_.size(); ++k) {
+    const Eigen::Vector2d delta = q - normalized_centres_[k];
+    const double factor = 2.0 * (1.0 + std::log(delta.squaredNorm() + kTinyS));
+    jq += weights_.row(k).transpose() * (factor * delta).transpose();
+  }
+  return jq / scale_;
+}
 
 TpsWarp::Derivatives TpsWarp::Evaluate(const Eigen::Vector2d& p) const {
   const Eigen::Vector2d q = (p - origin_) / scale_;

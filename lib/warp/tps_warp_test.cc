@@ -60,6 +60,7 @@ TEST(TpsWarp, DerivativesAgreeWithFiniteDifferences) {
   for (const auto& q : probes) {
     const auto d = warp.Evaluate(q);
     EXPECT_NEAR((d.value - warp(q)).norm(), 0.0, 1e-9);
+    EXPECT_NEAR((d.jacobian - warp.Jacobian(q)).norm(), 0.0, 1e-9 * (1 + d.jacobian.norm()));
     for (int c = 0; c < 2; ++c) {
       const Eigen::Vector2d e = Eigen::Vector2d::Unit(c) * h;
       const Eigen::Vector2d fd = (warp(q + e) - warp(q - e)) / (2 * h);
