@@ -1,6 +1,10 @@
 #include "recognition/word_matcher.h"
 
+#include <algorithm>
 #include <limits>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "util/error.h"
 
@@ -8,12 +12,28 @@ namespace defrecon {
 namespace {
 
 uint32_t SquaredDistance(const uint8_t* a, const uint8_t* b) {
+#if defined(__SSE2__)
+  // 16 bytes a step: widen to 16 bits, subtract, multiply-add pairs into 32-bit sums.
+  const __m128i zero = _mm_setzero_si128();
+  __m128i sum = _mm_setzero_si128();
+  for (int c = 0; c < kDescriptorDim; c += 16) {
+    const __m128i x = _mm_loadu_si128(reinterpret_cast<const __m128i*>(a + c));
+    const __m128i y = _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + c));
+    const __m128i lo = _mm_sub_epi16(_mm_unpacklo_epi8(x, zero), _mm_unpacklo_epi8(y, zero));
+    const __m128i hi = _mm_sub_epi16(_mm_unpackhi_epi8(x, zero), _mm_unpackhi_epi8(y, zero));
+    sum = _mm_add_epi32(sum, _mm_add_epi32(_mm_madd_epi16(lo, lo), _mm_madd_epi16(hi, hi)));
+  }
+  sum = _mm_add_epi32(sum, _mm_shuffle_epi32(sum, _MM_SHUFFLE(1, 0, 3, 2)));
+  sum = _mm_add_epi32(sum, _mm_shuffle_epi32(sum, _MM_SHUFFLE(2, 3, 0, 1)));
+  return static_cast<uint32_t>(_mm_cvtsi128_si32(sum));
+#else
   uint32_t sum = 0;
   for (int c = 0; c < kDescriptorDim; ++c) {
     const int d = static_cast<int>(a[c]) - static_cast<int>(b[c]);
     sum += static_cast<uint32_t>(d * d);
   }
   return sum;
+#endif
 }
 
 }  // namespace
@@ -52,13 +72,22 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
   std::vector<uint32_t> votes(num_objects_, 0);
   if (leaf_start_.empty()) return votes;
   const double ratio2 = ratio * ratio;
-  for (size_t q = 0; q < query_leaves.size(); ++q) {
+  // Queries in leaf order: the database side is then read front to back, once per leaf (the
+  // 1000-object benchmark holds 19 MB of descriptors; random leaf order was memory-bound).
+  std::vector<uint32_t> order(query_leaves.size());
+  for (uint32_t q = 0; q < order.size(); ++q) order[q] = q;
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    return query_leaves[a] != query_leaves[b] ? query_leaves[a] < query_leaves[b] : a < b;
+  });
+  for (const uint32_t q : order) {
     const int leaf = query_leaves[q];
     if (leaf < 0 || leaf + 1 >= static_cast<int>(leaf_start_.size())) continue;
-    const uint8_t* a = query.data() + q * kDescriptorDim;
+    const uint32_t begin = leaf_start_[leaf], end = leaf_start_[leaf + 1];
+    if (end - begin < 2) continue;  // no second nearest to test against
+    const uint8_t* a = query.data() + static_cast<size_t>(q) * kDescriptorDim;
     uint32_t d1 = std::numeric_limits<uint32_t>::max(), d2 = d1;
     int best = -1;
-    for (uint32_t item = leaf_start_[leaf]; item < leaf_start_[leaf + 1]; ++item) {
+    for (uint32_t item = begin; item < end; ++item) {
       const uint32_t d =
           SquaredDistance(a, data_.data() + static_cast<size_t>(item) * kDescriptorDim);
       if (d < d1) {
@@ -69,7 +98,7 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
         d2 = d;
       }
     }
-    if (best >= 0 && d2 != std::numeric_limits<uint32_t>::max() && d1 < ratio2 * d2) ++votes[best];
+    if (best >= 0 && d1 < ratio2 * d2) ++votes[best];
   }
   return votes;
 }
