@@ -135,10 +135,18 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
   }
 
   // Least-squares integration: edges ask l_j - l_i = mean gradient . (p_j - p_i), vertices
-  // weakly ask for their pointwise value. Exact data satisfy both exactly.
+  // weakly ask for their pointwise value. Exact data satisfy both exactly. A few vertices can
+  // be far off (a warp extrapolated past the matches, a sliver face of a flattened template
+  // whose metric is 40x the mean: 600 mm depth errors on the eval cushion), so the solve is
+  // iteratively reweighted with a Cauchy loss on both kinds of equations.
   constexpr double kDataWeight = 0.05, kFillWeight = 1e-6;
-  std::vector<Eigen::Triplet<double>> triplets;
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  constexpr double kDataScale = 0.02, kEdgeScale = 0.01;  // in log depth: 2%, 1%
+  constexpr int kReweightings = 5;
+  struct EdgeEquation {
+    int a, b;
+    double target;
+  };
+  std::vector<EdgeEquation> equations;
   for (const auto& [a, b] : MeshEdges(mesh)) {
     if (!has_gradient[a] && !has_gradient[b]) continue;
     Eigen::Vector2d g = Eigen::Vector2d::Zero();
@@ -146,26 +154,42 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     if (has_gradient[a]) g += gradient[a], ++count;
     if (has_gradient[b]) g += gradient[b], ++count;
     g /= count;
-    const double target = g.dot((mesh.uv[b] - mesh.uv[a]).cast<double>());
-    triplets.emplace_back(a, a, 1.0);
-    triplets.emplace_back(b, b, 1.0);
-    triplets.emplace_back(a, b, -1.0);
-    triplets.emplace_back(b, a, -1.0);
-    rhs(b) += target;
-    rhs(a) -= target;
+    equations.push_back({a, b, g.dot((mesh.uv[b] - mesh.uv[a]).cast<double>())});
   }
-  for (int i = 0; i < n; ++i) {
-    const double w = shape.valid[i] ? kDataWeight : kFillWeight;
-    triplets.emplace_back(i, i, w);
-    rhs(i) += w * log_depth[i];
-  }
-  Eigen::SparseMatrix<double> A(n, n);
-  A.setFromTriplets(triplets.begin(), triplets.end());
-  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+  std::vector<double> edge_weight(equations.size(), 1.0), data_weight(n, 1.0);
   Eigen::VectorXd l = Eigen::Map<Eigen::VectorXd>(log_depth.data(), n);
-  if (solver.info() == Eigen::Success) {
+  const auto cauchy = [](double r, double scale) {
+    return 1.0 / (1.0 + (r / scale) * (r / scale));
+  };
+  for (int round = 0; round <= kReweightings; ++round) {
+    std::vector<Eigen::Triplet<double>> triplets;
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+    for (size_t e = 0; e < equations.size(); ++e) {
+      const auto& [a, b, target] = equations[e];
+      const double w = edge_weight[e];
+      triplets.emplace_back(a, a, w);
+      triplets.emplace_back(b, b, w);
+      triplets.emplace_back(a, b, -w);
+      triplets.emplace_back(b, a, -w);
+      rhs(b) += w * target;
+      rhs(a) -= w * target;
+    }
+    for (int i = 0; i < n; ++i) {
+      const double w = (shape.valid[i] ? kDataWeight : kFillWeight) * data_weight[i];
+      triplets.emplace_back(i, i, w);
+      rhs(i) += w * log_depth[i];
+    }
+    Eigen::SparseMatrix<double> A(n, n);
+    A.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+    if (solver.info() != Eigen::Success) break;
     const Eigen::VectorXd solved = solver.solve(rhs);
-    if (solved.allFinite()) l = solved;
+    if (!solved.allFinite()) break;
+    l = solved;
+    for (size_t e = 0; e < equations.size(); ++e)
+      edge_weight[e] =
+          cauchy(l(equations[e].b) - l(equations[e].a) - equations[e].target, kEdgeScale);
+    for (int i = 0; i < n; ++i) data_weight[i] = cauchy(l(i) - log_depth[i], kDataScale);
   }
   for (int i = 0; i < n; ++i) {
     const double depth = std::exp(l(i));
