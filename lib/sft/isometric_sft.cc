@@ -4,6 +4,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <cmath>
 
 namespace defrecon {
@@ -87,6 +88,31 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     neighbours[a].push_back(b);
     neighbours[b].push_back(a);
   }
+  // A pointwise depth far from all its neighbours' is wrong (a warp extrapolated past its
+  // matches, a sliver face's metric): it is dropped and filled like a degenerate vertex, so it
+  // neither pulls the integration nor flips its neighbours' gradient signs. "Far": 10% in
+  // depth beyond four times the spread of the neighbours themselves.
+  std::vector<char> trusted = shape.valid;
+  for (int i = 0; i < n; ++i) {
+    if (!shape.valid[i]) continue;
+    std::vector<double> around;
+    for (int j : neighbours[i])
+      if (shape.valid[j]) around.push_back(log_depth[j]);
+    if (around.size() < 3) continue;
+    const auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    const double centre = median(around);
+    std::vector<double> spread;
+    for (double l : around) spread.push_back(std::abs(l - centre));
+    if (std::abs(log_depth[i] - centre) > 0.1 + 4 * median(spread)) trusted[i] = 0;
+  }
+  for (int i = 0; i < n; ++i)
+    if (shape.valid[i] && !trusted[i]) {
+      shape.valid[i] = 0;
+      --shape.num_valid;
+    }
   // Degenerate vertices take the mean log depth of known neighbours, front by front.
   std::vector<char> known = shape.valid;
   for (bool changed = true; changed;) {
