@@ -307,7 +307,10 @@ int main() {
               tiles.size());
   std::printf("%8s %11s %11s %11s %9s %9s\n", "objects", "quantize_ms", "score_ms", "total_ms",
               "recall@1", "recall@5");
-  std::vector<double> same_total;
+  // The indexes first, then their timings interleaved round by round, so that the machine's
+  // drift during the run (this VM varies by tens of percent) affects every size alike.
+  std::vector<size_t> sizes;
+  std::vector<RecognitionIndex> subs;
   for (size_t n : {size_t{10}, size_t{100}, tiles.size()}) {
     if (n > big.objects.size()) continue;
     RecognitionIndex sub;
@@ -325,16 +328,26 @@ int main() {
     }
     sub.index = InvertedIndex(sub.tree, words);
     sub.matcher = WordMatcher(sub.tree.num_nodes(), object_descriptors, leaves);
+    sizes.push_back(n);
+    subs.push_back(std::move(sub));
+  }
+  std::vector<std::vector<double>> quantize_ms(subs.size()), score_ms(subs.size());
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    for (int round = 0; round < 5; ++round)
+      for (size_t k = 0; k < subs.size(); ++k) {
+        const auto [q, sc] = QueryTime(subs[k], timing);
+        quantize_ms[k].push_back(q);
+        score_ms[k].push_back(sc);
+      }
+  }
+  std::vector<double> same_total;
+  for (size_t k = 0; k < subs.size(); ++k) {
     size_t count = 0;
-    const auto [r1, r5] = Recall(sub, queries, names, n, &count);
-    std::pair<double, double> t;
-    {
-      tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-      t = QueryTime(sub, timing);
-    }
-    same_total.push_back(t.first + t.second);
-    std::printf("%8zu %11.2f %11.2f %11.2f %9.3f %9.3f\n", n, t.first, t.second, t.first + t.second,
-                r1, r5);
+    const auto [r1, r5] = Recall(subs[k], queries, names, sizes[k], &count);
+    const double q = Median(quantize_ms[k]), sc = Median(score_ms[k]);
+    same_total.push_back(q + sc);
+    std::printf("%8zu %11.2f %11.2f %11.2f %9.3f %9.3f\n", sizes[k], q, sc, q + sc, r1, r5);
   }
   const double own_small = std::get<1>(own_times.front()) + std::get<2>(own_times.front());
   const double own_large = std::get<1>(own_times.back()) + std::get<2>(own_times.back());

@@ -1,6 +1,7 @@
 #include "recognition/word_matcher.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -54,6 +55,10 @@ WordMatcher::WordMatcher(int num_nodes, const std::vector<Descriptors>& descript
   }
   leaf_start_.assign(count.size(), 0);
   for (size_t i = 1; i < count.size(); ++i) leaf_start_[i] = leaf_start_[i - 1] + count[i];
+  size_t occupied = 0;
+  for (size_t i = 1; i < count.size(); ++i) occupied += count[i] > 0;
+  const double mean = occupied ? static_cast<double>(leaf_start_.back()) / occupied : 0.0;
+  crowded_ = std::max<uint32_t>(8, static_cast<uint32_t>(std::ceil(kStopWordFactor * mean)));
   object_.resize(leaf_start_.back());
   data_.resize(object_.size() * kDescriptorDim);
   std::vector<uint32_t> fill(leaf_start_.begin(), leaf_start_.end() - 1);
@@ -83,7 +88,8 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
     const int leaf = query_leaves[q];
     if (leaf < 0 || leaf + 1 >= static_cast<int>(leaf_start_.size())) continue;
     const uint32_t begin = leaf_start_[leaf], end = leaf_start_[leaf + 1];
-    if (end - begin < 2) continue;  // no second nearest to test against
+    if (end - begin < 2) continue;         // no second nearest to test against
+    if (end - begin > crowded_) continue;  // a stop word
     const uint8_t* a = query.data() + static_cast<size_t>(q) * kDescriptorDim;
     uint32_t d1 = std::numeric_limits<uint32_t>::max(), d2 = d1;
     int best = -1;

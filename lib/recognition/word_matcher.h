@@ -29,7 +29,12 @@ class WordMatcher {
   size_t num_descriptors() const { return object_.size(); }
 
  private:
+  // Stop words: leaves holding more than this many times the mean occupied leaf's items.
+  // Photo descriptors fall into crowded leaves most often, so those would dominate the cost,
+  // and a ratio test among that many near-equal descriptors rarely passes anyway.
+  static constexpr double kStopWordFactor = 3.0;
   size_t num_objects_ = 0;
+  uint32_t crowded_ = 0;              // items above which a leaf is a stop word
   std::vector<uint32_t> leaf_start_;  // leaf i's items: [leaf_start_[i], leaf_start_[i + 1])
   std::vector<int32_t> object_;       // per item
   std::vector<uint8_t> data_;         // per item, kDescriptorDim bytes

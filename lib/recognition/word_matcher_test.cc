@@ -61,6 +61,22 @@ TEST(WordMatcher, VotesEqualABruteForceSearchOfEachLeaf) {
   EXPECT_LE(votes[0] + votes[2], 5u);
 }
 
+TEST(WordMatcher, CrowdedLeavesAreStopWords) {
+  // Leaf 1 holds 100 descriptors, leaves 2-21 three each: the mean occupied leaf has 160 / 21
+  // items, and leaf 1 is past three times that.
+  std::mt19937 rng(5);
+  const Descriptors d = Random(160, rng);
+  std::vector<int> leaves;
+  for (int r = 0; r < 160; ++r) leaves.push_back(r < 100 ? 1 : 2 + (r - 100) / 3);
+  const WordMatcher matcher(32, {d}, {leaves});
+  // Exact copies of a descriptor of each kind of leaf.
+  Descriptors query(2, kDescriptorDim);
+  query.row(0) = d.row(5);    // in the crowded leaf
+  query.row(1) = d.row(120);  // in an ordinary one
+  EXPECT_EQ(matcher.Votes(query, {1, leaves[120]}, 0.8), std::vector<uint32_t>{1});
+  EXPECT_EQ(matcher.Votes(query.topRows(1), {1}, 0.8), std::vector<uint32_t>{0});
+}
+
 TEST(WordMatcher, RejectsMismatchedInputs) {
   std::mt19937 rng(1);
   const std::vector<Descriptors> objects = {Random(3, rng)};
