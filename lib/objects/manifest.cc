@@ -1,6 +1,5 @@
 #include "objects/manifest.h"
 
-#include <regex>
 #include <set>
 
 #include "util/error.h"
@@ -52,9 +51,9 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
     Fail(where, "", std::string("invalid JSON: ") + e.what());
   }
   if (!j.is_object()) Fail(where, "", "expected a JSON object");
-  static const std::set<std::string> kKnown = {
-      "name",    "kind",      "material", "deformation", "stiffness", "notes",
-      "images",  "size_mm",   "corners_px", "extent_mm", "camera"};
+  static const std::set<std::string> kKnown = {"name",       "kind",      "material", "deformation",
+                                               "stiffness",  "notes",     "images",   "size_mm",
+                                               "corners_px", "extent_mm", "camera"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (!kKnown.count(it.key()))
       Fail(where, it.key(),
@@ -65,16 +64,14 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
   m.file = file;
   m.folder = file.parent_path();
   m.text = text;
-  m.name = RequireString(RequireField(j, "name", where), where, "name");
-  if (!std::regex_match(m.name, std::regex("[a-z0-9_-]+")))
-    Fail(where, "name", "expected [a-z0-9_-]+, got \"" + m.name + "\"");
+  m.name = RequireObjectName(RequireField(j, "name", where), where, "name");
   m.kind = ParseObjectKind(RequireString(RequireField(j, "kind", where), where, "kind"), where);
   m.material = RequireString(RequireField(j, "material", where), where, "material");
   if (j.contains("deformation")) {
     m.deformation = RequireString(j["deformation"], where, "deformation");
     if (m.deformation != "isometric")
-      Fail(where, "deformation", "expected \"isometric\" (the only model built so far), got \"" +
-                                     m.deformation + "\"");
+      Fail(where, "deformation",
+           "expected \"isometric\" (the only model built so far), got \"" + m.deformation + "\"");
   }
   if (j.contains("stiffness")) {
     m.stiffness = RequireNumber(j["stiffness"], where, "stiffness");
@@ -90,16 +87,17 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
 
   if (m.kind == ObjectKind::kDevelopable) {
     if (m.images.size() != 1)
-      Fail(where, "images", "a developable object takes exactly one photo, got " +
-                                std::to_string(m.images.size()));
+      Fail(where, "images",
+           "a developable object takes exactly one photo, got " + std::to_string(m.images.size()));
     const auto size = NumberArray(RequireField(j, "size_mm", where), where, "size_mm", 2);
     if (size[0] <= 0 || size[1] <= 0) Fail(where, "size_mm", "expected [W, H] with W, H > 0");
     m.size_mm = {size[0], size[1]};
     if (j.contains("corners_px")) {
       const Json& c = j["corners_px"];
       if (!c.is_array() || c.size() != 4)
-        Fail(where, "corners_px", "expected 4 points [[x,y] x4]: top-left, top-right, "
-                                  "bottom-right, bottom-left");
+        Fail(where, "corners_px",
+             "expected 4 points [[x,y] x4]: top-left, top-right, "
+             "bottom-right, bottom-left");
       std::array<Eigen::Vector2d, 4> q;
       for (int i = 0; i < 4; ++i) {
         const auto p = NumberArray(c[i], where, "corners_px[" + std::to_string(i) + "]", 2);
@@ -115,19 +113,24 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
       if (j.contains(f)) Fail(where, f, "only for non-developable objects");
   } else {
     if (m.images.size() < 3)
-      Fail(where, "images", "a non-developable object needs three or more views, got " +
-                                std::to_string(m.images.size()));
+      Fail(where, "images",
+           "a non-developable object needs three or more views, got " +
+               std::to_string(m.images.size()));
     m.extent_mm = RequireNumber(RequireField(j, "extent_mm", where), where, "extent_mm");
     if (m.extent_mm <= 0) Fail(where, "extent_mm", "expected a length > 0 in millimetres");
     if (j.contains("camera")) {
       const Json& c = j["camera"];
-      if (!c.is_object()) Fail(where, "camera", "expected an object {model, width, height, params}");
+      if (!c.is_object())
+        Fail(where, "camera", "expected an object {model, width, height, params}");
       ManifestCamera cam;
-      cam.model = RequireString(RequireField(c, "model", where + ": camera"), where, "camera.model");
+      cam.model =
+          RequireString(RequireField(c, "model", where + ": camera"), where, "camera.model");
       const int count = CameraParamCount(cam.model);
       if (count < 0)
-        Fail(where, "camera.model", "expected a COLMAP model (SIMPLE_PINHOLE, PINHOLE, "
-                                    "SIMPLE_RADIAL, RADIAL, OPENCV), got \"" + cam.model + "\"");
+        Fail(where, "camera.model",
+             "expected a COLMAP model (SIMPLE_PINHOLE, PINHOLE, "
+             "SIMPLE_RADIAL, RADIAL, OPENCV), got \"" +
+                 cam.model + "\"");
       cam.width = static_cast<int>(
           RequireNumber(RequireField(c, "width", where + ": camera"), where, "camera.width"));
       cam.height = static_cast<int>(

@@ -2,7 +2,6 @@
 
 #include <Eigen/LU>
 #include <opencv2/imgcodecs.hpp>
-#include <regex>
 
 #include "results/camera_json.h"
 #include "util/error.h"
@@ -141,16 +140,13 @@ GroundTruth ReadGroundTruth(const fs::path& dir) {
   gt.id_mask = ReadMask(dir / mask, gt.camera.width, gt.camera.height, where, "mask");
   const Json& objects = RequireField(j, "objects", where);
   if (!objects.is_array()) Fail(where, "objects", "expected an array");
-  const std::regex name_re("[a-z0-9_-]+");
   for (size_t i = 0; i < objects.size(); ++i) {
     const std::string f = "objects[" + std::to_string(i) + "]";
     const Json& oj = objects[i];
     if (!oj.is_object()) Fail(where, f, "expected an object");
     const std::string w = where + ": " + f;
     GtObject o;
-    o.name = RequireString(RequireField(oj, "name", w), where, f + ".name");
-    if (!std::regex_match(o.name, name_re))
-      Fail(where, f + ".name", "expected [a-z0-9_-]+, got \"" + o.name + "\"");
+    o.name = RequireObjectName(RequireField(oj, "name", w), where, f + ".name");
     if (gt.Find(o.name)) Fail(where, f + ".name", "duplicate object \"" + o.name + "\"");
     o.id = static_cast<int>(RequireNumber(RequireField(oj, "id", w), where, f + ".id"));
     if (o.id < 1 || o.id > 255) Fail(where, f + ".id", "expected 1..255");

@@ -1,7 +1,6 @@
 #include "results/result_file.h"
 
 #include <algorithm>
-#include <regex>
 
 #include "geometry/mesh_io.h"
 #include "results/camera_json.h"
@@ -73,7 +72,6 @@ ImageResult ResultFromJson(const Json& j, const std::string& where) {
   r.camera = CameraFromJson(RequireField(j, "camera", where), where, "camera");
   const Json& objects = RequireField(j, "objects", where);
   if (!objects.is_array()) Fail(where, "objects", "expected an array");
-  const std::regex name_re("[a-z0-9_-]+");
   const std::vector<std::string> object_keys(std::begin(kObjectKeys), std::end(kObjectKeys));
   for (size_t i = 0; i < objects.size(); ++i) {
     const std::string f = "objects[" + std::to_string(i) + "]";
@@ -81,9 +79,7 @@ ImageResult ResultFromJson(const Json& j, const std::string& where) {
     if (!oj.is_object()) Fail(where, f, "expected an object");
     const std::string w = where + ": " + f;
     ResultObject o;
-    o.name = RequireString(RequireField(oj, "name", w), where, f + ".name");
-    if (!std::regex_match(o.name, name_re))
-      Fail(where, f + ".name", "expected [a-z0-9_-]+, got \"" + o.name + "\"");
+    o.name = RequireObjectName(RequireField(oj, "name", w), where, f + ".name");
     if (r.Find(o.name)) Fail(where, f + ".name", "object \"" + o.name + "\" listed twice");
     o.kind = RequireString(RequireField(oj, "kind", w), where, f + ".kind");
     if (o.kind != "developable" && o.kind != "non-developable")

@@ -58,9 +58,7 @@ SceneObject ParseObject(const Json& j, const std::string& where, const std::stri
              "sheet_photo", "views"},
             where, f);
   SceneObject o;
-  o.name = RequireString(RequireField(j, "name", where + ": " + f), where, f + ".name");
-  if (!std::regex_match(o.name, std::regex("[a-z0-9_-]+")))
-    Fail(where, f + ".name", "expected [a-z0-9_-]+, got \"" + o.name + "\"");
+  o.name = RequireObjectName(RequireField(j, "name", where + ": " + f), where, f + ".name");
   o.kind = RequireString(RequireField(j, "kind", where + ": " + f), where, f + ".kind");
   if (o.kind != "developable" && o.kind != "non-developable")
     Fail(where, f + ".kind", "expected \"developable\" or \"non-developable\"");

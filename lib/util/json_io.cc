@@ -1,5 +1,7 @@
 #include "util/json_io.h"
 
+#include <algorithm>
+
 #include "util/error.h"
 
 namespace defrecon {
@@ -42,6 +44,16 @@ double RequireNumber(const Json& value, const std::string& where, const std::str
 std::string RequireString(const Json& value, const std::string& where, const std::string& field) {
   if (!value.is_string()) Fail(where, field, "expected a string, got " + value.dump());
   return value.get<std::string>();
+}
+
+std::string RequireObjectName(const Json& value, const std::string& where,
+                              const std::string& field) {
+  const std::string name = RequireString(value, where, field);
+  const bool ok = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
+  if (!ok) Fail(where, field, "expected [a-z0-9_-]+, got \"" + name + "\"");
+  return name;
 }
 
 }  // namespace defrecon

@@ -19,5 +19,8 @@ void WriteJsonFile(const fs::path& path, const Json& value);
 const Json& RequireField(const Json& object, const std::string& key, const std::string& where);
 double RequireNumber(const Json& value, const std::string& where, const std::string& field);
 std::string RequireString(const Json& value, const std::string& where, const std::string& field);
+// An object name: [a-z0-9_-]+ (names become folder, file and database keys).
+std::string RequireObjectName(const Json& value, const std::string& where,
+                              const std::string& field);
 
 }  // namespace defrecon

@@ -71,4 +71,20 @@ TEST(Json, SyntaxErrorNamesFileLineAndColumn) {
 }
 
 }  // namespace
+TEST(Json, ObjectNamesAreLowercaseWordsOnly) {
+  for (const char* good : {"poster", "box-2", "my_object", "7"})
+    EXPECT_EQ(RequireObjectName(Json(good), "f.json", "name"), good);
+  for (const char* bad : {"Poster", "a b", "", "x/y", "caf\xc3\xa9"}) {
+    try {
+      RequireObjectName(Json(bad), "f.json", "objects[0].name");
+      ADD_FAILURE() << bad;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("f.json: objects[0].name: expected [a-z0-9_-]+"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_THROW(RequireObjectName(Json(3), "f.json", "name"), Error);
+}
+
 }  // namespace defrecon
