@@ -19,6 +19,7 @@
 #include "recognition/recognition_index.h"
 #include "util/files.h"
 #include "util/progress.h"
+#include "util/statistics.h"
 
 using namespace defrecon;
 
@@ -109,11 +110,6 @@ cv::Mat QueryPhoto(const cv::Mat& tile, const cv::Mat& background, uint64_t seed
   std::vector<unsigned char> jpeg;
   cv::imencode(".jpg", canvas, jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
   return cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE);
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
 }
 
 struct Query {
@@ -242,7 +238,8 @@ int main() {
   fs::create_directories(dir);
   std::printf("%8s %10s %8s %9s %9s %8s %11s %11s %9s %9s\n", "objects", "db_MB", "leaves",
               "train_s", "index_s", "queries", "quantize_ms", "score_ms", "recall@1", "recall@5");
-  RecognitionIndex big;
+  RecognitionIndex big;                      // the largest database's, reused below
+  std::vector<Descriptors> big_descriptors;  // its objects', in its order
   std::vector<std::tuple<size_t, double, double>> own_times;
   for (size_t n : {size_t{10}, size_t{100}, tiles.size()}) {
     if (n > tiles.size()) continue;
@@ -252,7 +249,7 @@ int main() {
     Stopwatch index_clock;
     const IndexReport r = UpdateRecognitionIndex(db, IndexOptions());
     const double index_s = index_clock.Ms() / 1000;
-    const RecognitionIndex index = LoadRecognitionIndex(db);
+    RecognitionIndex index = LoadRecognitionIndex(db);
     db.connection().Exec("PRAGMA wal_checkpoint(TRUNCATE)");
     const double mb = fs::file_size(path) / 1e6;
     size_t count = 0;
@@ -265,7 +262,11 @@ int main() {
     own_times.emplace_back(n, t.first, t.second);
     std::printf("%8zu %10.1f %8d %9.2f %9.2f %8zu %11.2f %11.2f %9.3f %9.3f\n", n, mb, r.num_leaves,
                 r.train_ms / 1000, index_s, count, t.first, t.second, r1, r5);
-    if (n == tiles.size()) big = LoadRecognitionIndex(db);
+    if (n == tiles.size()) {
+      for (const IndexedObject& o : index.objects)
+        big_descriptors.push_back(db.LoadFeatures(o.id).descriptors);
+      big = std::move(index);
+    }
   }
 
   // Where the misses go: to another tile of the same photo (same texture), or elsewhere.
@@ -284,16 +285,8 @@ int main() {
     std::printf("\n%zu objects: %zu rank-1 misses, %zu of them another tile of the same photo\n",
                 tiles.size(), misses, same_photo);
     for (int first_level = 2; first_level <= big.tree.depth(); ++first_level) {
-      RecognitionIndex variant;
-      variant.tree = big.tree;
-      variant.objects = big.objects;
-      variant.matcher = big.matcher;
-      const fs::path path = dir / ("objects_" + std::to_string(tiles.size()) + ".db");
-      ObjectDatabase db(path, ObjectDatabase::Mode::kReadOnly);
-      std::vector<WordCounts> words;
-      for (const IndexedObject& o : big.objects)
-        words.push_back(CountWords(big.tree.Quantize(db.LoadFeatures(o.id).descriptors)));
-      variant.index = InvertedIndex(variant.tree, words, first_level);
+      const RecognitionIndex variant =
+          BuildRecognitionIndex(big.tree, big.objects, big_descriptors, first_level);
       size_t count = 0;
       const auto [r1, r5] = Recall(variant, queries, names, tiles.size(), &count);
       std::printf("  scoring levels %d-%d only: recall@1 %.3f, recall@5 %.3f\n", first_level,
@@ -313,23 +306,10 @@ int main() {
   std::vector<RecognitionIndex> subs;
   for (size_t n : {size_t{10}, size_t{100}, tiles.size()}) {
     if (n > big.objects.size()) continue;
-    RecognitionIndex sub;
-    sub.tree = big.tree;
-    const fs::path path = dir / ("objects_" + std::to_string(tiles.size()) + ".db");
-    ObjectDatabase db(path, ObjectDatabase::Mode::kReadOnly);
-    std::vector<WordCounts> words;
-    std::vector<Descriptors> object_descriptors;
-    std::vector<std::vector<int>> leaves;
-    for (size_t i = 0; i < n; ++i) {
-      sub.objects.push_back(big.objects[i]);
-      object_descriptors.push_back(db.LoadFeatures(big.objects[i].id).descriptors);
-      leaves.push_back(sub.tree.Quantize(object_descriptors.back()));
-      words.push_back(CountWords(leaves.back()));
-    }
-    sub.index = InvertedIndex(sub.tree, words);
-    sub.matcher = WordMatcher(sub.tree.num_nodes(), object_descriptors, leaves);
     sizes.push_back(n);
-    subs.push_back(std::move(sub));
+    subs.push_back(BuildRecognitionIndex(
+        big.tree, std::vector<IndexedObject>(big.objects.begin(), big.objects.begin() + n),
+        std::vector<Descriptors>(big_descriptors.begin(), big_descriptors.begin() + n)));
   }
   std::vector<std::vector<double>> quantize_ms(subs.size()), score_ms(subs.size());
   {

@@ -4,11 +4,11 @@
 // loses accuracy shows.
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "bench_timing.h"
 #include "features/sift_extractor.h"
 #include "objectdb/object_database.h"
 #include "reconstruction/object_reconstruction.h"
@@ -17,10 +17,6 @@
 using namespace defrecon;
 
 namespace {
-
-double Ms(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // A 250 x 200 mm sheet rolled (radius 150 mm) and posed at 600 mm.
 Eigen::Vector3d Truth(const Eigen::Vector2d& p) {
@@ -36,6 +32,7 @@ Eigen::Vector3d Truth(const Eigen::Vector2d& p) {
 int main() {
   Camera camera = DefaultCamera(1280, 720);
   camera.K(0, 0) = camera.K(1, 1) = 1000;
+  camera.source = "bench_reconstruct";  // a known camera, not the uncalibrated guess
   TriMesh templ = MakeGridMesh(250, 200, GridSpacingFor(250, 200, 500));
   // 1500 features spread over the sheet, seen with 1 px noise.
   std::mt19937 rng(7);
@@ -64,9 +61,10 @@ int main() {
   }
   features.descriptors =
       Descriptors::Zero(static_cast<Eigen::Index>(features.keypoints.size()), kDescriptorDim);
-  const auto t_fit = std::chrono::steady_clock::now();
-  const TpsFit fit = FitTps(MakeTpsGrid({0, 0}, {250, 200}, 8), uv, px, TpsFitOptions());
-  const double fit_ms = Ms(t_fit);
+  TpsFit fit;
+  const double fit_ms = MedianMs(1, [&] {
+    fit = FitTps(MakeTpsGrid({0, 0}, {250, 200}, 8), uv, px, TpsFitOptions());
+  });
   warp.name = "sheet";
   warp.status = WarpStatus::kAccepted;
   warp.has_warp = true;
@@ -77,9 +75,9 @@ int main() {
   cv::Mat photo(720, 1280, CV_8UC3);
   cv::randu(photo, 0, 255);
   cv::GaussianBlur(photo, photo, cv::Size(0, 0), 2.0);
-  const auto t_sift = std::chrono::steady_clock::now();
-  const size_t num_features = ExtractFeatures(photo, SiftOptions()).size();
-  const double sift_ms = Ms(t_sift);
+  size_t num_features = 0;
+  const double sift_ms =
+      MedianMs(1, [&] { num_features = ExtractFeatures(photo, SiftOptions()).size(); });
 
   std::printf("template: %zu vertices, %zu faces; %zu matches (1 px noise); TPS fit %.1f ms\n",
               templ.NumVertices(), templ.NumFaces(), warp.inliers.size(), fit_ms);
@@ -113,18 +111,12 @@ int main() {
     ReconstructionOptions options;
     options.refine = s.refine;
     options.refine_options = s.refine_options;
-    std::vector<double> totals;
     ObjectReconstruction r;
-    for (int repeat = 0; repeat < 5; ++repeat) {
-      const auto t0 = std::chrono::steady_clock::now();
-      r = ReconstructObject(templ, {}, features, warp, camera, options);
-      totals.push_back(Ms(t0));
-    }
-    std::sort(totals.begin(), totals.end());
+    const double total =
+        MedianMs(5, [&] { r = ReconstructObject(templ, {}, features, warp, camera, options); });
     double sum = 0;
     for (size_t i = 0; i < templ.NumVertices(); ++i)
       sum += (r.mesh.vertices[i].cast<double>() - Truth(templ.uv[i].cast<double>())).squaredNorm();
-    const double total = totals[totals.size() / 2];
     if (&s == &settings[1]) default_total = total;
     std::printf("%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
                 total, std::sqrt(sum / templ.NumVertices()), total / sift_ms);

@@ -33,9 +33,6 @@ struct Options {
   bool obj = false;
   bool force = false;
   bool refine_focal = true;
-  // A guessed K (default camera) cannot make a real photo exactly isometric: with stiff edges
-  // the error goes into the reprojection (graf3: 8 px at weight 1000, 2.8 px at 100).
-  double uncalibrated_isometry_weight = 100;
   ReconstructionOptions reconstruction;
 };
 
@@ -119,10 +116,8 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
   };
   Camera used = camera;
   std::string focal_note;
-  ReconstructionOptions options = o.reconstruction;
-  if (camera.source == "default")
-    options.refine_options.isometry_weight = o.uncalibrated_isometry_weight;
-  if (camera.source == "default" && options.refine && o.refine_focal) {
+  const ReconstructionOptions& options = o.reconstruction;
+  if (camera.IsDefault() && options.refine && o.refine_focal) {
     // Uncalibrated photo: each object estimates the focal length with its shape; the photo
     // takes the inlier-weighted median, and every object is refined again with it fixed, so
     // all meshes share one camera.
@@ -253,7 +248,8 @@ int main(int argc, char** argv) {
         app.add_option("--isometry-weight", o.reconstruction.refine_options.isometry_weight,
                        "Weight of the edge-length isometry residuals")
             ->capture_default_str();
-        app.add_option("--uncalibrated-isometry-weight", o.uncalibrated_isometry_weight,
+        app.add_option("--uncalibrated-isometry-weight",
+                       o.reconstruction.uncalibrated_isometry_weight,
                        "The same for photos without calibration (default camera), whose guessed "
                        "intrinsics cannot be exactly isometric")
             ->capture_default_str();

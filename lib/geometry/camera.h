@@ -19,6 +19,8 @@ struct Camera {
   double fy() const { return K(1, 1); }
   double cx() const { return K(0, 2); }
   double cy() const { return K(1, 2); }
+  // DefaultCamera's guess for a photo without calibration.
+  bool IsDefault() const { return source == "default"; }
 };
 
 // fx = fy = 1.2 max(w, h), principal point at the image centre (BRIEF §3).

@@ -29,7 +29,7 @@ struct HypothesesFile {
   std::string features = "features.feat";  // relative to the hypotheses file's folder
   int num_features = 0;
   std::vector<Hypothesis> hypotheses;        // by rank
-  std::map<std::string, double> timings_ms;  // features, quantize, score
+  std::map<std::string, double> timings_ms;  // features, quantize, score, word_matches
 };
 
 void WriteHypothesesFile(const std::filesystem::path& path, const HypothesesFile& file);

@@ -38,6 +38,13 @@ WordCounts RandomWords(const std::vector<int>& leaves, int draws, std::mt19937_6
   return CountWords(picked);
 }
 
+std::vector<WordCounts> RandomObjects(const std::vector<int>& leaves, int count, int draws,
+                                      std::mt19937_64& rng) {
+  std::vector<WordCounts> objects;
+  for (int o = 0; o < count; ++o) objects.push_back(RandomWords(leaves, draws, rng));
+  return objects;
+}
+
 TEST(InvertedIndex, WeightsAreLogOfObjectsOverObjectsThroughTheNode) {
   const VocabTree tree = RandomTree(3, 2, 1);
   const std::vector<int> leaves = Leaves(tree);
@@ -82,8 +89,7 @@ TEST(InvertedIndex, FirstLevelDropsTheUpperLevelsOnly) {
   const VocabTree tree = RandomTree(3, 3, 6);
   const std::vector<int> leaves = Leaves(tree);
   std::mt19937_64 rng(9);
-  std::vector<WordCounts> objects;
-  for (int o = 0; o < 12; ++o) objects.push_back(RandomWords(leaves, 50, rng));
+  const std::vector<WordCounts> objects = RandomObjects(leaves, 12, 50, rng);
   const InvertedIndex all(tree, objects), fine(tree, objects, 3);
   for (int i = 1; i < tree.num_nodes(); ++i) {
     int level = 0;
@@ -105,8 +111,7 @@ TEST(InvertedIndex, AnObjectMatchesItselfBest) {
   const VocabTree tree = RandomTree(4, 3, 3);
   const std::vector<int> leaves = Leaves(tree);
   std::mt19937_64 rng(8);
-  std::vector<WordCounts> objects;
-  for (int o = 0; o < 30; ++o) objects.push_back(RandomWords(leaves, 100, rng));
+  const std::vector<WordCounts> objects = RandomObjects(leaves, 30, 100, rng);
   const InvertedIndex index(tree, objects);
   for (size_t o = 0; o < objects.size(); ++o) {
     const std::vector<double> s = index.Score(objects[o]);

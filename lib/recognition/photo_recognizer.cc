@@ -71,23 +71,9 @@ PhotoRecognition RecognizePhoto(const RecognitionIndex& index, const std::filesy
                          ": no camera.yml; default camera fx = fy = 1.2 max(w, h)");
   h.num_features = static_cast<int>(r.features.size());
 
-  Stopwatch quantize;
-  const std::vector<int> leaves = index.tree.Quantize(r.features.descriptors);
-  h.timings_ms["quantize"] = quantize.Ms();
-  Stopwatch score;
-  if (r.features.size() == 0) {
+  if (r.features.size() == 0)
     r.warnings.push_back(image.string() + ": no features found; no hypotheses");
-  } else {
-    const std::vector<double> scores = index.index.Score(CountWords(leaves));
-    h.timings_ms["score"] = score.Ms();
-    Stopwatch word_matches;
-    h.hypotheses = RankObjects(
-        index, scores,
-        index.matcher.Votes(r.features.descriptors, leaves, options.rank.word_match_ratio),
-        options.rank);
-    h.timings_ms["word_matches"] = word_matches.Ms();
-  }
-  if (!h.timings_ms.count("score")) h.timings_ms["score"] = score.Ms();
+  h.hypotheses = RecognizeDescriptors(index, r.features.descriptors, options.rank, &h.timings_ms);
   return r;
 }
 

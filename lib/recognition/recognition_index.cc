@@ -72,6 +72,15 @@ Descriptors TrainingSample(const ObjectDatabase& db,
   return training;
 }
 
+// Each object's descriptors to their leaves, objects in parallel (deterministic).
+std::vector<std::vector<int>> QuantizeAll(const VocabTree& tree,
+                                          const std::vector<Descriptors>& descriptors) {
+  std::vector<std::vector<int>> leaves(descriptors.size());
+  tbb::parallel_for(size_t{0}, descriptors.size(),
+                    [&](size_t o) { leaves[o] = tree.Quantize(descriptors[o]); });
+  return leaves;
+}
+
 }  // namespace
 
 IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options) {
@@ -206,14 +215,27 @@ RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db) {
     Fail(where, "object_words", "no object is indexed; " + RunIndexVocab(db, " --add"));
   r.index = InvertedIndex(r.tree, words);
   // The word matcher needs each descriptor's leaf; the stored words keep only counts, so the
-  // descriptors are quantized again (in parallel; deterministic).
+  // descriptors are quantized again.
   std::vector<Descriptors> descriptors(r.objects.size());
-  std::vector<std::vector<int>> leaves(r.objects.size());
   for (size_t o = 0; o < r.objects.size(); ++o)
     descriptors[o] = db.LoadFeatures(r.objects[o].id).descriptors;
-  tbb::parallel_for(size_t{0}, r.objects.size(),
-                    [&](size_t o) { leaves[o] = r.tree.Quantize(descriptors[o]); });
-  r.matcher = WordMatcher(r.tree.num_nodes(), descriptors, leaves);
+  r.matcher = WordMatcher(r.tree.num_nodes(), descriptors, QuantizeAll(r.tree, descriptors));
+  return r;
+}
+
+RecognitionIndex BuildRecognitionIndex(const VocabTree& tree, std::vector<IndexedObject> objects,
+                                       const std::vector<Descriptors>& descriptors,
+                                       int first_level) {
+  if (objects.size() != descriptors.size())
+    Fail("BuildRecognitionIndex", "descriptors", "expected one descriptor set per object");
+  RecognitionIndex r;
+  r.tree = tree;
+  r.objects = std::move(objects);
+  const std::vector<std::vector<int>> leaves = QuantizeAll(tree, descriptors);
+  std::vector<WordCounts> words;
+  for (const auto& l : leaves) words.push_back(CountWords(l));
+  r.index = InvertedIndex(tree, words, first_level);
+  r.matcher = WordMatcher(tree.num_nodes(), descriptors, leaves);
   return r;
 }
 
@@ -246,10 +268,20 @@ std::vector<Hypothesis> RankObjects(const RecognitionIndex& index,
 
 std::vector<Hypothesis> RecognizeDescriptors(const RecognitionIndex& index,
                                              const Descriptors& descriptors,
-                                             const RankOptions& options) {
-  const std::vector<int> leaves = index.tree.Quantize(descriptors);
-  return RankObjects(index, index.index.Score(CountWords(leaves)),
-                     index.matcher.Votes(descriptors, leaves, options.word_match_ratio), options);
+                                             const RankOptions& options,
+                                             std::map<std::string, double>* timings_ms) {
+  const auto timed = [&](const char* stage, auto&& step) {
+    const Stopwatch clock;
+    auto result = step();
+    if (timings_ms) (*timings_ms)[stage] = clock.Ms();
+    return result;
+  };
+  const auto leaves = timed("quantize", [&] { return index.tree.Quantize(descriptors); });
+  const auto scores = timed("score", [&] { return index.index.Score(CountWords(leaves)); });
+  const auto matches = timed("word_matches", [&] {
+    return index.matcher.Votes(descriptors, leaves, options.word_match_ratio);
+  });
+  return RankObjects(index, scores, matches, options);
 }
 
 }  // namespace defrecon

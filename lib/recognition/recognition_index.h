@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,12 @@ struct RecognitionIndex {
 // format version.
 RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db);
 
+// The same built in memory on `tree` from the objects' descriptors (benchmarks and
+// experiments: the words are those index-vocab would store); first_level as InvertedIndex.
+RecognitionIndex BuildRecognitionIndex(const VocabTree& tree, std::vector<IndexedObject> objects,
+                                       const std::vector<Descriptors>& descriptors,
+                                       int first_level = 1);
+
 struct RankOptions {
   int max_hypotheses = 5;
   // Hypotheses scoring below this fraction of the best one are dropped (unless they have
@@ -77,8 +84,10 @@ std::vector<Hypothesis> RankObjects(const RecognitionIndex& index,
                                     const std::vector<double>& scores, const RankOptions& options);
 
 // The whole query of one photo's descriptors: quantize, tf-idf scores, word matches, rank.
+// `timings_ms` (when given) receives the stages' times: quantize, score, word_matches.
 std::vector<Hypothesis> RecognizeDescriptors(const RecognitionIndex& index,
                                              const Descriptors& descriptors,
-                                             const RankOptions& options);
+                                             const RankOptions& options,
+                                             std::map<std::string, double>* timings_ms = nullptr);
 
 }  // namespace defrecon

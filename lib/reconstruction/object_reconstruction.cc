@@ -55,8 +55,9 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   std::vector<Eigen::Vector3d> vertices = shape.vertices;
   if (options.refine) {
     Stopwatch refine_clock;
-    vertices = RefineShape(templ, shape.vertices, observations, camera.K, options.refine_options,
-                           &out.refine);
+    RefineOptions refine = options.refine_options;
+    if (camera.IsDefault()) refine.isometry_weight = options.uncalibrated_isometry_weight;
+    vertices = RefineShape(templ, shape.vertices, observations, camera.K, refine, &out.refine);
     out.refine_ms = refine_clock.Ms();
   } else {
     out.refine.reprojection_rms_px = out.analytic_reprojection_rms_px;

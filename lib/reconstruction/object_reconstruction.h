@@ -14,6 +14,10 @@ namespace defrecon {
 struct ReconstructionOptions {
   bool refine = true;
   RefineOptions refine_options;
+  // Replaces refine_options.isometry_weight for a photo without calibration (camera source
+  // "default"): a guessed K cannot make a real photo exactly isometric, and with stiff edges
+  // the error goes into the reprojection (graf3: 8 px at weight 1000, 2.8 px at 100).
+  double uncalibrated_isometry_weight = 100;
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
   double max_reprojection_rms_px = 8;  // after refinement

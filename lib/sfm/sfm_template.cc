@@ -18,15 +18,10 @@
 #include "util/error.h"
 #include "util/files.h"
 #include "util/progress.h"
+#include "util/statistics.h"
 
 namespace defrecon {
 namespace {
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
 
 std::vector<ColmapCamera> ViewCameras(const ObjectManifest& m, const std::vector<Features>& f,
                                       std::vector<int>* camera_of_view) {

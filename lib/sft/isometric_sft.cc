@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "util/statistics.h"
+
 namespace defrecon {
 
 IsometricPoint SolveIsometricPoint(const WarpSample& w, const Eigen::Matrix2d& metric) {
@@ -84,7 +86,8 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
   if (shape.num_valid == 0) return shape;
 
   std::vector<std::vector<int>> neighbours(n);
-  for (const auto& [a, b] : MeshEdges(mesh)) {
+  const auto edges = MeshEdges(mesh);
+  for (const auto& [a, b] : edges) {
     neighbours[a].push_back(b);
     neighbours[b].push_back(a);
   }
@@ -99,14 +102,10 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     for (int j : neighbours[i])
       if (shape.valid[j]) around.push_back(log_depth[j]);
     if (around.size() < 3) continue;
-    const auto median = [](std::vector<double> v) {
-      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-      return v[v.size() / 2];
-    };
-    const double centre = median(around);
+    const double centre = Median(around);
     std::vector<double> spread;
     for (double l : around) spread.push_back(std::abs(l - centre));
-    if (std::abs(log_depth[i] - centre) > 0.1 + 4 * median(spread)) trusted[i] = 0;
+    if (std::abs(log_depth[i] - centre) > 0.1 + 4 * Median(spread)) trusted[i] = 0;
   }
   for (int i = 0; i < n; ++i)
     if (shape.valid[i] && !trusted[i]) {
@@ -173,7 +172,7 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     double target;
   };
   std::vector<EdgeEquation> equations;
-  for (const auto& [a, b] : MeshEdges(mesh)) {
+  for (const auto& [a, b] : edges) {
     if (!has_gradient[a] && !has_gradient[b]) continue;
     Eigen::Vector2d g = Eigen::Vector2d::Zero();
     int count = 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "util/error.h"
+#include "util/statistics.h"
 
 namespace defrecon {
 namespace {
@@ -118,13 +119,6 @@ std::vector<double> SharedNeighbours(const std::vector<Eigen::Vector2d>& uv,
     shared[i] = static_cast<double>(common) / k;
   }
   return shared;
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  return v[mid];
 }
 
 // Residual norms of 2D Gaussian noise follow a Rayleigh law: median = 1.1774 sigma.

@@ -13,6 +13,7 @@
 #include "synthesis/scene.h"
 #include "testing.h"
 #include "util/files.h"
+#include "util/statistics.h"
 #include "warp/detect.h"
 
 namespace defrecon {
@@ -83,10 +84,8 @@ ObjectDatabase* SyntheticScene::db_ = nullptr;
 PreparedObject* SyntheticScene::poster_ = nullptr;
 std::vector<Photo>* SyntheticScene::photos_ = nullptr;
 
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 1e9 : v[v.size() / 2];
-}
+// No data fails every bound below.
+double MedianOrHuge(const std::vector<double>& v) { return v.empty() ? 1e9 : Median(v); }
 
 TEST_F(SyntheticScene, WarpTransferErrorAndInlierPrecision) {
   Hypothesis h;
@@ -115,10 +114,10 @@ TEST_F(SyntheticScene, WarpTransferErrorAndInlierPrecision) {
     std::printf(
         "%s: %d putative, %zu inliers, precision %.4f recall %.4f (true = within 3 px), median "
         "transfer error %.3f px over %zu visible points, mu %.2g\n",
-        p.gt.image.c_str(), r.num_putative, r.inliers.size(), precision, recall, Median(transfer),
-        transfer.size(), r.mu);
+        p.gt.image.c_str(), r.num_putative, r.inliers.size(), precision, recall,
+        MedianOrHuge(transfer), transfer.size(), r.mu);
     EXPECT_GT(transfer.size(), 2000u);
-    EXPECT_LE(Median(transfer), 1.0);
+    EXPECT_LE(MedianOrHuge(transfer), 1.0);
     EXPECT_GE(precision, 0.99);
   }
 }

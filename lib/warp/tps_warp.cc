@@ -43,18 +43,14 @@ Eigen::Vector2d TpsWarp::operator()(const Eigen::Vector2d& p) const {
 }
 
 Eigen::Matrix2d TpsWarp::Jacobian(const Eigen::Vector2d& p) const {
-  // Evaluate's first derivatives alone (the fold-over test probes ~1000 points per warp).
-  const Eigen::Vector2d q = (p - origin_) / scale_;
-  Eigen::Matrix2d jq = affine_.leftCols<2>();
-  for (size_t k = 0; k < normalized_centres_.size(); ++k) {
-    const Eigen::Vector2d delta = q - normalized_centres_[k];
-    const double factor = 2.0 * (1.0 + std::log(delta.squaredNorm() + kTinyS));
-    jq += weights_.row(k).transpose() * (factor * delta).transpose();
-  }
-  return jq / scale_;
+  return Differentiate(p, false).jacobian;
 }
 
 TpsWarp::Derivatives TpsWarp::Evaluate(const Eigen::Vector2d& p) const {
+  return Differentiate(p, true);
+}
+
+TpsWarp::Derivatives TpsWarp::Differentiate(const Eigen::Vector2d& p, bool second_order) const {
   const Eigen::Vector2d q = (p - origin_) / scale_;
   Derivatives d;
   d.value = affine_.leftCols<2>() * q + affine_.col(2);
@@ -67,9 +63,9 @@ TpsWarp::Derivatives TpsWarp::Evaluate(const Eigen::Vector2d& p) const {
     const double s = delta.squaredNorm();
     const Eigen::Vector2d a = weights_.row(k).transpose();
     const double log_s = std::log(s + kTinyS);
+    jq += a * (2.0 * (1.0 + log_s) * delta).transpose();
+    if (!second_order) continue;
     d.value += Rho(s) * a;
-    const Eigen::Vector2d grad = 2.0 * (1.0 + log_s) * delta;
-    jq += a * grad.transpose();
     const Eigen::Matrix2d hess = 2.0 * (1.0 + log_s) * Eigen::Matrix2d::Identity() +
                                  (4.0 / (s + kTinyS)) * delta * delta.transpose();
     hx += a.x() * hess;
@@ -216,12 +212,10 @@ TpsFit TpsDesign::Fit(const std::vector<Eigen::Vector2d>& x, const std::vector<i
   }
   if (options.mu >= 0 && regularised.info() == Eigen::Success) {
     w = regularised.solve(rhs);
-    const Eigen::MatrixX2d fitted = affine_fit + whitened * w;
     Eigen::MatrixXd y = whitened.transpose();
     regularised.matrixL().solveInPlace(y);
-    fit.cv_score = cv_of(fitted, affine_leverage + y.colwise().squaredNorm().transpose());
-    fit.residuals.resize(n);
-    for (int i = 0; i < n; ++i) fit.residuals[i] = (target.row(i) - fitted.row(i)).norm();
+    fit.cv_score =
+        cv_of(affine_fit + whitened * w, affine_leverage + y.colwise().squaredNorm().transpose());
   } else {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(normal);
     const Eigen::VectorXd s2 = eig.eigenvalues().cwiseMax(0.0);
@@ -237,11 +231,9 @@ TpsFit TpsDesign::Fit(const std::vector<Eigen::Vector2d>& x, const std::vector<i
       }
       return shrink;
     };
-    const auto score = [&](double mu, Eigen::MatrixX2d* fitted_out) {
+    const auto score = [&](double mu) {
       const Eigen::VectorXd shrink = shrinkage(mu);
-      const Eigen::MatrixX2d fitted = affine_fit + f * (shrink.asDiagonal() * c);
-      if (fitted_out) *fitted_out = fitted;
-      return cv_of(fitted, affine_leverage + f2 * shrink);
+      return cv_of(affine_fit + f * (shrink.asDiagonal() * c), affine_leverage + f2 * shrink);
     };
     if (options.mu < 0) {
       fit.method = SmoothingMethod::kLeaveOneOutCv;
@@ -249,7 +241,7 @@ TpsFit TpsDesign::Fit(const std::vector<Eigen::Vector2d>& x, const std::vector<i
       double best = std::numeric_limits<double>::infinity(), best_log = options.log10_mu_min;
       const auto try_log = [&](double log_mu) {
         log_mu = std::clamp(log_mu, options.log10_mu_min, options.log10_mu_max);
-        const double cv = score(std::pow(10.0, log_mu), nullptr);
+        const double cv = score(std::pow(10.0, log_mu));
         if (cv < best) {
           best = cv;
           best_log = log_mu;
@@ -260,12 +252,13 @@ TpsFit TpsDesign::Fit(const std::vector<Eigen::Vector2d>& x, const std::vector<i
       for (double d : {-0.75, -0.5, -0.25, 0.25, 0.5, 0.75}) try_log(centre + d);
       fit.mu = std::pow(10.0, best_log);
     }
-    Eigen::MatrixX2d fitted;
-    fit.cv_score = score(fit.mu, &fitted);
+    fit.cv_score = score(fit.mu);
     w = eig.eigenvectors() * (shrinkage(fit.mu).asDiagonal() * c);
-    fit.residuals.resize(n);
-    for (int i = 0; i < n; ++i) fit.residuals[i] = (target.row(i) - fitted.row(i)).norm();
   }
+  // Either way the fitted values are the affine part plus the whitened kernel part.
+  const Eigen::MatrixX2d fitted = affine_fit + whitened * w;
+  fit.residuals.resize(n);
+  for (int i = 0; i < n; ++i) fit.residuals[i] = (target.row(i) - fitted.row(i)).norm();
   const Eigen::MatrixX2d z = bending_llt_.matrixU().solve(w);
   const Eigen::MatrixX2d weights = basis_ * z;
   // Affine coefficients d from Q_A^T (t - X_z z) = R_A d.

@@ -46,6 +46,10 @@ class TpsWarp {
   static double Rho(double s);
 
  private:
+  // Evaluate's work; without `second_order` only the Jacobian is filled in (the fold-over
+  // test probes ~1000 points per warp and needs nothing else).
+  Derivatives Differentiate(const Eigen::Vector2d& p, bool second_order) const;
+
   std::vector<Eigen::Vector2d> centres_;
   std::vector<Eigen::Vector2d> normalized_centres_;
   Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
