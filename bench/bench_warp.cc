@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <ctime>
+#include <map>
 #include <opencv2/core.hpp>
 #include <random>
 #include <vector>
@@ -53,15 +54,39 @@ int main() {
   std::printf("graf3.png: %zu query features, extraction (the floor) %.1f ms\n\n",
               query.features.size(), extract_ms);
 
-  // The FLANN search budget against the putative matches it finds (graffiti).
-  std::printf("%-8s %8s %10s\n", "checks", "putative", "match ms");
-  for (int checks : {8, 16, 32, 64, 128}) {
-    MatchOptions mo;
-    mo.checks = checks;
-    const DescriptorIndex index(objects[0]->features.descriptors, mo);
-    size_t found = 0;
-    const double ms = MedianMs(7, [&] { found = index.Match(query.features.descriptors).size(); });
-    std::printf("%-8d %8zu %10.2f\n", checks, found, ms);
+  // The search budget against the putative matches it finds (graffiti), for the forest
+  // detect-warp uses and for OpenCV's FLANN; "exact" is the share of the exhaustive search's
+  // ratio-test matches found with the same template feature.
+  const Descriptors& object = objects[0]->features.descriptors;
+  const Descriptors& photo_desc = query.features.descriptors;
+  MatchOptions exhaustive;
+  exhaustive.trees = 1;
+  exhaustive.checks = static_cast<int>(object.rows());
+  exhaustive.leaf_size = static_cast<int>(object.rows());  // one leaf: every descriptor compared
+  std::vector<FeatureMatch> exact;
+  const double exact_ms =
+      MedianMs(1, [&] { exact = DescriptorIndex(object, exhaustive).Match(photo_desc); });
+  std::map<int, int> exact_of;
+  for (const FeatureMatch& m : exact) exact_of[m.query] = m.object;
+  std::printf("exhaustive search: %zu matches, %.1f ms\n", exact.size(), exact_ms);
+  std::printf("%-7s %-8s %8s %8s %10s\n", "search", "checks", "putative", "exact", "match ms");
+  for (const NeighbourSearch search : {NeighbourSearch::kForest, NeighbourSearch::kFlann}) {
+    for (int checks : {16, 32, 64, 128, 256}) {
+      MatchOptions mo;
+      mo.search = search;
+      mo.checks = checks;
+      const DescriptorIndex index(object, mo);
+      std::vector<FeatureMatch> found;
+      const double ms = MedianMs(7, [&] { found = index.Match(photo_desc); });
+      size_t same = 0;
+      for (const FeatureMatch& m : found) {
+        const auto it = exact_of.find(m.query);
+        same += it != exact_of.end() && it->second == m.object;
+      }
+      std::printf("%-7s %-8d %8zu %8.3f %10.2f\n",
+                  search == NeighbourSearch::kForest ? "forest" : "flann", checks, found.size(),
+                  static_cast<double>(same) / exact.size(), ms);
+    }
   }
   std::printf("\ntimes: CPU ms of one thread (median of 15)\n");
   std::printf("%-34s %8s %8s %8s %9s %8s\n", "hypothesis", "putative", "inliers", "match",

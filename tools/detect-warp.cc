@@ -88,9 +88,18 @@ int main(int argc, char** argv) {
         app.add_option("--ratio", o.detect.match.ratio, "Lowe's ratio test threshold")
             ->capture_default_str()
             ->check(CLI::Range(0.1, 1.0));
-        app.add_option("--checks", o.detect.match.checks, "FLANN leaves visited per query")
+        const std::map<std::string, NeighbourSearch> searches{{"forest", NeighbourSearch::kForest},
+                                                              {"flann", NeighbourSearch::kFlann}};
+        app.add_option("--matcher", o.detect.match.search,
+                       "Nearest-neighbour search: forest (bucketed kd-forest) or flann (OpenCV's)")
+            ->transform(CLI::CheckedTransformer(searches))
+            ->default_str("forest");
+        app.add_option("--checks", o.detect.match.checks, "Descriptors compared per photo feature")
             ->capture_default_str()
             ->check(CLI::Range(1, 100000));
+        app.add_option("--trees", o.detect.match.trees, "Randomized kd-trees searched together")
+            ->capture_default_str()
+            ->check(CLI::Range(1, 64));
         app.add_option("--grid", o.detect.grid_long_side,
                        "Spline centres along the template's longer side")
             ->capture_default_str()

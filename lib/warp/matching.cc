@@ -20,39 +20,63 @@ cv::Mat ToFloat(const Descriptors& d) {
 }  // namespace
 
 DescriptorIndex::DescriptorIndex(const Descriptors& object_descriptors, const MatchOptions& options)
-    : options_(options), data_(ToFloat(object_descriptors)) {
-  if (data_.rows < 2) Fail("DescriptorIndex", "descriptors", "expected at least 2 features");
+    : options_(options), size_(static_cast<size_t>(object_descriptors.rows())) {
+  if (size_ < 2) Fail("DescriptorIndex", "descriptors", "expected at least 2 features");
+  if (options.checks < 1) Fail("DescriptorIndex", "checks", "expected at least 1");
+  if (options.search == NeighbourSearch::kForest) {
+    ForestOptions fo;
+    fo.trees = options.trees;
+    fo.leaf_size = options.leaf_size;
+    forest_ = std::make_unique<DescriptorForest>(object_descriptors, fo);
+    return;
+  }
+  data_ = ToFloat(object_descriptors);
   // FLANN draws its split dimensions from OpenCV's per-thread generator: seed it for the
   // build (and restore it), so the trees are the same on every run whatever the thread.
   const cv::RNG saved = cv::theRNG();
   cv::theRNG() = cv::RNG(0x5eed);
-  index_ = std::make_unique<cv::flann::Index>(data_, cv::flann::KDTreeIndexParams(options_.trees),
+  flann_ = std::make_unique<cv::flann::Index>(data_, cv::flann::KDTreeIndexParams(options_.trees),
                                               cvflann::FLANN_DIST_L2);
   cv::theRNG() = saved;
+}
+
+DescriptorIndex::~DescriptorIndex() = default;
+
+std::vector<Nearest2> DescriptorIndex::SearchFlann(const Descriptors& query) const {
+  const cv::Mat q = ToFloat(query);
+  cv::Mat indices(q.rows, 2, CV_32S), dists(q.rows, 2, CV_32F);
+  // Searching allocates only per-call (and per-thread pooled) state, so it is safe
+  // concurrently; cv::flann::Index just does not say so in its signature.
+  flann_->knnSearch(q, indices, dists, 2, cv::flann::SearchParams(options_.checks));
+  std::vector<Nearest2> found(static_cast<size_t>(q.rows));
+  for (int i = 0; i < q.rows; ++i) {
+    Nearest2& n = found[static_cast<size_t>(i)];
+    n.first = indices.at<int>(i, 0);
+    n.second = indices.at<int>(i, 1);
+    // Squared distances of byte vectors: integers, exact in float.
+    n.first_distance = static_cast<uint32_t>(std::lround(dists.at<float>(i, 0)));
+    n.second_distance = static_cast<uint32_t>(std::lround(dists.at<float>(i, 1)));
+  }
+  return found;
 }
 
 std::vector<FeatureMatch> DescriptorIndex::Match(const Descriptors& query) const {
   std::vector<FeatureMatch> matches;
   if (query.rows() == 0) return matches;
-  const cv::Mat q = ToFloat(query);
-  cv::Mat indices(q.rows, 2, CV_32S), dists(q.rows, 2, CV_32F);
-  // Searching allocates only per-call (and per-thread pooled) state, so it is safe
-  // concurrently; cv::flann::Index just does not say so in its signature.
-  index_->knnSearch(q, indices, dists, 2, cv::flann::SearchParams(options_.checks));
-  const float ratio2 = static_cast<float>(options_.ratio * options_.ratio);  // squared L2
-  std::vector<int> best_for_object(data_.rows, -1);
-  for (int i = 0; i < q.rows; ++i) {
-    const int j = indices.at<int>(i, 0);
-    const float d0 = dists.at<float>(i, 0), d1 = dists.at<float>(i, 1);
-    if (j < 0 || indices.at<int>(i, 1) < 0 || !(d0 < ratio2 * d1)) continue;
-    const int prev = best_for_object[j];
-    if (prev < 0 || d0 < matches[prev].distance) {
-      if (prev < 0) {
-        best_for_object[j] = static_cast<int>(matches.size());
-        matches.push_back({i, j, d0});
-      } else {
-        matches[prev] = {i, j, d0};
-      }
+  const std::vector<Nearest2> found =
+      forest_ ? forest_->Search(query, options_.checks) : SearchFlann(query);
+  const double ratio2 = options_.ratio * options_.ratio;  // squared L2
+  std::vector<int> best_for_object(size_, -1);
+  for (size_t i = 0; i < found.size(); ++i) {
+    const Nearest2& n = found[i];
+    if (n.first < 0 || n.second < 0 || !(n.first_distance < ratio2 * n.second_distance)) continue;
+    const float d = static_cast<float>(n.first_distance);
+    int& prev = best_for_object[static_cast<size_t>(n.first)];
+    if (prev < 0) {
+      prev = static_cast<int>(matches.size());
+      matches.push_back({static_cast<int>(i), n.first, d});
+    } else if (d < matches[static_cast<size_t>(prev)].distance) {
+      matches[static_cast<size_t>(prev)] = {static_cast<int>(i), n.first, d};
     }
   }
   std::sort(matches.begin(), matches.end(),

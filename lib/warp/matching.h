@@ -5,6 +5,7 @@
 #include <opencv2/flann.hpp>
 #include <vector>
 
+#include "features/descriptor_forest.h"
 #include "features/features.h"
 
 namespace defrecon {
@@ -16,30 +17,44 @@ struct FeatureMatch {
   float distance = 0;
 };
 
-struct MatchOptions {
-  double ratio = 0.8;  // Lowe's test: nearest / second nearest distance
-  int trees = 4;       // randomized kd-trees
-  // Leaves visited per query; the cost is linear in it (bench_warp). 8 instead of 32 kept
-  // graf3's transfer error (595 of 693 inliers) but lost a magazine in sample_data/eval and
-  // raised two developable RMSEs from 0.95-1.0% to 1.25-1.5%: the inliers matter downstream.
-  int checks = 32;
+// Approximate nearest-neighbour search over an object's descriptors.
+enum class NeighbourSearch {
+  kForest,  // DescriptorForest: FLANN's kd-forest with SIMD leaves, ~5x faster at equal recall
+  kFlann,   // OpenCV's FLANN randomized kd-trees, the reference implementation
 };
 
-// FLANN randomized kd-trees over one object's descriptors, built once and reused for every
-// photo. The build is seeded, so the index (and every match) is the same on every run;
-// searching it concurrently is safe.
+struct MatchOptions {
+  double ratio = 0.8;  // Lowe's test: nearest / second nearest distance
+  NeighbourSearch search = NeighbourSearch::kForest;
+  int trees = 4;       // randomized kd-trees
+  int leaf_size = 16;  // descriptors a forest leaf holds (kForest)
+  // Descriptors compared per query; the cost is linear in it (bench_warp). The inliers matter
+  // downstream: FLANN at 8 instead of 32 lost a magazine in sample_data/eval and raised two
+  // developable RMSEs from 0.95-1.0% to 1.25-1.5%. The forest's 128 finds as many of the exact
+  // ratio-test matches (graf3: 0.87 of them) as FLANN's 32 in a fifth of the time.
+  int checks = 128;
+};
+
+// One object's descriptors indexed for approximate nearest neighbours, built once and reused
+// for every photo. The build is seeded, so the index (and every match) is the same on every
+// run; searching it concurrently is safe.
 class DescriptorIndex {
  public:
   DescriptorIndex(const Descriptors& object_descriptors, const MatchOptions& options);
+  ~DescriptorIndex();
   // Photo features -> template features passing the ratio test, one match per template
   // feature (the closest photo feature), ordered by query index.
   std::vector<FeatureMatch> Match(const Descriptors& query) const;
-  size_t size() const { return static_cast<size_t>(data_.rows); }
+  size_t size() const { return size_; }
 
  private:
+  std::vector<Nearest2> SearchFlann(const Descriptors& query) const;
+
   MatchOptions options_;
-  cv::Mat data_;  // float copy the index points into
-  std::unique_ptr<cv::flann::Index> index_;
+  size_t size_ = 0;
+  std::unique_ptr<DescriptorForest> forest_;
+  cv::Mat data_;  // kFlann: float copy the index points into
+  std::unique_ptr<cv::flann::Index> flann_;
 };
 
 }  // namespace defrecon

@@ -45,26 +45,19 @@ std::vector<std::vector<int>> KNearest(const std::vector<Eigen::Vector2d>& point
   std::vector<int> fill(start.begin(), start.end() - 1);
   for (int i = 0; i < n; ++i) order[fill[cell_index[i]]++] = i;
 
-  std::vector<std::pair<double, int>> heap;  // max-heap of (distance^2, index)
+  // Candidates (distance^2, index) of the rings seen so far; the k-th of them is found with
+  // nth_element after each ring (cheaper than keeping a heap through every point).
+  std::vector<std::pair<double, int>> seen;
   for (size_t qi = 0; qi < queries.size(); ++qi) {
     const Eigen::Vector2d& q = queries[qi];
-    heap.clear();
-    const auto consider = [&](int j) {
-      if (j == self[qi]) return;
-      const std::pair<double, int> candidate((points[j] - q).squaredNorm(), j);
-      if (static_cast<int>(heap.size()) < k) {
-        heap.push_back(candidate);
-        std::push_heap(heap.begin(), heap.end());
-      } else if (candidate < heap.front()) {
-        std::pop_heap(heap.begin(), heap.end());
-        heap.back() = candidate;
-        std::push_heap(heap.begin(), heap.end());
-      }
-    };
+    seen.clear();
     const auto visit = [&](int cx, int cy) {
       if (cx < 0 || cy < 0 || cx >= nx || cy >= ny) return;
       const int c = cy * nx + cx;
-      for (int s = start[c]; s < start[c + 1]; ++s) consider(order[s]);
+      for (int s = start[c]; s < start[c + 1]; ++s) {
+        const int j = order[s];
+        if (j != self[qi]) seen.emplace_back((points[j] - q).squaredNorm(), j);
+      }
     };
     const int qx = cell_of(q.x(), lo.x()), qy = cell_of(q.y(), lo.y());
     // Rings out to the farthest cell. Once rings 0..r-1 are seen, every point not yet seen
@@ -72,11 +65,12 @@ std::vector<std::vector<int>> KNearest(const std::vector<Eigen::Vector2d>& point
     const int last =
         std::max({std::abs(qx), std::abs(nx - 1 - qx), std::abs(qy), std::abs(ny - 1 - qy)});
     for (int r = 0; r <= last; ++r) {
-      if (r > 0 && static_cast<int>(heap.size()) == k) {
+      if (r > 0 && static_cast<int>(seen.size()) >= k) {
+        std::nth_element(seen.begin(), seen.begin() + (k - 1), seen.end());
         const double unseen =
             std::min({q.x() - (lo.x() + (qx - r + 1) * cell), lo.x() + (qx + r) * cell - q.x(),
                       q.y() - (lo.y() + (qy - r + 1) * cell), lo.y() + (qy + r) * cell - q.y()});
-        if (heap.front().first <= unseen * unseen) break;
+        if (seen[k - 1].first <= unseen * unseen) break;
       }
       if (r == 0) {
         visit(qx, qy);
@@ -91,8 +85,9 @@ std::vector<std::vector<int>> KNearest(const std::vector<Eigen::Vector2d>& point
         visit(qx + r, cy);
       }
     }
-    std::sort_heap(heap.begin(), heap.end());
-    for (const auto& [d, j] : heap) result[qi].push_back(j);
+    const size_t take = std::min(seen.size(), static_cast<size_t>(k));
+    std::partial_sort(seen.begin(), seen.begin() + static_cast<std::ptrdiff_t>(take), seen.end());
+    for (size_t t = 0; t < take; ++t) result[qi].push_back(seen[t].second);
   }
   return result;
 }
