@@ -30,6 +30,7 @@ struct Options {
   std::vector<std::string> summary_photos;
   std::string db;
   bool no_refine = false;
+  bool no_rigid = false;
   bool obj = false;
   bool force = false;
   bool refine_focal = true;
@@ -160,6 +161,9 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
     const ObjectReconstruction& r = j.result;
     Json figures = {{"analytic_reprojection_rms_px", r.analytic_reprojection_rms_px},
                     {"valid_vertices", r.valid_vertices},
+                    {"supported_vertices", r.supported_vertices},
+                    {"rigid_reprojection_rms_px", r.rigid_reprojection_rms_px},
+                    {"initial_shape", r.initial_shape},
                     {"vertices", j.templ.NumVertices()},
                     {"refined", !o.no_refine},
                     {"refine_iterations", r.refine.iterations},
@@ -253,6 +257,18 @@ int main(int argc, char** argv) {
                        "The same for photos without calibration (default camera), whose guessed "
                        "intrinsics cannot be exactly isometric")
             ->capture_default_str();
+        app.add_option("--support-radius", o.reconstruction.support_radius_mm,
+                       "Template mm around a vertex in which --support-matches inliers make the "
+                       "warp's depth there trusted; elsewhere the template is fitted to the "
+                       "supported neighbours (negative: the warp everywhere)")
+            ->capture_default_str();
+        app.add_flag("--no-rigid", o.no_rigid,
+                     "Never start from the template posed rigidly, always from the analytical "
+                     "shape");
+        app.add_option("--support-matches", o.reconstruction.support_matches,
+                       "Inliers a vertex needs within --support-radius")
+            ->capture_default_str()
+            ->check(CLI::Range(1, 1000));
         app.add_option("--max-iterations", o.reconstruction.refine_options.max_iterations,
                        "Solver iterations of the refinement, at most")
             ->check(CLI::Range(1, 10000))
@@ -283,6 +299,7 @@ int main(int argc, char** argv) {
         if (o.stems.empty() || o.db.empty())
           Fail("", "arguments", "expected --db FILE and photo folders OUT/<stem>/ (see --help)");
         o.reconstruction.refine = !o.no_refine;
+        o.reconstruction.rigid_hypothesis = !o.no_rigid;
         const ObjectDatabase db(o.db, ObjectDatabase::Mode::kReadOnly);
         Progress progress("reconstruct", o.stems.size());
         std::vector<std::string> errors(o.stems.size());

@@ -1,12 +1,65 @@
 #include "reconstruction/object_reconstruction.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cstdio>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <optional>
 
 #include "sft/isometric_sft.h"
 #include "util/progress.h"
 
 namespace defrecon {
+
+namespace {
+
+// The template as it was built, posed rigidly by PnP (RANSAC on minimal sets, then
+// Levenberg-Marquardt on the consensus) on the observations' template points. Nothing when
+// too few observations agree or the pose puts part of the surface behind the camera.
+std::optional<std::vector<Eigen::Vector3d>> RigidTemplate(
+    const TriMesh& templ, const std::vector<MeshObservation>& observations,
+    const Eigen::Matrix3d& K, double threshold_px) {
+  constexpr int kMinPoints = 6;
+  if (static_cast<int>(observations.size()) < kMinPoints) return std::nullopt;
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  for (const MeshObservation& o : observations) {
+    const Eigen::Vector3i& f = templ.faces[static_cast<size_t>(o.face)];
+    Eigen::Vector3d t = Eigen::Vector3d::Zero();
+    for (int c = 0; c < 3; ++c) t += o.barycentric(c) * templ.vertices[f(c)].cast<double>();
+    object.emplace_back(t.x(), t.y(), t.z());
+    image.emplace_back(o.pixel.x(), o.pixel.y());
+  }
+  cv::Matx33d k;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) k(r, c) = K(r, c);
+  cv::Mat rvec, tvec;
+  std::vector<int> agree;
+  if (!cv::solvePnPRansac(object, image, k, cv::noArray(), rvec, tvec, false, 200, threshold_px,
+                          0.999, agree, cv::SOLVEPNP_AP3P) ||
+      static_cast<int>(agree.size()) < kMinPoints)
+    return std::nullopt;
+  std::vector<cv::Point3d> object_in;
+  std::vector<cv::Point2d> image_in;
+  for (int i : agree) {
+    object_in.push_back(object[static_cast<size_t>(i)]);
+    image_in.push_back(image[static_cast<size_t>(i)]);
+  }
+  cv::solvePnPRefineLM(object_in, image_in, k, cv::noArray(), rvec, tvec);
+  cv::Matx33d R;
+  cv::Rodrigues(rvec, R);
+  std::vector<Eigen::Vector3d> vertices;
+  vertices.reserve(templ.NumVertices());
+  for (const Eigen::Vector3f& v : templ.vertices) {
+    const cv::Vec3d p = R * cv::Vec3d(v.x(), v.y(), v.z()) + cv::Vec3d(tvec);
+    if (!(p[2] > 0)) return std::nullopt;
+    vertices.emplace_back(p[0], p[1], p[2]);
+  }
+  return vertices;
+}
+
+}  // namespace
 
 ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const std::vector<Eigen::Vector3f>& face_metric,
@@ -28,7 +81,22 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     w.jacobian = Kinv2 * d.jacobian;
     return w;
   };
-  const AnalyticShape shape = SolveIsometricShape(templ, VertexMetrics(templ, face_metric), sample);
+  AnalyticShape shape = SolveIsometricShape(templ, VertexMetrics(templ, face_metric), sample);
+  if (options.support_radius_mm >= 0) {
+    const double r2 = options.support_radius_mm * options.support_radius_mm;
+    std::vector<char> supported(templ.NumVertices(), 0);
+    for (size_t i = 0; i < templ.NumVertices(); ++i) {
+      const Eigen::Vector2d v = templ.uv[i].cast<double>();
+      int count = 0;
+      for (const WarpMatch& m : warp.inliers)
+        if ((m.uv - v).squaredNorm() <= r2 && ++count >= options.support_matches) break;
+      supported[i] = count >= options.support_matches;
+    }
+    out.supported_vertices = static_cast<int>(std::count(supported.begin(), supported.end(), 1));
+    shape.vertices = ExtendFromTemplate(templ, shape.vertices, supported);
+  } else {
+    out.supported_vertices = static_cast<int>(templ.NumVertices());
+  }
   out.analytic = shape.vertices;
   out.valid_vertices = shape.num_valid;
   out.analytic_ms = clock.Ms();
@@ -41,28 +109,66 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     observations.push_back({s.face, s.barycentric.cast<double>(), m.px_undistorted});
   }
   out.analytic_reprojection_rms_px = ReprojectionRms(templ, shape.vertices, observations, camera.K);
-
+  // Starting shapes: the analytical one, and the template posed rigidly unless it reprojects
+  // far worse (then the object clearly deformed). A degenerate warp rejects the hypothesis
+  // whatever the rigid pose says: the warp is what detect-warp accepted.
+  struct Start {
+    const char* name;
+    std::vector<Eigen::Vector3d> vertices;
+    double reprojection_rms_px;
+  };
+  std::vector<Start> starts;
   const double valid_fraction =
       templ.NumVertices() ? static_cast<double>(shape.num_valid) / templ.NumVertices() : 0.0;
+  if (valid_fraction >= options.min_valid_fraction)
+    starts.push_back({"analytic", shape.vertices, out.analytic_reprojection_rms_px});
+  if (options.rigid_hypothesis && !starts.empty()) {
+    std::optional<std::vector<Eigen::Vector3d>> rigid =
+        RigidTemplate(templ, observations, camera.K, options.max_reprojection_rms_px);
+    if (rigid) {
+      out.rigid_reprojection_rms_px = ReprojectionRms(templ, *rigid, observations, camera.K);
+      if (out.rigid_reprojection_rms_px <=
+          options.rigid_max_rms_ratio * starts[0].reprojection_rms_px)
+        starts.push_back({"rigid", std::move(*rigid), out.rigid_reprojection_rms_px});
+    }
+  }
   char text[160];
-  if (valid_fraction < options.min_valid_fraction) {
+  if (starts.empty()) {
     std::snprintf(text, sizeof(text),
                   "degenerate warp: analytical depth defined at %.0f%% of the vertices (< %.0f%%)",
                   100 * valid_fraction, 100 * options.min_valid_fraction);
     out.reason = text;
     return out;
   }
-  std::vector<Eigen::Vector3d> vertices = shape.vertices;
-  if (options.refine) {
-    Stopwatch refine_clock;
+  // Each start refined; the lowest final cost wins (without refinement: the lowest
+  // reprojection error).
+  std::vector<Eigen::Vector3d> vertices;
+  double best = std::numeric_limits<double>::infinity();
+  Stopwatch refine_clock;
+  for (const Start& start : starts) {
+    if (!options.refine) {
+      if (start.reprojection_rms_px < best) {
+        best = start.reprojection_rms_px;
+        vertices = start.vertices;
+        out.initial_shape = start.name;
+        out.refine.reprojection_rms_px = start.reprojection_rms_px;
+        out.refine.isometry_rms = IsometryRms(templ, vertices);
+      }
+      continue;
+    }
     RefineOptions refine = options.refine_options;
     if (camera.IsDefault()) refine.isometry_weight = options.uncalibrated_isometry_weight;
-    vertices = RefineShape(templ, shape.vertices, observations, camera.K, refine, &out.refine);
-    out.refine_ms = refine_clock.Ms();
-  } else {
-    out.refine.reprojection_rms_px = out.analytic_reprojection_rms_px;
-    out.refine.isometry_rms = IsometryRms(templ, vertices);
+    RefineReport report;
+    std::vector<Eigen::Vector3d> refined =
+        RefineShape(templ, start.vertices, observations, camera.K, refine, &report);
+    if (report.final_cost < best) {
+      best = report.final_cost;
+      vertices = std::move(refined);
+      out.refine = report;
+      out.initial_shape = start.name;
+    }
   }
+  if (options.refine) out.refine_ms = refine_clock.Ms();
   out.mesh.faces = templ.faces;
   out.mesh.uv = templ.uv;
   out.mesh.vertices.reserve(vertices.size());

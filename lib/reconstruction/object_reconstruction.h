@@ -18,6 +18,17 @@ struct ReconstructionOptions {
   // "default"): a guessed K cannot make a real photo exactly isometric, and with stiff edges
   // the error goes into the reprojection (graf3: 8 px at weight 1000, 2.8 px at 100).
   double uncalibrated_isometry_weight = 100;
+  // A vertex is supported by the matches when at least `support_matches` inliers lie within
+  // `support_radius_mm` of it in the template. Unsupported vertices start from the template
+  // fitted to their supported neighbours (ExtendFromTemplate), not from the warp's
+  // extrapolation. A negative radius uses the warp everywhere.
+  double support_radius_mm = 15;
+  int support_matches = 3;
+  // Also pose the template rigidly (PnP on the inliers), refine from it too and keep whichever
+  // refinement ends at the lower cost: an object that did not deform (most often a
+  // non-developable one) is then its template, even where it has no matches.
+  bool rigid_hypothesis = true;
+  double rigid_max_rms_ratio = 3;  // rigid start tried when its RMS <= this x the analytic's
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
   double max_reprojection_rms_px = 8;  // after refinement
@@ -29,7 +40,10 @@ struct ObjectReconstruction {
   TriMesh mesh;                           // vertices in the camera frame (mm), uv = P
   std::vector<Eigen::Vector3d> analytic;  // the analytical solution it started from
   int valid_vertices = 0;
+  int supported_vertices = 0;  // supported by matches; the rest extended from the template
   double analytic_reprojection_rms_px = 0;
+  double rigid_reprojection_rms_px = -1;   // of the rigid hypothesis; -1 when none was found
+  std::string initial_shape = "analytic";  // where the refinement started: analytic or rigid
   RefineReport refine;
   double analytic_ms = 0, refine_ms = 0;
 };

@@ -2,11 +2,13 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 
+#include "util/error.h"
 #include "util/statistics.h"
 
 namespace defrecon {
@@ -221,6 +223,51 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     shape.vertices[i] = depth * Eigen::Vector3d(samples[i].eta.x(), samples[i].eta.y(), 1.0);
   }
   return shape;
+}
+
+std::vector<Eigen::Vector3d> ExtendFromTemplate(const TriMesh& mesh,
+                                                const std::vector<Eigen::Vector3d>& shape,
+                                                const std::vector<char>& supported,
+                                                int neighbours) {
+  const size_t n = mesh.vertices.size();
+  if (shape.size() != n || supported.size() != n)
+    Fail("ExtendFromTemplate", "shape", "expected one position and one flag per vertex");
+  std::vector<int> anchors;
+  for (size_t i = 0; i < n; ++i)
+    if (supported[i]) anchors.push_back(static_cast<int>(i));
+  std::vector<Eigen::Vector3d> out = shape;
+  if (anchors.size() < 3 || anchors.size() == n) return out;
+  const size_t k = std::min(anchors.size(), static_cast<size_t>(std::max(neighbours, 3)));
+  std::vector<std::pair<double, int>> near(anchors.size());
+  for (size_t i = 0; i < n; ++i) {
+    if (supported[i]) continue;
+    for (size_t a = 0; a < anchors.size(); ++a)
+      near[a] = {(mesh.uv[anchors[a]] - mesh.uv[i]).cast<double>().squaredNorm(), anchors[a]};
+    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
+    // Weighted Kabsch: the k-th neighbour's distance sets the Gaussian's width.
+    const double sigma2 = std::max(near[k - 1].first, 1e-12);
+    double wsum = 0;
+    Eigen::Vector3d ct = Eigen::Vector3d::Zero(), cs = Eigen::Vector3d::Zero();
+    std::vector<double> w(k);
+    for (size_t j = 0; j < k; ++j) {
+      w[j] = std::exp(-0.5 * near[j].first / sigma2);
+      wsum += w[j];
+      ct += w[j] * mesh.vertices[near[j].second].cast<double>();
+      cs += w[j] * shape[near[j].second];
+    }
+    ct /= wsum;
+    cs /= wsum;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (size_t j = 0; j < k; ++j)
+      cov += w[j] * (shape[near[j].second] - cs) *
+             (mesh.vertices[near[j].second].cast<double>() - ct).transpose();
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+    if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) d(2, 2) = -1;
+    const Eigen::Matrix3d R = svd.matrixU() * d * svd.matrixV().transpose();
+    out[i] = cs + R * (mesh.vertices[i].cast<double>() - ct);
+  }
+  return out;
 }
 
 }  // namespace defrecon

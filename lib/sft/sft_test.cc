@@ -233,5 +233,77 @@ TEST(Refinement, RecoversFromAPerturbedStart) {
   EXPECT_LT(report.isometry_rms, 0.01);
 }
 
+// A bump template T (vertices) over a 200 x 150 mm parameterization.
+TriMesh BumpTemplate() {
+  TriMesh mesh = MakeGridMesh(200, 150, 8);
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    const Eigen::Vector2d p = mesh.uv[i].cast<double>();
+    const double h = 30 * std::exp(-(p - Eigen::Vector2d(90, 70)).squaredNorm() / 3000.0);
+    mesh.vertices[i] = Eigen::Vector3f(p.x(), p.y(), h);
+  }
+  return mesh;
+}
+
+TEST(ExtendFromTemplate, AnUndeformedTemplateIsRecoveredWhereItHadNoSupport) {
+  const TriMesh mesh = BumpTemplate();
+  std::vector<Eigen::Vector3d> truth, shape;
+  std::vector<char> supported;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    truth.push_back(kRotation * mesh.vertices[i].cast<double>() + kTranslation);
+    supported.push_back(mesh.uv[i].x() > 60);  // the bump's left flank has no matches
+    shape.push_back(supported.back() ? truth.back() : Eigen::Vector3d(0, 0, 900));
+  }
+  const std::vector<Eigen::Vector3d> out = ExtendFromTemplate(mesh, shape, supported);
+  double worst = 0;
+  for (size_t i = 0; i < out.size(); ++i) {
+    if (supported[i]) {
+      EXPECT_EQ(out[i], shape[i]);
+    } else {
+      worst = std::max(worst, (out[i] - truth[i]).norm());
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(ExtendFromTemplate, ABentSheetContinuesAlongItsTangent) {
+  // Flat template, truth rolled (R = 110 mm): the 30 mm strip without support is continued
+  // by the locally fitted plane, off by about d^2 / 2R.
+  const Surface s = Cylinder(110);
+  const TriMesh mesh = MakeGridMesh(200, 150, 10);
+  std::vector<Eigen::Vector3d> truth, shape;
+  std::vector<char> supported;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    truth.push_back(s.point(mesh.uv[i].cast<double>()));
+    supported.push_back(mesh.uv[i].x() < 170);
+    shape.push_back(supported.back() ? truth.back() : truth.back() + Eigen::Vector3d(0, -60, 0));
+  }
+  const std::vector<Eigen::Vector3d> out = ExtendFromTemplate(mesh, shape, supported);
+  double worst = 0, sum = 0;
+  int count = 0;
+  for (size_t i = 0; i < out.size(); ++i)
+    if (!supported[i]) {
+      const double e = (out[i] - truth[i]).norm();
+      worst = std::max(worst, e);
+      sum += e;
+      ++count;
+    }
+  std::printf("bent sheet, 30 mm strip extended: mean %.2f mm, worst %.2f mm\n", sum / count,
+              worst);
+  // Tangent continuation from the neighbours' centroid (~40 mm back): d^2 / 2R = 7.3 mm.
+  EXPECT_LT(sum / count, 0.5 * 40.0 * 40.0 / 110);
+  EXPECT_LT(worst, 15.0);
+  EXPECT_GT(worst, 0.5);  // (a plane is not the cylinder)
+}
+
+TEST(ExtendFromTemplate, TooLittleSupportChangesNothingAndSizesAreChecked) {
+  const TriMesh mesh = BumpTemplate();
+  std::vector<Eigen::Vector3d> shape(mesh.NumVertices(), Eigen::Vector3d(1, 2, 3));
+  std::vector<char> supported(mesh.NumVertices(), 0);
+  supported[0] = supported[1] = 1;
+  EXPECT_EQ(ExtendFromTemplate(mesh, shape, supported), shape);
+  supported.pop_back();
+  EXPECT_THROW(ExtendFromTemplate(mesh, shape, supported), std::exception);
+}
+
 }  // namespace
 }  // namespace defrecon

@@ -1,0 +1,146 @@
+#include "reconstruction/object_reconstruction.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "warp/tps_warp.h"
+
+namespace defrecon {
+namespace {
+
+const Eigen::Matrix3d kRotation =
+    Eigen::AngleAxisd(0.5, Eigen::Vector3d(1.0, 0.3, 0.1).normalized()).toRotationMatrix();
+const Eigen::Vector3d kTranslation(-20, 10, 520);
+
+struct Case {
+  TriMesh templ;
+  std::vector<Eigen::Vector3f> face_metric;  // empty: developable
+  std::vector<Eigen::Vector3d> truth;        // per template vertex, camera frame
+  ObjectFeatures features;
+  WarpResult warp;
+  Camera camera;
+};
+
+// Features where `seen(uv)`, imaged through `shape` (template vertex -> camera frame, applied
+// to the barycentric interpolation of T, i.e. exact on the mesh) with 0.5 px noise.
+Case MakeCase(bool non_developable,
+              const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& shape,
+              const std::function<bool(const Eigen::Vector2f&)>& seen) {
+  Case c;
+  c.templ = MakeGridMesh(200, 150, 10);
+  if (non_developable) {
+    for (size_t i = 0; i < c.templ.NumVertices(); ++i) {
+      const Eigen::Vector2d p = c.templ.uv[i].cast<double>();
+      c.templ.vertices[i].z() =
+          static_cast<float>(30 * std::exp(-(p - Eigen::Vector2d(100, 75)).squaredNorm() / 2500));
+    }
+    c.face_metric = FaceMetrics(c.templ);
+  }
+  for (const Eigen::Vector3f& v : c.templ.vertices) c.truth.push_back(shape(v.cast<double>()));
+  c.camera.width = 1280;
+  c.camera.height = 720;
+  c.camera.K << 1000, 0, 640, 0, 1000, 360, 0, 0, 1;
+  c.camera.source = "test";
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> face(0, static_cast<int>(c.templ.NumFaces()) - 1);
+  std::uniform_real_distribution<double> unit(0, 1);
+  std::normal_distribution<double> noise(0, 0.5);
+  std::vector<Eigen::Vector2d> uv, px;
+  while (uv.size() < 800) {
+    const int f = face(rng);
+    double a = unit(rng), b = unit(rng);
+    if (a + b > 1) a = 1 - a, b = 1 - b;
+    const Eigen::Vector3d bary(1 - a - b, a, b);
+    const Eigen::Vector3i& tri = c.templ.faces[static_cast<size_t>(f)];
+    Eigen::Vector2f p = Eigen::Vector2f::Zero();
+    Eigen::Vector3d X = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) {
+      p += static_cast<float>(bary(k)) * c.templ.uv[tri(k)];
+      X += bary(k) * c.truth[tri(k)];
+    }
+    if (!seen(p)) continue;
+    const Eigen::Vector3d x = c.camera.K * X;
+    const Eigen::Vector2d pixel = x.head<2>() / x.z() + Eigen::Vector2d(noise(rng), noise(rng));
+    Keypoint k;
+    k.x = p.x();
+    k.y = p.y();
+    c.features.keypoints.push_back(k);
+    c.features.locations.push_back({f, bary.cast<float>()});
+    WarpMatch m;
+    m.object_feature = static_cast<int>(uv.size());
+    m.uv = p.cast<double>();
+    m.px = m.px_undistorted = pixel;
+    c.warp.inliers.push_back(m);
+    uv.push_back(m.uv);
+    px.push_back(pixel);
+  }
+  c.warp.has_warp = true;
+  c.warp.status = WarpStatus::kAccepted;
+  c.warp.box_min = {0, 0};
+  c.warp.box_max = {200, 150};
+  c.warp.warp = FitTps(MakeTpsGrid(c.warp.box_min, c.warp.box_max, 8), uv, px, {}).warp;
+  return c;
+}
+
+double Rmse(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& truth,
+            const std::function<bool(const Eigen::Vector2f&)>& where) {
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < truth.size(); ++i)
+    if (where(mesh.uv[i])) sum += (mesh.vertices[i].cast<double>() - truth[i]).squaredNorm(), ++n;
+  return std::sqrt(sum / n);
+}
+
+const auto kRigid = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
+  return kRotation * (t - Eigen::Vector3d(100, 75, 0)) + kTranslation;
+};
+// Matches only right of u = 70 mm: the bump's left flank has none.
+const auto kRightPart = [](const Eigen::Vector2f& uv) { return uv.x() > 70; };
+const auto kLeftPart = [](const Eigen::Vector2f& uv) { return uv.x() < 50; };
+
+TEST(ReconstructObject, AnUndeformedObjectIsItsTemplateEvenWhereUnmatched) {
+  const Case c = MakeCase(true, kRigid, kRightPart);
+  ReconstructionOptions o;
+  const ObjectReconstruction r =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  EXPECT_EQ(r.initial_shape, "rigid");
+  const double all = Rmse(r.mesh, c.truth, [](const Eigen::Vector2f&) { return true; });
+  const double unmatched = Rmse(r.mesh, c.truth, kLeftPart);
+  o.rigid_hypothesis = false;
+  const ObjectReconstruction a =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  ASSERT_TRUE(a.accepted) << a.reason;
+  EXPECT_EQ(a.initial_shape, "analytic");
+  const double analytic_unmatched = Rmse(a.mesh, c.truth, kLeftPart);
+  std::printf(
+      "undeformed bump: rigid start %.3f mm (unmatched part %.3f mm), analytic start "
+      "%.3f mm on the unmatched part; %d of %zu vertices supported\n",
+      all, unmatched, analytic_unmatched, r.supported_vertices, c.templ.NumVertices());
+  EXPECT_LT(all, 0.3);
+  EXPECT_LT(unmatched, 0.5);
+  EXPECT_LT(r.supported_vertices, static_cast<int>(c.templ.NumVertices()) * 3 / 4);
+}
+
+TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
+  // A flat sheet rolled (R = 120 mm): the rigid template cannot explain it.
+  const auto rolled = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
+    const double a = (t.x() - 100) / 120;
+    const Eigen::Vector3d local(120 * std::sin(a), t.y() - 75, 120 * (1 - std::cos(a)));
+    return kRotation * local + kTranslation;
+  };
+  const Case c = MakeCase(false, rolled, [](const Eigen::Vector2f&) { return true; });
+  const ObjectReconstruction r =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, {});
+  ASSERT_TRUE(r.accepted) << r.reason;
+  EXPECT_EQ(r.initial_shape, "analytic");
+  EXPECT_GT(r.rigid_reprojection_rms_px, 3 * r.analytic_reprojection_rms_px);
+  EXPECT_LT(Rmse(r.mesh, c.truth, [](const Eigen::Vector2f&) { return true; }), 1.0);
+}
+
+}  // namespace
+}  // namespace defrecon
