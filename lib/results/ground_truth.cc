@@ -44,21 +44,8 @@ SurfaceModel SurfaceFromJson(const Json& j, const std::string& where, const std:
     return SurfaceModel::Cylinder(size, dir, std::vector<double>(c.data(), c.data() + c.size()));
   }
   if (type == "heightfield") {
-    const Json& bj = RequireField(j, "bumps", where + ": " + field);
-    if (!bj.is_array()) Fail(where, field + ".bumps", "expected an array");
-    std::vector<GaussianBump> bumps;
-    for (size_t i = 0; i < bj.size(); ++i) {
-      const std::string f = field + ".bumps[" + std::to_string(i) + "]";
-      GaussianBump b;
-      b.center_mm = JsonVector(RequireField(bj[i], "center_mm", where + ": " + f), where,
-                               f + ".center_mm", 2);
-      b.height_mm = RequireNumber(RequireField(bj[i], "height_mm", where + ": " + f), where,
-                                  f + ".height_mm");
-      b.sigma_mm =
-          RequireNumber(RequireField(bj[i], "sigma_mm", where + ": " + f), where, f + ".sigma_mm");
-      if (!(b.sigma_mm > 0)) Fail(where, f + ".sigma_mm", "expected > 0");
-      bumps.push_back(b);
-    }
+    std::vector<GaussianBump> bumps =
+        BumpsFromJson(RequireField(j, "bumps", where + ": " + field), where, field + ".bumps");
     return SurfaceModel::Heightfield(size, std::move(bumps));
   }
   Fail(where, field + ".type",
@@ -93,6 +80,25 @@ int VisibilityRows(const GtObject& o) {
 }
 
 }  // namespace
+
+std::vector<GaussianBump> BumpsFromJson(const Json& j, const std::string& where,
+                                        const std::string& field) {
+  if (!j.is_array()) Fail(where, field, "expected an array");
+  std::vector<GaussianBump> bumps;
+  for (size_t i = 0; i < j.size(); ++i) {
+    const std::string f = field + "[" + std::to_string(i) + "]";
+    GaussianBump b;
+    b.center_mm =
+        JsonVector(RequireField(j[i], "center_mm", where + ": " + f), where, f + ".center_mm", 2);
+    b.height_mm =
+        RequireNumber(RequireField(j[i], "height_mm", where + ": " + f), where, f + ".height_mm");
+    b.sigma_mm =
+        RequireNumber(RequireField(j[i], "sigma_mm", where + ": " + f), where, f + ".sigma_mm");
+    if (!(b.sigma_mm > 0)) Fail(where, f + ".sigma_mm", "expected > 0");
+    bumps.push_back(b);
+  }
+  return bumps;
+}
 
 const GtObject* GroundTruth::Find(const std::string& name) const {
   for (const GtObject& o : objects)

@@ -9,6 +9,7 @@
 
 #include "geometry/camera.h"
 #include "results/surface.h"
+#include "util/json_io.h"
 
 namespace defrecon {
 
@@ -43,6 +44,11 @@ constexpr const char* kGroundTruthFile = "ground_truth.json";
 // Writes the folder atomically (ReplaceDirectory) / reads and validates it.
 void WriteGroundTruth(const std::filesystem::path& dir, const GroundTruth& gt);
 GroundTruth ReadGroundTruth(const std::filesystem::path& dir);
+
+// A heightfield's bumps as ground_truth.json (and scene.json) write them; errors name
+// `where` and the field.
+std::vector<GaussianBump> BumpsFromJson(const Json& bumps, const std::string& where,
+                                        const std::string& field);
 
 // True 3D point of template point uv, camera frame, mm. For a non-developable object, uv is
 // the heightfield's footprint coordinate (not the database's flattened parameterization).

@@ -10,6 +10,7 @@
 #include "geometry/mesh.h"
 #include "results/camera_json.h"
 #include "results/evaluation.h"
+#include "results/ground_truth.h"
 #include "results/result_file.h"
 #include "synthesis/renderer.h"
 #include "util/error.h"
@@ -52,6 +53,15 @@ void CheckKeys(const Json& j, const std::vector<std::string>& allowed, const std
       Fail(where, field.empty() ? it.key() : field + "." + it.key(), "unknown field");
 }
 
+std::vector<GaussianBump> ParseBumps(const Json& bj, const std::string& where,
+                                     const std::string& f) {
+  if (!bj.is_array() || bj.empty()) Fail(where, f, "expected a non-empty array");
+  for (size_t i = 0; i < bj.size(); ++i)
+    CheckKeys(bj[i], {"center_mm", "height_mm", "sigma_mm"}, where,
+              f + "[" + std::to_string(i) + "]");
+  return BumpsFromJson(bj, where, f);
+}
+
 SceneObject ParseObject(const Json& j, const std::string& where, const std::string& f) {
   CheckKeys(j,
             {"name", "kind", "material", "in_database", "texture", "size_mm", "bumps",
@@ -71,21 +81,7 @@ SceneObject ParseObject(const Json& j, const std::string& where, const std::stri
   o.size_mm = JsonVector(RequireField(j, "size_mm", where + ": " + f), where, f + ".size_mm", 2);
   if (!(o.size_mm.minCoeff() > 0)) Fail(where, f + ".size_mm", "expected W, H > 0 mm");
   if (o.kind == "non-developable") {
-    const Json& bj = RequireField(j, "bumps", where + ": " + f);
-    if (!bj.is_array() || bj.empty()) Fail(where, f + ".bumps", "expected a non-empty array");
-    for (size_t i = 0; i < bj.size(); ++i) {
-      const std::string bf = f + ".bumps[" + std::to_string(i) + "]";
-      CheckKeys(bj[i], {"center_mm", "height_mm", "sigma_mm"}, where, bf);
-      GaussianBump b;
-      b.center_mm = JsonVector(RequireField(bj[i], "center_mm", where + ": " + bf), where,
-                               bf + ".center_mm", 2);
-      b.height_mm = RequireNumber(RequireField(bj[i], "height_mm", where + ": " + bf), where,
-                                  bf + ".height_mm");
-      b.sigma_mm = RequireNumber(RequireField(bj[i], "sigma_mm", where + ": " + bf), where,
-                                 bf + ".sigma_mm");
-      if (!(b.sigma_mm > 0)) Fail(where, bf + ".sigma_mm", "expected > 0");
-      o.bumps.push_back(b);
-    }
+    o.bumps = ParseBumps(RequireField(j, "bumps", where + ": " + f), where, f + ".bumps");
     if (j.contains("views")) {
       const Json& v = j["views"];
       const std::string vf = f + ".views";
@@ -123,7 +119,7 @@ SceneObject ParseObject(const Json& j, const std::string& where, const std::stri
 }
 
 SceneInstance ParseInstance(const Json& j, const std::string& where, const std::string& f) {
-  CheckKeys(j, {"object", "rotation_deg", "center_px", "depth_mm", "bend"}, where, f);
+  CheckKeys(j, {"object", "rotation_deg", "center_px", "depth_mm", "bend", "bumps"}, where, f);
   SceneInstance s;
   s.object = RequireString(RequireField(j, "object", where + ": " + f), where, f + ".object");
   s.rotation_deg = Vector3Or(j, "rotation_deg", s.rotation_deg, where, f);
@@ -139,6 +135,7 @@ SceneInstance ParseInstance(const Json& j, const std::string& where, const std::
                                          where, f + ".bend.curvature_per_mm", -1);
     s.curvature_per_mm.assign(c.data(), c.data() + c.size());
   }
+  if (j.contains("bumps")) s.bumps = ParseBumps(j["bumps"], where, f + ".bumps");
   return s;
 }
 
@@ -297,6 +294,10 @@ SceneSpec ReadSceneSpec(const fs::path& path) {
         for (size_t m = 0; m < k; ++m)
           if (p.instances[m].object == p.instances[k].object)
             Fail(where, inf, "an object appears at most once per photo");
+        if (!p.instances[k].bumps.empty() &&
+            spec.Find(p.instances[k].object)->kind != "non-developable")
+          Fail(where, f + ".instances[" + std::to_string(k) + "].bumps",
+               "only a non-developable object's heightfield can be deformed");
       }
       if (p.instances.size() > 254) Fail(where, f + ".instances", "at most 254 objects");
       for (const ScenePhoto& q : spec.photos)
@@ -309,7 +310,8 @@ SceneSpec ReadSceneSpec(const fs::path& path) {
 
 SurfaceModel InstanceSurface(const SceneObject& object, const SceneInstance& instance) {
   if (object.kind == "non-developable")
-    return SurfaceModel::Heightfield(object.size_mm, object.bumps);
+    return SurfaceModel::Heightfield(object.size_mm,
+                                     instance.bumps.empty() ? object.bumps : instance.bumps);
   return SurfaceModel::Cylinder(object.size_mm, instance.bend_direction_deg,
                                 instance.curvature_per_mm);
 }

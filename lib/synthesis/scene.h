@@ -54,6 +54,8 @@ struct SceneInstance {
   // Developable: the bend (generalised cylinder); empty curvature = flat.
   double bend_direction_deg = 0;
   std::vector<double> curvature_per_mm;
+  // Non-developable: the heightfield in this photo (a deformed object); empty = the object's.
+  std::vector<GaussianBump> bumps;
 };
 
 struct ScenePhoto {

@@ -363,6 +363,33 @@ TEST(Scene, BadSpecsNameTheField) {
   EXPECT_NE(
       error_of(R"({"objects": [], "photos": [{"stem": "a", "jpeg": 3}]})").find("photos[0].jpeg"),
       std::string::npos);
+  // A deformed heightfield is for non-developable objects only, and checked like the object's.
+  const std::string sheet =
+      R"({"objects": [{"name": "s", "kind": "developable", "texture": "t.jpg", "size_mm": [1, 1]}],)";
+  EXPECT_NE(error_of(sheet + R"("photos": [{"stem": "a", "instances": [{"object": "s",
+      "center_px": [1, 1], "depth_mm": 5, "bumps": [{"center_mm": [0, 0], "height_mm": 1,
+      "sigma_mm": 1}]}]}]})")
+                .find("photos[0].instances[0].bumps"),
+            std::string::npos);
+  const std::string cushion =
+      R"({"objects": [{"name": "c", "kind": "non-developable", "texture": "t.jpg", "size_mm": [1, 1],
+      "bumps": [{"center_mm": [0, 0], "height_mm": 1, "sigma_mm": 1}]}],)";
+  EXPECT_NE(error_of(cushion + R"("photos": [{"stem": "a", "instances": [{"object": "c",
+      "center_px": [1, 1], "depth_mm": 5, "bumps": [{"center_mm": [0, 0], "height_mm": 1,
+      "sigma_mm": -2}]}]}]})")
+                .find("photos[0].instances[0].bumps[0].sigma_mm"),
+            std::string::npos);
+}
+
+TEST(Scene, AnInstanceHeightfieldReplacesTheObjects) {
+  SceneObject cushion;
+  cushion.kind = "non-developable";
+  cushion.size_mm = {100, 80};
+  cushion.bumps = {{Eigen::Vector2d(50, 40), 20, 15}};
+  SceneInstance as_built, squashed;
+  squashed.bumps = {{Eigen::Vector2d(50, 40), 12, 18}};
+  EXPECT_DOUBLE_EQ(InstanceSurface(cushion, as_built).Height({50, 40}), 20);
+  EXPECT_DOUBLE_EQ(InstanceSurface(cushion, squashed).Height({50, 40}), 12);
 }
 
 }  // namespace
