@@ -16,6 +16,8 @@ using testing::CommandResult;
 // One database of the three developable sample objects, built through pipelines/ingest.mk.
 class Recognition : public ::testing::Test {
  protected:
+  // The ingest runs once; its failure fails every test (gtest skips a suite whose
+  // SetUpTestSuite asserts, which ctest counts as passed).
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
     // The developable sample objects (the others need COLMAP, slow for a fixture).
@@ -23,12 +25,14 @@ class Recognition : public ::testing::Test {
     for (const char* name : {"box", "graffiti", "sudoku"})
       fs::copy(testing::SampleData("objects") / name, dir_->path() / "objects" / name,
                fs::copy_options::recursive);
-    const CommandResult r = testing::RunShell(
+    ingest_ = testing::RunShell(
         "make --no-print-directory -f " + (testing::SourceDir() / "pipelines/ingest.mk").string() +
         " OBJECTS=" + (dir_->path() / "objects").string() + " DB=" + Db().string() + " WORK=" +
         (dir_->path() / "work").string() + " BIN=" + testing::BinDir().string() + " -j2");
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    ASSERT_NE(r.out.find("index-vocab"), std::string::npos) << r.out;
+  }
+  void SetUp() override {
+    ASSERT_EQ(ingest_.exit_code, 0) << ingest_.out << ingest_.err;
+    ASSERT_NE(ingest_.out.find("index-vocab"), std::string::npos) << ingest_.out;
   }
   static void TearDownTestSuite() { delete dir_; }
   static fs::path Db() { return dir_->path() / "objects.db"; }
@@ -47,9 +51,11 @@ class Recognition : public ::testing::Test {
   }
 
   static testing::TempDir* dir_;
+  static CommandResult ingest_;
   testing::TempDir out_;
 };
 testing::TempDir* Recognition::dir_ = nullptr;
+CommandResult Recognition::ingest_;
 
 TEST_F(Recognition, FindsTheObjectsOfRealPhotos) {
   const CommandResult r = Recognize(testing::SampleData("real").string());
