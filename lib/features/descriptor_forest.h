@@ -22,11 +22,13 @@ struct Nearest2 {
 };
 
 // Approximate nearest neighbours of byte descriptors: FLANN's randomized kd-forest (split on
-// one of the five highest-variance dimensions at its mean, best-bin-first search shared by
-// all trees, a budget of descriptors examined), with leaves of several descriptors stored
-// contiguously and compared with SIMD. FLANN's one-descriptor leaves spend most of a search
-// walking the trees and its heap; here the budget goes to distances. Built deterministically
-// from the seed; searching is const and safe concurrently.
+// one of the five highest-variance dimensions, best-bin-first search shared by all trees, a
+// budget of descriptors examined), with median splits, leaves of several descriptors stored
+// contiguously and compared with SIMD, and a branch queue no longer than the leaves the
+// budget can still open. FLANN's one-descriptor leaves spend most of a search walking the
+// trees and its heap; here the budget goes to distances (bench_warp: 4-5x faster at about
+// the same recall). Built deterministically from the seed; searching is const and safe
+// concurrently.
 class DescriptorForest {
  public:
   DescriptorForest(const Descriptors& data, const ForestOptions& options);

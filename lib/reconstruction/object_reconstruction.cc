@@ -59,6 +59,21 @@ std::optional<std::vector<Eigen::Vector3d>> RigidTemplate(
   return vertices;
 }
 
+// Vertices with at least `matches` inliers within `radius_mm` in the template.
+std::vector<char> SupportedVertices(const TriMesh& templ, const std::vector<WarpMatch>& inliers,
+                                    double radius_mm, int matches) {
+  const double r2 = radius_mm * radius_mm;
+  std::vector<char> supported(templ.NumVertices(), 0);
+  for (size_t i = 0; i < templ.NumVertices(); ++i) {
+    const Eigen::Vector2d v = templ.uv[i].cast<double>();
+    int count = 0;
+    for (const WarpMatch& m : inliers)
+      if ((m.uv - v).squaredNorm() <= r2 && ++count >= matches) break;
+    supported[i] = count >= matches;
+  }
+  return supported;
+}
+
 }  // namespace
 
 ObjectReconstruction ReconstructObject(const TriMesh& templ,
@@ -83,15 +98,8 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   };
   AnalyticShape shape = SolveIsometricShape(templ, VertexMetrics(templ, face_metric), sample);
   if (options.support_radius_mm >= 0) {
-    const double r2 = options.support_radius_mm * options.support_radius_mm;
-    std::vector<char> supported(templ.NumVertices(), 0);
-    for (size_t i = 0; i < templ.NumVertices(); ++i) {
-      const Eigen::Vector2d v = templ.uv[i].cast<double>();
-      int count = 0;
-      for (const WarpMatch& m : warp.inliers)
-        if ((m.uv - v).squaredNorm() <= r2 && ++count >= options.support_matches) break;
-      supported[i] = count >= options.support_matches;
-    }
+    const std::vector<char> supported =
+        SupportedVertices(templ, warp.inliers, options.support_radius_mm, options.support_matches);
     out.supported_vertices = static_cast<int>(std::count(supported.begin(), supported.end(), 1));
     shape.vertices = ExtendFromTemplate(templ, shape.vertices, supported);
   } else {

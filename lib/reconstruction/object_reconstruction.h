@@ -38,7 +38,7 @@ struct ObjectReconstruction {
   bool accepted = false;
   std::string reason;                     // why it was rejected
   TriMesh mesh;                           // vertices in the camera frame (mm), uv = P
-  std::vector<Eigen::Vector3d> analytic;  // the analytical solution it started from
+  std::vector<Eigen::Vector3d> analytic;  // the analytical solution (continued where unmatched)
   int valid_vertices = 0;
   int supported_vertices = 0;  // supported by matches; the rest extended from the template
   double analytic_reprojection_rms_px = 0;
@@ -50,9 +50,11 @@ struct ObjectReconstruction {
 
 // Isometric shape-from-template for one accepted warp: the analytical solution at every
 // template vertex (generalised eigenproblem with the template metric G: identity when
-// `face_metric` is empty), then the Ceres refinement with the warp's inlier matches seen
-// through their barycentric positions on the mesh. `camera` is the photo's (the warp maps
-// P to undistorted pixels, so K applies directly).
+// `face_metric` is empty), continued from the template where no inliers are near; then the
+// Ceres refinement with the warp's inlier matches seen through their barycentric positions
+// on the mesh, from that shape and from the template posed rigidly, the lower final cost
+// kept. `camera` is the photo's (the warp maps P to undistorted pixels, so K applies
+// directly).
 ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const std::vector<Eigen::Vector3f>& face_metric,
                                        const ObjectFeatures& features, const WarpResult& warp,
