@@ -84,6 +84,11 @@ int main(int argc, char** argv) {
                        "Non-developable: raw reconstruction faces with a smaller angle (degrees) "
                        "are dropped before hole filling")
             ->capture_default_str();
+        app.add_option("--spike-factor", o.surface.spike_factor,
+                       "Non-developable: interior vertices this many median offsets off their "
+                       "neighbours' plane move to their centroid (0: keep them)")
+            ->capture_default_str()
+            ->check(CLI::NonNegativeNumber);
       },
       [&]() {
         Progress progress("mesh-and-flatten", o.templates.size());

@@ -149,6 +149,42 @@ TEST(ReconstructDiskSurface, NoisyHeightfieldWithinOnePercentOfItsExtent) {
   EXPECT_GT(nz, 0);
 }
 
+TEST(ReconstructDiskSurface, StrayPointsLeaveNoSpikesThatDistortTheFlattening) {
+  // Clusters of points 12 mm off the surface, as a reconstruction keeps a few stray ones.
+  auto points = Heightfield(3000, 0.3, 12);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> jitter(0, 1.0);
+  for (const Eigen::Vector2d& c :
+       {Eigen::Vector2d(-40, 20), Eigen::Vector2d(30, -30), Eigen::Vector2d(60, 40)})
+    for (int k = 0; k < 12; ++k) {
+      const double x = c.x() + jitter(rng), y = c.y() + jitter(rng);
+      points.emplace_back(x, y, Bump(x, y) + 12);
+    }
+  auto run = [&](double spike_factor, SurfaceStats* stats) {
+    SurfaceOptions o;
+    o.target_vertices = 500;
+    o.spike_factor = spike_factor;
+    TriMesh mesh = ReconstructDiskSurface(points, o, "heightfield", stats);
+    FlattenConformal(&mesh, "heightfield");
+    double worst = 0;
+    for (const auto& v : mesh.vertices)
+      worst = std::max(worst, std::abs(v.z() - Bump(v.x(), v.y())));
+    return std::make_pair(worst, MeasureFlattening(mesh));
+  };
+  SurfaceStats kept_stats, removed_stats;
+  const auto [kept_worst, kept] = run(0, &kept_stats);
+  const auto [removed_worst, removed] = run(6, &removed_stats);
+  std::printf(
+      "stray clusters: worst height error %.2f -> %.2f mm, LSCM mean |log area| %.4f -> "
+      "%.4f, max angle %.1f -> %.1f deg (%d spikes moved)\n",
+      kept_worst, removed_worst, kept.mean_area, removed.mean_area, kept.max_angle_deg,
+      removed.max_angle_deg, removed_stats.spikes_removed);
+  EXPECT_EQ(kept_stats.spikes_removed, 0);
+  EXPECT_GT(removed_stats.spikes_removed, 0);
+  EXPECT_LT(removed_worst, 0.5 * kept_worst);
+  EXPECT_LT(removed.mean_area, kept.mean_area);
+}
+
 TEST(ReconstructDiskSurface, FailsOnTooFewOrScatteredPoints) {
   SurfaceOptions o;
   try {

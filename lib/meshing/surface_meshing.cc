@@ -114,6 +114,47 @@ std::string DiskProblem(Mesh& mesh) {
 
 }  // namespace
 
+// A stray point the reconstruction kept makes a spike: an interior vertex far off the plane
+// of its neighbours (the eval cushion had one 10 mm high where the median is 0.4 mm). Its
+// concentrated curvature makes the conformal flattening shrink the faces around it 4x, so
+// their metric, and the depths shape-from-template draws from it, go wrong. Such vertices
+// move to their neighbours' centroid, a few passes, the smooth shape untouched.
+int RemoveSpikes(Mesh& mesh, double factor) {
+  if (!(factor > 0)) return 0;
+  int moved = 0;
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<std::pair<VertexIndex, Point3>> centroids;
+    std::vector<double> offsets;
+    for (VertexIndex v : mesh.vertices()) {
+      if (mesh.is_border(v)) continue;
+      double x = 0, y = 0, z = 0;
+      int n = 0;
+      for (VertexIndex w : CGAL::vertices_around_target(mesh.halfedge(v), mesh)) {
+        const Point3& q = mesh.point(w);
+        x += q.x(), y += q.y(), z += q.z(), ++n;
+      }
+      if (n < 3) continue;
+      const Point3 c(x / n, y / n, z / n);
+      const Kernel::Vector_3 normal = PMP::compute_vertex_normal(v, mesh);
+      offsets.push_back(std::abs((mesh.point(v) - c) * normal));
+      centroids.emplace_back(v, c);
+    }
+    if (offsets.empty()) break;
+    std::vector<double> sorted = offsets;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double limit = factor * sorted[sorted.size() / 2];
+    int this_pass = 0;
+    for (size_t i = 0; i < offsets.size(); ++i)
+      if (offsets[i] > limit) {
+        mesh.point(centroids[i].first) = centroids[i].second;
+        ++this_pass;
+      }
+    moved += this_pass;
+    if (this_pass == 0) break;
+  }
+  return moved;
+}
+
 TriMesh ReconstructDiskSurface(const std::vector<Eigen::Vector3f>& input, const SurfaceOptions& o,
                                const std::string& where, SurfaceStats* stats_out) {
   SurfaceStats stats;
@@ -208,6 +249,7 @@ TriMesh ReconstructDiskSurface(const std::vector<Eigen::Vector3f>& input, const 
     remeshed.collect_garbage();
     length *= std::sqrt(static_cast<double>(remeshed.number_of_vertices()) / o.target_vertices);
   }
+  stats.spikes_removed = RemoveSpikes(remeshed, o.spike_factor);
   const std::string remeshed_problem = DiskProblem(remeshed);
   if (!remeshed_problem.empty())
     Fail(where, "points", "remeshing broke the disk topology: " + remeshed_problem);

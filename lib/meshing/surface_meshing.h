@@ -18,6 +18,9 @@ struct SurfaceOptions {
   double max_edge_factor = 4.0;
   double min_angle_deg = 2.0;
   int remesh_iterations = 5;
+  // Interior vertices farther than this many median offsets off their neighbours' plane are
+  // spikes and move to their neighbours' centroid (0: keep them).
+  double spike_factor = 6.0;
   // At least this fraction of the points must lie on the surface (within two mean edges).
   double min_points_on_surface = 0.5;
 };
@@ -26,6 +29,7 @@ struct SurfaceStats {
   size_t input_points = 0, used_points = 0;
   size_t raw_faces = 0, dropped_faces = 0, components_dropped_faces = 0;
   int holes_filled = 0;
+  int spikes_removed = 0;
   double points_on_surface = 0;  // fraction of input points within two mean edges
   double area = 0;               // of T
   double mean_edge = 0;          // of the remeshed T
