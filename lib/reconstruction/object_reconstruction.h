@@ -28,7 +28,7 @@ struct ReconstructionOptions {
   // refinement ends at the lower cost: an object that did not deform (most often a
   // non-developable one) is then its template, even where it has no matches.
   bool rigid_hypothesis = true;
-  double rigid_max_rms_ratio = 3;  // rigid start tried when its RMS <= this x the analytic's
+  double rigid_max_rms_ratio = 5;  // rigid start tried when its RMS <= this x the analytic's
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
   double max_reprojection_rms_px = 8;  // after refinement
