@@ -30,6 +30,7 @@ struct Options {
   std::string colmap = "colmap";
   double min_registered_fraction = 0.5;
   int min_points = 100;
+  double extent_trim = SfmOptions().extent_trim;
 };
 
 // Everything the output depends on, so an unchanged object is skipped even when touched.
@@ -41,7 +42,8 @@ std::string RecipeHash(const ObjectRecord& record, const Options& o) {
             " max_image_size=" + std::to_string(o.sift.max_image_size);
   if (record.kind == ObjectKind::kNonDevelopable)
     recipe += " min_registered_fraction=" + std::to_string(o.min_registered_fraction) +
-              " min_points=" + std::to_string(o.min_points);
+              " min_points=" + std::to_string(o.min_points) +
+              " extent_trim=" + std::to_string(o.extent_trim);
   return Sha256Hex(recipe);
 }
 
@@ -73,6 +75,7 @@ std::string ProcessObject(const fs::path& folder, const Options& o) {
     so.colmap = o.colmap;
     so.min_registered_fraction = o.min_registered_fraction;
     so.min_points = o.min_points;
+    so.extent_trim = o.extent_trim;
     TemplateDescription t;
     t.name = m.name;
     t.kind = m.kind;
@@ -166,6 +169,11 @@ int main(int argc, char** argv) {
         app.add_option("--min-points", o.min_points,
                        "Fewer 3D points on a non-developable object is an error")
             ->capture_default_str();
+        app.add_option("--extent-trim", o.extent_trim,
+                       "Non-developable: extent_mm is matched by the points' range between this "
+                       "quantile and its complement (over 1 - 2 trim), ignoring stray points")
+            ->capture_default_str()
+            ->check(CLI::Range(0.0, 0.25));
         AddSiftOptions(app, o.sift);
       },
       [&]() {

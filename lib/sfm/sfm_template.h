@@ -19,8 +19,11 @@ struct SfmOptions {
   double min_registered_fraction = 0.5;
   int min_points = 100;             // fewer 3D points is a failure
   double max_point_error_px = 4.0;  // points reprojecting worse are dropped
-  // Quantiles the metric extent is measured between (PrincipalExtent's trim).
-  double extent_trim = 0.01;
+  // Quantiles the metric extent is measured between (PrincipalExtent's trim). Features crowd
+  // an object's edges (its contrast with the background), so the uniform-density correction
+  // of a wide trim overshoots: 0.01 made the eval cushion's template 0.4% small (rigid
+  // reconstructions 0.4% too close), 0.003 0.1-0.15%; stray points stay below 0.2% of them.
+  double extent_trim = 0.003;
 };
 
 // A non-developable object's template points, in millimetres, in the principal-axes frame of
