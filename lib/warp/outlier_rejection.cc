@@ -222,23 +222,36 @@ RejectionResult RejectOutliers(const std::vector<Eigen::Vector2d>& uv,
   std::vector<int> final_set = set;
   double threshold = 0;
   TpsFitOptions pass_options = fit_options;
-  for (int pass = 0; pass < o.final_passes; ++pass) {
-    const TpsFit fit = fine.Fit(px, final_set, pass_options);
-    if (pass == 0) pass_options.mu = fit.mu;
-    const std::vector<double> r = fine.Residuals(fit.warp, px);
+  SmoothingMethod chosen_by = SmoothingMethod::kFixed;
+  TpsFit fit;
+  std::vector<double> r;
+  bool settled = false;
+  for (int pass = 0; pass < o.final_passes && !settled; ++pass) {
+    fit = fine.Fit(px, final_set, pass_options);
+    if (pass == 0) {
+      pass_options.mu = fit.mu;
+      chosen_by = fit.method;
+    }
+    r = fine.Residuals(fit.warp, px);
     threshold = Threshold(r, final_set, o);
     std::vector<int> next;
     for (int i = 0; i < n; ++i)
       if (r[i] <= threshold) next.push_back(i);
     if (static_cast<int>(next.size()) < o.min_points) return result;
-    const bool settled = next == final_set;
+    settled = next == final_set;
     final_set = std::move(next);
-    if (settled) break;
   }
-  result.fit = fine.Fit(px, final_set, fit_options);
+  // Settled: the last fit is already the one on the final inliers. Otherwise one more, with
+  // the smoothing the first pass cross-validated.
+  if (!settled) {
+    fit = fine.Fit(px, final_set, pass_options);
+    r = fine.Residuals(fit.warp, px);
+  }
+  result.fit = std::move(fit);
+  result.fit.method = chosen_by;
   result.has_fit = true;
   result.threshold_px = threshold;
-  result.residuals_px = fine.Residuals(result.fit.warp, px);
+  result.residuals_px = std::move(r);
   for (int i : final_set) result.inlier[i] = true;
   return result;
 }
