@@ -23,7 +23,7 @@ INDEXED := $(WORK)/.indexed
 
 # A database deleted or replaced since the last run: everything must go in again.
 ifeq ($(wildcard $(DB)),)
-$(shell rm -f $(INGESTED) $(INDEXED))
+$(shell rm -f $(INGESTED) $(INDEXED) $(WORK)/.pruned)
 endif
 
 .PHONY: all
@@ -44,10 +44,17 @@ $(WORK)/%/.ingested: $(WORK)/%/template.json
 	$(BIN)/mesh-and-flatten $(MESH_FLAGS) --db $(DB) $(WORK)/$*
 	@touch $@
 
+# Objects whose folder was deleted leave the database (the folder of folders changes when one
+# goes), after the ingestion so the database exists.
+PRUNED := $(WORK)/.pruned
+$(PRUNED): $(OBJECTS) $(INGESTED)
+	$(BIN)/objectdb --db $(DB) prune $(OBJECTS)
+	@touch $@
+
 # The recognition index, after every object that changed: new and replaced objects are added
-# on the current vocabulary tree (trained when there is none yet); retraining is
-# 'index-vocab --rebuild'.
-$(INDEXED): $(INGESTED)
+# on the current vocabulary tree (trained when there is none yet), removed ones dropped;
+# retraining is 'index-vocab --rebuild'.
+$(INDEXED): $(INGESTED) $(PRUNED)
 	$(BIN)/index-vocab $(INDEX_FLAGS) --db $(DB) --add
 	@touch $@
 

@@ -19,17 +19,15 @@ class Ingest : public ::testing::Test {
     objects_ = tmp_ / "objects";
     fs::create_directories(objects_ / "box");
     fs::copy_file(testing::SampleData("objects/box/box.png"), objects_ / "box" / "box.png");
-    fs::copy_file(testing::SampleData("objects/box/object.json"),
-                  objects_ / "box" / "object.json");
+    fs::copy_file(testing::SampleData("objects/box/object.json"), objects_ / "box" / "object.json");
     db_ = tmp_ / "objects.db";
   }
 
   CommandResult Pipeline(const fs::path& objects) const {
-    return testing::RunShell("make --no-print-directory -f " +
-                             (testing::SourceDir() / "pipelines/ingest.mk").string() +
-                             " OBJECTS=" + objects.string() + " DB=" + db_.string() +
-                             " WORK=" + (tmp_ / "work").string() +
-                             " BIN=" + testing::BinDir().string());
+    return testing::RunShell(
+        "make --no-print-directory -f " + (testing::SourceDir() / "pipelines/ingest.mk").string() +
+        " OBJECTS=" + objects.string() + " DB=" + db_.string() +
+        " WORK=" + (tmp_ / "work").string() + " BIN=" + testing::BinDir().string());
   }
 
   // A folder holding one object "bad" with this manifest and, optionally, a photo.
@@ -81,8 +79,8 @@ TEST_F(Ingest, BuildsTheDatabaseAndIsIncremental) {
   EXPECT_NE(r.out.find("Nothing to be done"), std::string::npos) << r.out;
 
   // Touching one photo re-checks that object only; unchanged contents are not rebuilt.
-  const std::string created = ObjectDatabase(db_, ObjectDatabase::Mode::kReadOnly)
-                                  .GetObject("graffiti").created_at;
+  const std::string created =
+      ObjectDatabase(db_, ObjectDatabase::Mode::kReadOnly).GetObject("graffiti").created_at;
   fs::last_write_time(objects_ / "box" / "box.png",
                       fs::file_time_type::clock::now() + std::chrono::seconds(2));
   r = Pipeline(objects_);
@@ -107,6 +105,38 @@ TEST_F(Ingest, BuildsTheDatabaseAndIsIncremental) {
   EXPECT_EQ(db.GetObject("graffiti").created_at, created);
 }
 
+TEST_F(Ingest, ADeletedObjectFolderLeavesTheDatabase) {
+  fs::create_directories(objects_ / "sudoku");
+  for (const auto& f : fs::directory_iterator(testing::SampleData("objects/sudoku")))
+    fs::copy_file(f.path(), objects_ / "sudoku" / f.path().filename());
+  ASSERT_EQ(Pipeline(objects_).exit_code, 0);
+  const std::string db = "--db " + db_.string();
+  // A dry run and a folder without object folders change nothing.
+  const std::string before = testing::FileBytes(db_);
+  fs::remove_all(objects_ / "sudoku");
+  CommandResult r = testing::RunTool("objectdb", db + " prune --dry-run " + objects_.string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("would remove sudoku"), std::string::npos) << r.err;
+  fs::create_directories(tmp_ / "empty");
+  r = testing::RunTool("objectdb", db + " prune " + (tmp_ / "empty").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("refusing to remove all 2 objects"), std::string::npos) << r.err;
+  r = testing::RunTool("objectdb", db + " prune " + (tmp_ / "missing").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("not a folder"), std::string::npos) << r.err;
+  EXPECT_EQ(testing::FileBytes(db_), before);
+  // The pipeline prunes and re-indexes.
+  r = Pipeline(objects_);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("prune"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("index-vocab"), std::string::npos) << r.out;
+  ObjectDatabase after(db_, ObjectDatabase::Mode::kReadOnly);
+  EXPECT_FALSE(after.FindObject("sudoku"));
+  EXPECT_TRUE(after.FindObject("box"));
+  EXPECT_EQ(testing::RunTool("objectdb", db + " check").exit_code, 0);
+  EXPECT_NE(Pipeline(objects_).out.find("Nothing to be done"), std::string::npos);
+}
+
 TEST_F(Ingest, ExportWritesPlyAndTexturedObj) {
   ASSERT_EQ(Pipeline(objects_).exit_code, 0);
   const CommandResult r = testing::RunTool(
@@ -121,8 +151,9 @@ TEST_F(Ingest, ExportWritesPlyAndTexturedObj) {
             std::string::npos);
   EXPECT_TRUE(fs::file_size(tmp_ / "exp" / "box_texture.png") > 1000);
   // show and remove
-  EXPECT_NE(testing::RunTool("objectdb", "--db " + db_.string() + " show box").out.find("\"features\""),
-            std::string::npos);
+  EXPECT_NE(
+      testing::RunTool("objectdb", "--db " + db_.string() + " show box").out.find("\"features\""),
+      std::string::npos);
   EXPECT_EQ(testing::RunTool("objectdb", "--db " + db_.string() + " remove box").exit_code, 0);
   const CommandResult gone = testing::RunTool("objectdb", "--db " + db_.string() + " show box");
   EXPECT_EQ(gone.exit_code, 1);
@@ -196,7 +227,9 @@ TEST_F(Ingest, NameDiffersFromFolder) {
 
 TEST_F(Ingest, DatabaseOfANewerSchemaVersion) {
   ASSERT_EQ(Pipeline(objects_).exit_code, 0);
-  ObjectDatabase(db_, ObjectDatabase::Mode::kReadWrite).connection().Exec("PRAGMA user_version = 7");
+  ObjectDatabase(db_, ObjectDatabase::Mode::kReadWrite)
+      .connection()
+      .Exec("PRAGMA user_version = 7");
   const std::string before = testing::FileBytes(db_);
   fs::remove_all(tmp_ / "work");
   const CommandResult r = Pipeline(objects_);

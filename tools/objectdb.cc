@@ -40,6 +40,33 @@ Json RecordJson(const ObjectRecord& r, const ObjectFeatures& f, const TriMesh& m
   return j;
 }
 
+// An empty or mistyped folder would remove everything: a folder without any object folder
+// is refused, the database untouched.
+int Prune(const std::string& db_path, const std::string& objects_dir, bool dry_run) {
+  std::error_code ec;
+  if (!fs::is_directory(objects_dir, ec))
+    Fail(objects_dir, "", "not a folder (expected the folder of object folders)");
+  int folders = 0;
+  for (const auto& entry : fs::directory_iterator(objects_dir))
+    folders += fs::exists(entry.path() / "object.json");
+  ObjectDatabase db(db_path, ObjectDatabase::Mode::kReadWrite);
+  std::vector<std::string> gone;
+  for (const ObjectRecord& r : db.ListObjects())
+    if (!fs::exists(fs::path(objects_dir) / r.name / "object.json")) gone.push_back(r.name);
+  if (folders == 0 && !gone.empty())
+    Fail(objects_dir, "",
+         "holds no object folder (<name>/object.json); refusing to remove all " +
+             std::to_string(gone.size()) + " objects ('objectdb remove NAME' removes one)");
+  for (const std::string& name : gone)
+    Info("objectdb: " + std::string(dry_run ? "would remove " : "removing ") + name);
+  if (!dry_run && !gone.empty()) {
+    db.RemoveObjects(gone);
+    Info("objectdb: removed " + std::to_string(gone.size()) +
+         " object(s) (run 'index-vocab --add' to update the index)");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -48,7 +75,9 @@ int main(int argc, char** argv) {
   bool json = false;
   CLI::App* init = nullptr;
   CLI::App *list = nullptr, *show = nullptr, *remove = nullptr, *exporter = nullptr;
-  CLI::App *check = nullptr, *upgrade = nullptr;
+  CLI::App *check = nullptr, *upgrade = nullptr, *prune = nullptr;
+  std::string objects_dir;
+  bool dry_run = false;
   return RunTool(
       "objectdb", "Administration of a defrecon object database.", argc, argv,
       [&](CLI::App& app) {
@@ -67,6 +96,10 @@ int main(int argc, char** argv) {
         exporter->add_option("name", name, "Object name")->required();
         exporter->add_option("-o,--out", out_dir, "Folder receiving <name>.ply/.obj/...")
             ->capture_default_str();
+        prune = app.add_subcommand(
+            "prune", "Remove the objects whose folder OBJECTS/<name>/object.json is gone");
+        prune->add_option("objects", objects_dir, "The folder of object folders")->required();
+        prune->add_flag("-n,--dry-run", dry_run, "Only list what would be removed");
         check = app.add_subcommand("check", "Check integrity and schema version");
         upgrade = app.add_subcommand("upgrade", "Migrate an older database to this version");
       },
@@ -88,6 +121,7 @@ int main(int argc, char** argv) {
           Info("objectdb: removed " + name + " (run 'index-vocab --add' to update the index)");
           return 0;
         }
+        if (prune->parsed()) return Prune(db_path, objects_dir, dry_run);
         const ObjectDatabase db(db_path, ObjectDatabase::Mode::kReadOnly);
         if (list->parsed()) {
           const auto records = db.ListObjects();

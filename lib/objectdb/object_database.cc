@@ -97,8 +97,7 @@ ObjectDatabase::ObjectDatabase(const std::filesystem::path& path, Mode mode,
   Open(mode, migrations, target_version);
 }
 
-void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations,
-                          int target_version) {
+void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations, int target_version) {
   const std::string where = path_.string();
   const bool exists = std::filesystem::exists(path_);
   if (!exists && mode != Mode::kCreate)
@@ -139,8 +138,8 @@ void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations,
       SqliteTransaction t(*db_);
       db_->Exec(step->sql);
       if (QueryInt(*db_, "PRAGMA user_version") != v + 1)
-        Fail(where, "schema version", "migration from " + std::to_string(v) + " did not set " +
-                                          std::to_string(v + 1));
+        Fail(where, "schema version",
+             "migration from " + std::to_string(v) + " did not set " + std::to_string(v + 1));
       t.Commit();
     }
   }
@@ -170,7 +169,8 @@ int64_t ObjectDatabase::PutObject(const ObjectEntry& e) {
   const size_t n = f.keypoints.size();
   if (static_cast<size_t>(f.descriptors.rows()) != n || f.points.size() != n ||
       f.locations.size() != n)
-    Fail(where, "object " + r.name, "features: keypoints, descriptors, points and locations differ in count");
+    Fail(where, "object " + r.name,
+         "features: keypoints, descriptors, points and locations differ in count");
   if (e.mesh.uv.size() != e.mesh.vertices.size())
     Fail(where, "object " + r.name, "mesh: uv and vertices differ in count");
   if (!e.face_metric.empty() && e.face_metric.size() != e.mesh.faces.size())
@@ -246,18 +246,23 @@ int64_t ObjectDatabase::PutObject(const ObjectEntry& e) {
   return id;
 }
 
-bool ObjectDatabase::RemoveObject(const std::string& name) {
-  bool removed = false;
+bool ObjectDatabase::RemoveObject(const std::string& name) { return RemoveObjects({name}) > 0; }
+
+int ObjectDatabase::RemoveObjects(const std::vector<std::string>& names) {
+  int removed = 0;
   WriteTransaction([&] {
-    SqliteStatement del(*db_, "DELETE FROM objects WHERE name = ?");
-    del.Bind(1, name).Run();
-    removed = sqlite3_changes(db_->handle()) > 0;
+    for (const std::string& name : names) {
+      SqliteStatement del(*db_, "DELETE FROM objects WHERE name = ?");
+      del.Bind(1, name).Run();
+      removed += sqlite3_changes(db_->handle());
+    }
   });
   return removed;
 }
 
 void ObjectDatabase::LoadSources(ObjectRecord& record) const {
-  SqliteStatement s(*db_, "SELECT path, sha256 FROM source_files WHERE object_id = ? ORDER BY path");
+  SqliteStatement s(*db_,
+                    "SELECT path, sha256 FROM source_files WHERE object_id = ? ORDER BY path");
   s.Bind(1, record.id);
   while (s.Step()) record.sources.push_back({s.Text(0), s.Text(1)});
 }
@@ -271,8 +276,7 @@ std::vector<ObjectRecord> ObjectDatabase::ListObjects() const {
 }
 
 std::optional<ObjectRecord> ObjectDatabase::FindObject(const std::string& name) const {
-  SqliteStatement s(*db_,
-                    std::string("SELECT ") + kRecordColumns + " FROM objects WHERE name = ?");
+  SqliteStatement s(*db_, std::string("SELECT ") + kRecordColumns + " FROM objects WHERE name = ?");
   s.Bind(1, name);
   if (!s.Step()) return std::nullopt;
   ObjectRecord r = RecordFromRow(s, path_.string());

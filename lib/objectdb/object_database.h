@@ -62,8 +62,8 @@ struct ObjectTexture {
 struct ObjectEntry {
   ObjectRecord record;
   ObjectFeatures features;
-  TriMesh mesh;                                // T (vertices) and P (uv)
-  std::vector<Eigen::Vector3f> face_metric;    // per face g11 g12 g22; empty: G = I
+  TriMesh mesh;                              // T (vertices) and P (uv)
+  std::vector<Eigen::Vector3f> face_metric;  // per face g11 g12 g22; empty: G = I
   std::optional<ObjectTexture> texture;
 };
 
@@ -95,6 +95,8 @@ class ObjectDatabase {
   int64_t PutObject(const ObjectEntry& entry);
   // False when there is no such object.
   bool RemoveObject(const std::string& name);
+  // Removes all of `names` in one transaction; returns how many were there.
+  int RemoveObjects(const std::vector<std::string>& names);
 
   std::vector<ObjectRecord> ListObjects() const;
   std::optional<ObjectRecord> FindObject(const std::string& name) const;
