@@ -30,8 +30,9 @@ struct MatchOptions {
   int leaf_size = 16;  // descriptors a forest leaf holds (kForest)
   // Descriptors compared per query; the cost is linear in it (bench_warp). The inliers matter
   // downstream: FLANN at 8 instead of 32 lost a magazine in sample_data/eval and raised two
-  // developable RMSEs from 0.95-1.0% to 1.25-1.5%. The forest's 128 finds as many of the exact
-  // ratio-test matches (graf3: 0.87 of them) as FLANN's 32 in a fifth of the time.
+  // developable RMSEs from 0.95-1.0% to 1.25-1.5%. The forest's 128 finds about as many of the
+  // exhaustive search's ratio-test matches (graf3: 0.874) as FLANN's 32 (0.907) in a fifth of
+  // the time; make eval is as good or better with it.
   int checks = 128;
 };
 
