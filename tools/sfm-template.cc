@@ -26,11 +26,7 @@ struct Options {
   int min_features = 50;
   bool force = false;
   SiftCliOptions sift;
-  // non-developable
-  std::string colmap = "colmap";
-  double min_registered_fraction = 0.5;
-  int min_points = 100;
-  double extent_trim = SfmOptions().extent_trim;
+  SfmOptions sfm;  // non-developable (its SIFT options come from `sift`)
 };
 
 // Everything the output depends on, so an unchanged object is skipped even when touched.
@@ -41,9 +37,9 @@ std::string RecipeHash(const ObjectRecord& record, const Options& o) {
             " max_features=" + std::to_string(o.sift.max_features) +
             " max_image_size=" + std::to_string(o.sift.max_image_size);
   if (record.kind == ObjectKind::kNonDevelopable)
-    recipe += " min_registered_fraction=" + std::to_string(o.min_registered_fraction) +
-              " min_points=" + std::to_string(o.min_points) +
-              " extent_trim=" + std::to_string(o.extent_trim);
+    recipe += " min_registered_fraction=" + std::to_string(o.sfm.min_registered_fraction) +
+              " min_points=" + std::to_string(o.sfm.min_points) +
+              " extent_trim=" + std::to_string(o.sfm.extent_trim);
   return Sha256Hex(recipe);
 }
 
@@ -69,13 +65,9 @@ std::string ProcessObject(const fs::path& folder, const Options& o) {
   const fs::path out = fs::path(o.work) / m.name;
   if (!o.force && UpToDate(out, recipe)) return "up to date";
   if (m.kind == ObjectKind::kNonDevelopable) {
-    SfmOptions so;
+    SfmOptions so = o.sfm;
     so.sift.max_features = o.sift.max_features;
     so.sift.max_image_size = o.sift.max_image_size;
-    so.colmap = o.colmap;
-    so.min_registered_fraction = o.min_registered_fraction;
-    so.min_points = o.min_points;
-    so.extent_trim = o.extent_trim;
     TemplateDescription t;
     t.name = m.name;
     t.kind = m.kind;
@@ -160,16 +152,16 @@ int main(int argc, char** argv) {
                        "Fewer features than this on an object is an error")
             ->capture_default_str();
         app.add_flag("-f,--force", o.force, "Rebuild even when up to date");
-        app.add_option("--colmap", o.colmap, "COLMAP executable (non-developable objects)")
+        app.add_option("--colmap", o.sfm.colmap, "COLMAP executable (non-developable objects)")
             ->capture_default_str();
-        app.add_option("--min-registered", o.min_registered_fraction,
+        app.add_option("--min-registered", o.sfm.min_registered_fraction,
                        "Fraction of an object's views COLMAP must register (at least 3)")
             ->capture_default_str()
             ->check(CLI::Range(0.0, 1.0));
-        app.add_option("--min-points", o.min_points,
+        app.add_option("--min-points", o.sfm.min_points,
                        "Fewer 3D points on a non-developable object is an error")
             ->capture_default_str();
-        app.add_option("--extent-trim", o.extent_trim,
+        app.add_option("--extent-trim", o.sfm.extent_trim,
                        "Non-developable: extent_mm is matched by the points' range between this "
                        "quantile and its complement (over 1 - 2 trim), ignoring stray points")
             ->capture_default_str()

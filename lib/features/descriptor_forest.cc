@@ -4,6 +4,7 @@
 #include <array>
 #include <numeric>
 
+#include "features/descriptor_distance.h"
 #include "util/error.h"
 
 namespace defrecon {
@@ -18,17 +19,6 @@ uint64_t NextRandom(uint64_t& state) {
 }
 
 constexpr int kSplitCandidates = 5;  // FLANN's RAND_DIM
-
-// A plain loop the compiler vectorizes for each target Search is cloned for (below); exact
-// in 32 bits (128 * 255^2 < 2^24).
-[[gnu::always_inline]] inline uint32_t LeafDistance(const uint8_t* a, const uint8_t* b) {
-  uint32_t sum = 0;
-  for (int c = 0; c < kDescriptorDim; ++c) {
-    const int d = static_cast<int>(a[c]) - static_cast<int>(b[c]);
-    sum += static_cast<uint32_t>(d * d);
-  }
-  return sum;
-}
 
 }  // namespace
 
@@ -121,7 +111,7 @@ int32_t DescriptorForest::Build(Tree& tree, const Descriptors& data, int begin, 
   const Node& leaf = tree.nodes[static_cast<size_t>(node)];
   for (int32_t i = leaf.a; i < leaf.b; ++i) {
     const int32_t id = tree.ids[static_cast<size_t>(i)];
-    const uint32_t d = LeafDistance(q, &tree.data[static_cast<size_t>(i) * kDescriptorDim]);
+    const uint32_t d = SquaredDistance(q, &tree.data[static_cast<size_t>(i) * kDescriptorDim]);
     if (d >= best.second_distance || id == best.first || id == best.second) continue;
     if (d < best.first_distance) {
       best.second = best.first;
@@ -142,19 +132,8 @@ int32_t DescriptorForest::Build(Tree& tree, const Descriptors& data, int begin, 
     const Descriptors& queries, int checks) const {
   std::vector<Nearest2> result(static_cast<size_t>(queries.rows()));
   if (size_ == 0) return result;
-  // Queries in the order of their first tree's leaf: neighbours in that order visit the same
-  // leaves, which are then still in cache.
-  std::vector<std::pair<int32_t, int32_t>> order(static_cast<size_t>(queries.rows()));
-  for (Eigen::Index r = 0; r < queries.rows(); ++r) {
-    const uint8_t* q = queries.row(r).data();
-    int32_t node = 0;
-    for (const Node* n = &trees_[0].nodes[0]; n->dim >= 0; n = &trees_[0].nodes[node])
-      node = static_cast<float>(q[n->dim]) < n->split ? n->a : n->b;
-    order[static_cast<size_t>(r)] = {node, static_cast<int32_t>(r)};
-  }
-  std::sort(order.begin(), order.end());
   std::vector<Branch> queue;
-  for (const auto& [leaf, r] : order) {
+  for (Eigen::Index r = 0; r < queries.rows(); ++r) {
     const uint8_t* q = queries.row(r).data();
     Nearest2& best = result[static_cast<size_t>(r)];
     queue.clear();

@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <limits>
 
+#include "geometry/rigid_pose.h"
+
 namespace defrecon {
 namespace {
 
@@ -42,22 +44,9 @@ RigidAlignment Icp(const std::vector<Eigen::Vector3d>& source,
     }
     a.rmse = std::sqrt(sq / static_cast<double>(source.size()));
     if (it == iterations) break;
-    // Kabsch on the current correspondences.
-    Eigen::Vector3d cs = Eigen::Vector3d::Zero(), ct = Eigen::Vector3d::Zero();
-    for (size_t i = 0; i < source.size(); ++i) {
-      cs += source[i];
-      ct += matched[i];
-    }
-    cs /= static_cast<double>(source.size());
-    ct /= static_cast<double>(source.size());
-    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-    for (size_t i = 0; i < source.size(); ++i)
-      h += (source[i] - cs) * (matched[i] - ct).transpose();
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-    if ((svd.matrixV() * svd.matrixU().transpose()).determinant() < 0) d(2, 2) = -1;
-    a.R = svd.matrixV() * d * svd.matrixU().transpose();
-    a.t = ct - a.R * cs;
+    const RigidPose p = FitRigidPose(source, matched);
+    a.R = p.R;
+    a.t = p.t;
   }
   return a;
 }

@@ -29,6 +29,7 @@
 
 #include "meshing/flattening.h"
 #include "util/error.h"
+#include "util/statistics.h"
 
 namespace defrecon {
 namespace {
@@ -112,8 +113,6 @@ std::string DiskProblem(Mesh& mesh) {
          std::to_string(euler) + " (a disk has 1 and 1)";
 }
 
-}  // namespace
-
 // A stray point the reconstruction kept makes a spike: an interior vertex far off the plane
 // of its neighbours (the eval cushion had one 10 mm high where the median is 0.4 mm). Its
 // concentrated curvature makes the conformal flattening shrink the faces around it 4x, so
@@ -140,9 +139,7 @@ int RemoveSpikes(Mesh& mesh, double factor) {
       centroids.emplace_back(v, c);
     }
     if (offsets.empty()) break;
-    std::vector<double> sorted = offsets;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double limit = factor * sorted[sorted.size() / 2];
+    const double limit = factor * Median(offsets);
     int this_pass = 0;
     for (size_t i = 0; i < offsets.size(); ++i)
       if (offsets[i] > limit) {
@@ -154,6 +151,8 @@ int RemoveSpikes(Mesh& mesh, double factor) {
   }
   return moved;
 }
+
+}  // namespace
 
 TriMesh ReconstructDiskSurface(const std::vector<Eigen::Vector3f>& input, const SurfaceOptions& o,
                                const std::string& where, SurfaceStats* stats_out) {

@@ -22,12 +22,12 @@ std::optional<std::vector<Eigen::Vector3d>> RigidTemplate(
     const Eigen::Matrix3d& K, double threshold_px) {
   constexpr int kMinPoints = 6;
   if (static_cast<int>(observations.size()) < kMinPoints) return std::nullopt;
+  std::vector<Eigen::Vector3d> T;
+  for (const Eigen::Vector3f& v : templ.vertices) T.push_back(v.cast<double>());
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
   for (const MeshObservation& o : observations) {
-    const Eigen::Vector3i& f = templ.faces[static_cast<size_t>(o.face)];
-    Eigen::Vector3d t = Eigen::Vector3d::Zero();
-    for (int c = 0; c < 3; ++c) t += o.barycentric(c) * templ.vertices[f(c)].cast<double>();
+    const Eigen::Vector3d t = PointOn(templ, T, o);
     object.emplace_back(t.x(), t.y(), t.z());
     image.emplace_back(o.pixel.x(), o.pixel.y());
   }
@@ -49,14 +49,12 @@ std::optional<std::vector<Eigen::Vector3d>> RigidTemplate(
   cv::solvePnPRefineLM(object_in, image_in, k, cv::noArray(), rvec, tvec);
   cv::Matx33d R;
   cv::Rodrigues(rvec, R);
-  std::vector<Eigen::Vector3d> vertices;
-  vertices.reserve(templ.NumVertices());
-  for (const Eigen::Vector3f& v : templ.vertices) {
+  for (Eigen::Vector3d& v : T) {
     const cv::Vec3d p = R * cv::Vec3d(v.x(), v.y(), v.z()) + cv::Vec3d(tvec);
     if (!(p[2] > 0)) return std::nullopt;
-    vertices.emplace_back(p[0], p[1], p[2]);
+    v = {p[0], p[1], p[2]};
   }
-  return vertices;
+  return T;
 }
 
 // Vertices with at least `matches` inliers within `radius_mm` in the template.

@@ -3,15 +3,9 @@
 #include <Eigen/Core>
 #include <vector>
 
-namespace defrecon {
+#include "geometry/rigid_pose.h"
 
-// Rigid pose of an object: camera-frame point = R * local + t (millimetres; camera frame x
-// right, y down, z forward).
-struct RigidPose {
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();
-  Eigen::Vector3d Apply(const Eigen::Vector3d& local) const { return R * local + t; }
-};
+namespace defrecon {
 
 // R = Rz * Ry * Rx from angles in degrees.
 Eigen::Matrix3d RotationFromEulerDeg(const Eigen::Vector3d& xyz_deg);

@@ -2,12 +2,12 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 
+#include "geometry/rigid_pose.h"
 #include "util/error.h"
 #include "util/statistics.h"
 
@@ -244,28 +244,16 @@ std::vector<Eigen::Vector3d> ExtendFromTemplate(const TriMesh& mesh,
     for (size_t a = 0; a < anchors.size(); ++a)
       near[a] = {(mesh.uv[anchors[a]] - mesh.uv[i]).cast<double>().squaredNorm(), anchors[a]};
     std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
-    // Weighted Kabsch: the k-th neighbour's distance sets the Gaussian's width.
+    // Gaussian weights; the k-th neighbour's distance sets their width.
     const double sigma2 = std::max(near[k - 1].first, 1e-12);
-    double wsum = 0;
-    Eigen::Vector3d ct = Eigen::Vector3d::Zero(), cs = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> from(k), to(k);
     std::vector<double> w(k);
     for (size_t j = 0; j < k; ++j) {
       w[j] = std::exp(-0.5 * near[j].first / sigma2);
-      wsum += w[j];
-      ct += w[j] * mesh.vertices[near[j].second].cast<double>();
-      cs += w[j] * shape[near[j].second];
+      from[j] = mesh.vertices[near[j].second].cast<double>();
+      to[j] = shape[near[j].second];
     }
-    ct /= wsum;
-    cs /= wsum;
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (size_t j = 0; j < k; ++j)
-      cov += w[j] * (shape[near[j].second] - cs) *
-             (mesh.vertices[near[j].second].cast<double>() - ct).transpose();
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-    if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) d(2, 2) = -1;
-    const Eigen::Matrix3d R = svd.matrixU() * d * svd.matrixV().transpose();
-    out[i] = cs + R * (mesh.vertices[i].cast<double>() - ct);
+    out[i] = FitRigidPose(from, to, w).Apply(mesh.vertices[i].cast<double>());
   }
   return out;
 }

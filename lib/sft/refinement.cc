@@ -97,13 +97,13 @@ class LaplacianCost : public ceres::CostFunction {
   double rest_norm_, scale_;
 };
 
+}  // namespace
+
 Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v,
                         const MeshObservation& o) {
   const auto& f = mesh.faces[o.face];
   return o.barycentric[0] * v[f[0]] + o.barycentric[1] * v[f[1]] + o.barycentric[2] * v[f[2]];
 }
-
-}  // namespace
 
 double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,
                        const std::vector<MeshObservation>& observations, const Eigen::Matrix3d& K) {

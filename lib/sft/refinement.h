@@ -46,6 +46,10 @@ struct RefineReport {
   double time_ms = 0;
 };
 
+// The observation's point on a shape with the mesh's faces (`v`: one position per vertex).
+Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v,
+                        const MeshObservation& o);
+
 // Reprojection error RMS (pixels) of the observations for a shape (camera frame, K).
 double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,
                        const std::vector<MeshObservation>& observations, const Eigen::Matrix3d& K);

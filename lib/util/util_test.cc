@@ -70,7 +70,6 @@ TEST(Json, SyntaxErrorNamesFileLineAndColumn) {
   }
 }
 
-}  // namespace
 TEST(Json, ObjectNamesAreLowercaseWordsOnly) {
   for (const char* good : {"poster", "box-2", "my_object", "7"})
     EXPECT_EQ(RequireObjectName(Json(good), "f.json", "name"), good);
@@ -87,4 +86,5 @@ TEST(Json, ObjectNamesAreLowercaseWordsOnly) {
   EXPECT_THROW(RequireObjectName(Json(3), "f.json", "name"), Error);
 }
 
+}  // namespace
 }  // namespace defrecon

@@ -40,8 +40,6 @@ DescriptorIndex::DescriptorIndex(const Descriptors& object_descriptors, const Ma
   cv::theRNG() = saved;
 }
 
-DescriptorIndex::~DescriptorIndex() = default;
-
 std::vector<Nearest2> DescriptorIndex::SearchFlann(const Descriptors& query) const {
   const cv::Mat q = ToFloat(query);
   cv::Mat indices(q.rows, 2, CV_32S), dists(q.rows, 2, CV_32F);

@@ -19,7 +19,8 @@ struct FeatureMatch {
 
 // Approximate nearest-neighbour search over an object's descriptors.
 enum class NeighbourSearch {
-  kForest,  // DescriptorForest: FLANN's kd-forest with SIMD leaves, ~5x faster at equal recall
+  kForest,  // DescriptorForest: FLANN's kd-forest with SIMD leaves, ~4x faster at about equal
+            // recall
   kFlann,   // OpenCV's FLANN randomized kd-trees, the reference implementation
 };
 
@@ -42,7 +43,6 @@ struct MatchOptions {
 class DescriptorIndex {
  public:
   DescriptorIndex(const Descriptors& object_descriptors, const MatchOptions& options);
-  ~DescriptorIndex();
   // Photo features -> template features passing the ratio test, one match per template
   // feature (the closest photo feature), ordered by query index.
   std::vector<FeatureMatch> Match(const Descriptors& query) const;
