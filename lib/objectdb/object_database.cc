@@ -1,7 +1,9 @@
 #include "objectdb/object_database.h"
 
+#include <chrono>
 #include <cstring>
 #include <ctime>
+#include <thread>
 
 #include "objectdb/schema_sql.h"
 #include "util/error.h"
@@ -106,18 +108,26 @@ void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations, i
     Fail(where, "", "is a directory, expected a database file");
   db_ = std::make_unique<SqliteConnection>(where, mode == Mode::kReadOnly);
   // The first read of the header tells a SQLite file from anything else, without writing.
-  const int version = QueryInt(*db_, "PRAGMA user_version");
-  const int tables = QueryInt(*db_, "SELECT count(*) FROM sqlite_master");
+  // Both reads in one read transaction: they must not straddle another process's creation.
+  int version = 0, tables = 0;
+  const auto read_state = [&] {
+    db_->Exec("BEGIN");
+    version = QueryInt(*db_, "PRAGMA user_version");
+    tables = QueryInt(*db_, "SELECT count(*) FROM sqlite_master");
+    db_->Exec("COMMIT");
+  };
+  read_state();
+  if (version == 0 && tables == 0 && mode == Mode::kCreate) {
+    // make -j starts several writers on a database none has created yet: the first to take
+    // the write lock creates the schema, the others find it there.
+    SqliteTransaction t(*db_);
+    if (QueryInt(*db_, "SELECT count(*) FROM sqlite_master") == 0) db_->Exec(kObjectDbSchemaSql);
+    t.Commit();
+    read_state();
+  }
   if (version == 0) {
-    if (tables == 0 && mode == Mode::kCreate) {
-      SqliteTransaction t(*db_);
-      db_->Exec(kObjectDbSchemaSql);
-      t.Commit();
-    } else if (tables == 0) {
-      Fail(where, "", "empty database (initialise it with 'objectdb init')");
-    } else {
-      Fail(where, "schema version", "0: not a defrecon object database");
-    }
+    if (tables == 0) Fail(where, "", "empty database (initialise it with 'objectdb init')");
+    Fail(where, "schema version", "0: not a defrecon object database");
   } else if (version > target_version) {
     Fail(where, "schema version",
          std::to_string(version) + " is newer than this defrecon reads (" +
@@ -149,7 +159,13 @@ void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations, i
       SqliteStatement s(*db_, "PRAGMA journal_mode");
       if (s.Step()) journal = s.Text(0);
     }
-    if (journal != "wal") db_->Exec("PRAGMA journal_mode=WAL");
+    // Another connection reading or switching at the same moment makes SQLite refuse at once
+    // (no busy wait for this pragma): try again for as long as the busy timeout would.
+    for (int attempt = 0; journal != "wal" && !db_->ExecUnlessBusy("PRAGMA journal_mode=WAL");
+         ++attempt) {
+      if (attempt == 3000) Fail(where, "", "database is locked (switching to WAL)");
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
   }
   db_->Exec("PRAGMA foreign_keys=ON");
 }

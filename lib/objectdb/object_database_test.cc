@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <thread>
+
 #include "testing.h"
 #include "util/error.h"
 #include "util/files.h"
@@ -35,7 +38,8 @@ ObjectEntry MakeEntry(const std::string& name, int num_features, bool with_metri
     e.features.keypoints.push_back({1.5f * i, 2.5f * i, 3.0f, 0.25f * i});
     e.features.points.emplace_back(1.5f * i, 2.5f * i, 0.5f);
     e.features.locations.push_back({i % 10, Eigen::Vector3f(0.2f, 0.3f, 0.5f)});
-    for (int k = 0; k < kDescriptorDim; ++k) e.features.descriptors(i, k) = uint8_t((i * 7 + k) % 256);
+    for (int k = 0; k < kDescriptorDim; ++k)
+      e.features.descriptors(i, k) = uint8_t((i * 7 + k) % 256);
   }
   ObjectTexture t;
   t.format = "png";
@@ -217,6 +221,33 @@ TEST(ObjectDatabase, MissingDatabaseIsNotCreatedUnlessAsked) {
   EXPECT_THROW(ObjectDatabase(dir / "none.db", ObjectDatabase::Mode::kReadOnly), Error);
   EXPECT_THROW(ObjectDatabase(dir / "none.db", ObjectDatabase::Mode::kReadWrite), Error);
   EXPECT_FALSE(fs::exists(dir / "none.db"));
+}
+
+// make -j runs several mesh-and-flatten on a database none of them has created yet.
+TEST(ObjectDatabase, ConcurrentCreatorsOfANewDatabaseAllSucceed) {
+  testing::TempDir dir;
+  constexpr int kWriters = 4;
+  for (int round = 0; round < 20; ++round) {
+    const fs::path path = dir / ("new_" + std::to_string(round) + ".db");
+    std::atomic<int> ready{0};
+    std::vector<std::string> errors(kWriters);
+    std::vector<std::thread> writers;
+    for (int w = 0; w < kWriters; ++w)
+      writers.emplace_back([&, w] {
+        ++ready;
+        while (ready < kWriters) std::this_thread::yield();
+        try {
+          ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
+          db.PutObject(MakeEntry("object" + std::to_string(w), 3, false));
+        } catch (const std::exception& e) {
+          errors[w] = e.what();
+        }
+      });
+    for (std::thread& t : writers) t.join();
+    for (const std::string& e : errors) ASSERT_EQ(e, "") << "round " << round;
+    EXPECT_EQ(ObjectDatabase(path, ObjectDatabase::Mode::kReadOnly).ListObjects().size(),
+              static_cast<size_t>(kWriters));
+  }
 }
 
 TEST(ObjectDatabase, MigrationsApplyInOrderAndAFailedOneLeavesTheOldVersion) {

@@ -26,19 +26,23 @@ void SqliteConnection::Throw(const std::string& context) const {
 }
 
 void SqliteConnection::Exec(const std::string& sql) {
+  if (!ExecUnlessBusy(sql)) Fail(path_, "", sqlite3_errmsg(db_));
+}
+
+bool SqliteConnection::ExecUnlessBusy(const std::string& sql) {
   char* error = nullptr;
-  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &error) != SQLITE_OK) {
-    const std::string message = error ? error : "unknown error";
-    sqlite3_free(error);
-    if (sqlite3_errcode(db_) == SQLITE_NOTADB) Fail(path_, "", "not a SQLite database");
-    Fail(path_, "", message);
-  }
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &error) == SQLITE_OK) return true;
+  const std::string message = error ? error : "unknown error";
+  sqlite3_free(error);
+  const int code = sqlite3_errcode(db_);
+  if ((code & 0xff) == SQLITE_BUSY) return false;
+  if (code == SQLITE_NOTADB) Fail(path_, "", "not a SQLite database");
+  Fail(path_, "", message);
 }
 
 SqliteStatement::SqliteStatement(const SqliteConnection& db, const std::string& sql)
     : db_(db), sql_(sql) {
-  if (sqlite3_prepare_v2(db.handle(), sql.c_str(), -1, &stmt_, nullptr) != SQLITE_OK)
-    db.Throw("");
+  if (sqlite3_prepare_v2(db.handle(), sql.c_str(), -1, &stmt_, nullptr) != SQLITE_OK) db.Throw("");
 }
 
 SqliteStatement::~SqliteStatement() { sqlite3_finalize(stmt_); }

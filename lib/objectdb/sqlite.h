@@ -18,6 +18,9 @@ class SqliteConnection {
   SqliteConnection& operator=(const SqliteConnection&) = delete;
 
   void Exec(const std::string& sql);
+  // The same, but false (nothing done) when SQLite answers "busy" without waiting: changing
+  // the journal mode does not use the busy timeout.
+  bool ExecUnlessBusy(const std::string& sql);
   sqlite3* handle() const { return db_; }
   const std::string& path() const { return path_; }
   [[noreturn]] void Throw(const std::string& context) const;
