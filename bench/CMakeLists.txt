@@ -21,3 +21,6 @@ foreach(source ${bench_sources})
   endif()
   defrecon_bench(${name} SOURCES ${source} DEPS ${deps})
 endforeach()
+
+# Helpers of bench_scale.sh (not a benchmark by themselves).
+defrecon_bench(scale_tools SOURCES scale_tools.cc DEPS defrecon_objects)

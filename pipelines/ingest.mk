@@ -1,8 +1,14 @@
 # Object ingestion: object folders -> object database.
-#   make -f pipelines/ingest.mk OBJECTS=dir DB=file [WORK=dir] [BIN=dir] -jN
-# Incremental: a second run does nothing; a new or changed object folder (its manifest or
-# any file in it) is the only thing redone. sfm-template itself skips an object whose
-# contents and options are unchanged, so a touched but unchanged photo costs a hash only.
+#   make -f pipelines/ingest.mk OBJECTS=dir DB=file [WORK=dir] [BIN=dir] [CHUNK=n] -jN
+# The objects are cut into chunks of CHUNK (default: about two chunks per core, at most 32
+# objects each); a chunk's recipe runs sfm-template once over its objects, then
+# mesh-and-flatten once over those whose template changed, writing them in one transaction.
+# Each tool runs with its share of the cores (THREADS, default cores / N). Incremental: a
+# second run does nothing; a new or changed object folder (its manifest or any file in it)
+# redoes its chunk, where sfm-template skips the objects whose contents and options are
+# unchanged and mesh-and-flatten the templates already in the database. An object that fails
+# does not stop the others: the recognition index is brought up to date over every object
+# that went in, then the failures are listed and make exits non-zero.
 
 PIPELINES := $(dir $(lastword $(MAKEFILE_LIST)))
 BIN ?= $(abspath $(PIPELINES)../build/bin)
@@ -13,49 +19,66 @@ ifndef DB
 $(error set DB=<object database file>)
 endif
 WORK ?= $(basename $(DB))_work
+INDEX ?= $(DB).rindex
 SFM_FLAGS ?=
 MESH_FLAGS ?=
 INDEX_FLAGS ?=
+include $(PIPELINES)chunks.mk
 
-NAMES := $(patsubst $(OBJECTS)/%/object.json,%,$(wildcard $(OBJECTS)/*/object.json))
-INGESTED := $(NAMES:%=$(WORK)/%/.ingested)
+NAMES := $(sort $(patsubst $(OBJECTS)/%/object.json,%,$(wildcard $(OBJECTS)/*/object.json)))
+CHUNK ?= $(call auto_chunk,$(words $(NAMES)))
+CHUNK_IDS := $(call chunk_ids,$(words $(NAMES)),$(CHUNK))
+STATE := $(WORK)/.chunks
 INDEXED := $(WORK)/.indexed
+PRUNED := $(WORK)/.pruned
 
 # A database deleted or replaced since the last run: everything must go in again.
 ifeq ($(wildcard $(DB)),)
-$(shell rm -f $(INGESTED) $(INDEXED) $(WORK)/.pruned)
+$(shell rm -rf $(STATE) $(INDEXED) $(PRUNED) $(NAMES:%=$(WORK)/%/.ingested))
 endif
 
 .PHONY: all
-.DELETE_ON_ERROR:
-.SECONDEXPANSION:
+all: $(if $(NAMES),$(INDEXED))
 
-all: $(INGESTED) $(if $(NAMES),$(INDEXED))
+# Every file of an object folder is an input of its chunk.
+object_inputs = $(OBJECTS)/$(1)/object.json $(wildcard $(OBJECTS)/$(1)/*)
 
-# Every file of the object folder is an input; the stamp records that sfm-template saw them.
-$(WORK)/%/.checked: $(OBJECTS)/%/object.json $$(wildcard $(OBJECTS)/%/*)
-	$(BIN)/sfm-template $(SFM_FLAGS) --work $(WORK) $(OBJECTS)/$*
-	@touch $@
-
-# template.json changes only when sfm-template rebuilt the object.
-$(WORK)/%/template.json: $(WORK)/%/.checked ;
-
-$(WORK)/%/.ingested: $(WORK)/%/template.json
-	$(BIN)/mesh-and-flatten $(MESH_FLAGS) --db $(DB) $(WORK)/$*
-	@touch $@
+# Templates newer than their stamp (or without one) go into the database; mesh-and-flatten
+# stamps each object it committed.
+define chunk_rule
+$(STATE)/$(1).done: $(foreach n,$(2),$(call object_inputs,$(n)))
+	@mkdir -p $(STATE) && rm -f $(STATE)/$(1).failed $(STATE)/$(1).err
+	@echo "ingest.mk: chunk $(1): $(words $(2)) object(s)"
+	@rc=0; sfm="$(BIN)/sfm-template -q -j $$(THREADS) $(SFM_FLAGS) --work $(WORK) $(2:%=$(OBJECTS)/%)"; \
+	echo "$$$$sfm"; $$$$sfm 2>>$(STATE)/$(1).err || rc=1; \
+	todo=$$$$(for n in $(2); do t=$(WORK)/$$$$n/template.json; \
+	  [ -f $$$$t ] && ! [ $(WORK)/$$$$n/.ingested -nt $$$$t ] && echo $(WORK)/$$$$n; done); \
+	if [ -n "$$$$todo" ]; then \
+	  mesh="$(BIN)/mesh-and-flatten -q -j $$(THREADS) $(MESH_FLAGS) --db $(DB) --stamp .ingested"; \
+	  echo "$$$$mesh" $$$$todo; $$$$mesh $$$$todo 2>>$(STATE)/$(1).err || rc=1; \
+	fi; \
+	$$(call finish_chunk,$(STATE)/$(1))
+endef
+CHUNK_NAMES := $(foreach c,$(CHUNK_IDS),$(call chunk_name,$(c),$(NAMES)))
+$(foreach c,$(CHUNK_IDS),$(eval $(call chunk_rule,$(call chunk_name,$(c),$(NAMES)),$(call chunk_items,$(c),$(NAMES)))))
 
 # Objects whose folder was deleted leave the database (the folder of folders changes when one
-# goes), after the ingestion so the database exists.
-PRUNED := $(WORK)/.pruned
-$(PRUNED): $(OBJECTS) $(INGESTED)
-	$(BIN)/objectdb --db $(DB) prune $(OBJECTS)
-	@touch $@
+# goes), after the ingestion so the database exists, and only when every chunk went in: a
+# run that failed removes nothing.
+$(PRUNED): $(OBJECTS) $(CHUNK_NAMES:%=$(STATE)/%.done)
+	@if ls $(CHUNK_NAMES:%=$(STATE)/%.failed) >/dev/null 2>&1; then \
+	  echo "ingest.mk: some objects failed; nothing pruned" >&2; \
+	elif [ -f $(DB) ]; then echo "$(BIN)/objectdb -q --db $(DB) prune $(OBJECTS)"; \
+	  $(BIN)/objectdb -q --db $(DB) prune $(OBJECTS) && touch $@; fi
 
-# The recognition index, after every object that changed: new and replaced objects are added
-# on the current vocabulary tree (trained when there is none yet), removed ones dropped;
-# retraining is 'index-vocab --rebuild'.
-$(INDEXED): $(INGESTED) $(PRUNED)
-	$(BIN)/index-vocab $(INDEX_FLAGS) --db $(DB) --add
+# The recognition index, after every chunk, failed ones included: new and replaced objects
+# are added on the current vocabulary tree (trained when there is none yet), removed ones
+# dropped, and the index file rewritten; retraining is 'index-vocab --rebuild'. Then the
+# failures of this run, if any, are listed, and make fails.
+$(INDEXED): $(CHUNK_NAMES:%=$(STATE)/%.done) $(PRUNED)
+	@if [ -f $(DB) ]; then \
+	  echo "$(BIN)/index-vocab $(INDEX_FLAGS) --db $(DB) --index $(INDEX) --add"; \
+	  $(BIN)/index-vocab $(INDEX_FLAGS) --db $(DB) --index $(INDEX) --add || exit 1; \
+	else echo "ingest.mk: no object went into $(DB)" >&2; fi
 	@touch $@
-
-.PRECIOUS: $(WORK)/%/.checked $(WORK)/%/template.json
+	@$(call report_failures,$(CHUNK_NAMES:%=$(STATE)/%.failed),ingest.mk)

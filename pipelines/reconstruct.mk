@@ -1,9 +1,14 @@
 # Batch reconstruction: a folder of photos -> one result folder per photo.
-#   make -f pipelines/reconstruct.mk IMAGES=dir DB=file OUT=dir [BIN=dir] -jN
-# recognize -> detect-warp -> reconstruct for every photo, incrementally: a photo whose
-# outputs are newer than the photo, its camera file and the database is skipped. Then
-# OUT/summary.json gathers counts and timings. With -k, a photo that fails does not stop
-# the others (its error is printed, and it is listed under "failed" in the summary).
+#   make -f pipelines/reconstruct.mk IMAGES=dir DB=file OUT=dir [BIN=dir] [CHUNK=n] -jN
+# The photos are cut into chunks of CHUNK (default: enough chunks to keep N cores busy, at
+# most 32 photos each); each chunk is one target whose recipe runs recognize, detect-warp and
+# reconstruct once over all its photos, so process start-up, index and object loading are paid
+# per chunk, not per photo. Each tool runs with its share of the cores (THREADS, default
+# cores / N). Incremental: a chunk whose photos, camera files, database and index are older
+# than its last complete run is skipped; inside a chunk, each tool skips the photos whose
+# outputs are newer than their inputs. A photo that fails does not stop the others: its error
+# is printed, the other chunks and photos go on, OUT/summary.json lists it under "failed",
+# and make exits non-zero at the end.
 
 PIPELINES := $(dir $(lastword $(MAKEFILE_LIST)))
 BIN ?= $(abspath $(PIPELINES)../build/bin)
@@ -16,41 +21,50 @@ endif
 ifndef OUT
 $(error set OUT=<output folder>)
 endif
+INDEX ?= $(DB).rindex
 RECOGNIZE_FLAGS ?=
 DETECT_FLAGS ?=
 RECONSTRUCT_FLAGS ?=
+include $(PIPELINES)chunks.mk
 
 EXTENSIONS := jpg jpeg png JPG JPEG PNG tif tiff
-PHOTOS := $(foreach e,$(EXTENSIONS),$(wildcard $(IMAGES)/*.$(e)))
+PHOTOS := $(sort $(foreach e,$(EXTENSIONS),$(wildcard $(IMAGES)/*.$(e))))
 STEMS := $(sort $(basename $(notdir $(PHOTOS))))
-RESULTS := $(STEMS:%=$(OUT)/%/result.json)
-# Named explicitly so they are not intermediate files: a deleted step output is redone.
-STEPS := $(STEMS:%=$(OUT)/%/hypotheses.json) $(STEMS:%=$(OUT)/%/warps/.done)
+$(foreach p,$(PHOTOS),$(eval PHOTO_$(basename $(notdir $(p))) := $(p)))
+CHUNK ?= $(call auto_chunk,$(words $(STEMS)))
+CHUNK_IDS := $(call chunk_ids,$(words $(STEMS)),$(CHUNK))
+STATE := $(OUT)/.chunks
 
 .PHONY: all
-.DELETE_ON_ERROR:
 .SECONDEXPANSION:
-
 all: $(OUT)/summary.json
-$(OUT)/summary.json: | $(STEPS)
 
-# The camera files that apply to a photo (BRIEF §3) are inputs too.
-CAMERAS = $$(wildcard $(IMAGES)/$$*.camera.yml $(IMAGES)/camera.yml)
+# The camera files that apply to a photo (<stem>.camera.yml, camera.yml) are inputs too; a
+# photo without a result forces its chunk (a deleted result is redone).
+photo_inputs = $(PHOTO_$(1)) $(wildcard $(IMAGES)/$(1).camera.yml) \
+  $(if $(wildcard $(OUT)/$(1)/result.json),,FORCE)
 
-define recognize_rule
-$(OUT)/%/hypotheses.json: $(IMAGES)/%.$(1) $(CAMERAS) $(DB)
-	$(BIN)/recognize -q $(RECOGNIZE_FLAGS) --db $(DB) -o $(OUT) $$<
+define chunk_rule
+$(STATE)/$(1).done: $(foreach s,$(2),$(call photo_inputs,$(s))) $(wildcard $(IMAGES)/camera.yml) \
+    $(DB) $(wildcard $(INDEX))
+	@mkdir -p $(STATE) && rm -f $(STATE)/$(1).failed $(STATE)/$(1).err
+	@echo "reconstruct.mk: chunk $(1): $(words $(2)) photo(s)"
+	@rc=0; \
+	$(BIN)/recognize -q -j $$(THREADS) $(RECOGNIZE_FLAGS) --db $(DB) --index $(INDEX) -o $(OUT) \
+	  $(foreach s,$(2),$(PHOTO_$(s))) 2>>$(STATE)/$(1).err || rc=1; \
+	$(BIN)/detect-warp -q -j $$(THREADS) $(DETECT_FLAGS) --db $(DB) $(2:%=$(OUT)/%) \
+	  2>>$(STATE)/$(1).err || rc=1; \
+	$(BIN)/reconstruct -q -j $$(THREADS) $(RECONSTRUCT_FLAGS) --db $(DB) $(2:%=$(OUT)/%) \
+	  2>>$(STATE)/$(1).err || rc=1; \
+	$$(call finish_chunk,$(STATE)/$(1))
 endef
-$(foreach e,$(EXTENSIONS),$(eval $(call recognize_rule,$(e))))
+CHUNK_NAMES := $(foreach c,$(CHUNK_IDS),$(call chunk_name,$(c),$(STEMS)))
+$(foreach c,$(CHUNK_IDS),$(eval $(call chunk_rule,$(call chunk_name,$(c),$(STEMS)),$(call chunk_items,$(c),$(STEMS)))))
 
-$(OUT)/%/warps/.done: $(OUT)/%/hypotheses.json
-	$(BIN)/detect-warp -q $(DETECT_FLAGS) --db $(DB) $(OUT)/$*
-	@touch $@
+$(OUT)/summary.json: $(CHUNK_NAMES:%=$(STATE)/%.done)
+	@$(BIN)/reconstruct -q --summarize $(OUT) $(STEMS:%=--photo %) || true
+	@echo "reconstruct.mk: $(words $(STEMS)) photo(s) in $(words $(CHUNK_IDS)) chunk(s) of up to $(CHUNK); summary in $@"
+	@$(call report_failures,$(CHUNK_NAMES:%=$(STATE)/%.failed),reconstruct.mk)
 
-$(OUT)/%/result.json: $(OUT)/%/warps/.done
-	$(BIN)/reconstruct -q $(RECONSTRUCT_FLAGS) --db $(DB) --force $(OUT)/$*
-
-$(OUT)/summary.json: $(RESULTS)
-	$(BIN)/reconstruct --summarize $(OUT) $(STEMS:%=--photo %)
-
-.PRECIOUS: $(OUT)/%/hypotheses.json $(OUT)/%/warps/.done
+.PHONY: FORCE
+FORCE:

@@ -117,8 +117,10 @@ TEST_F(Reconstruct, UpToDatePhotosAreSkipped) {
   const CommandResult again =
       testing::RunShell(Make("reconstruct.mk") + " IMAGES=" + (*tmp_ / "images").string() +
                         " DB=" + Db() + " OUT=" + Out().string());
-  EXPECT_EQ(again.exit_code, 0);
-  EXPECT_NE(again.out.find("Nothing to be done"), std::string::npos) << again.out;
+  EXPECT_EQ(again.exit_code, 0) << again.err;
+  // No chunk ran: no tool was started.
+  EXPECT_EQ(again.out.find("reconstruct.mk: chunk"), std::string::npos) << again.out;
+  EXPECT_EQ(again.err, "");
 }
 
 // A real photo of a planar poster with unknown intrinsics (default camera).

@@ -1,7 +1,8 @@
 # Thin executables: parse options, call lib/, write files.
 add_library(defrecon_toolkit STATIC common/tool_main.cc)
 target_include_directories(defrecon_toolkit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(defrecon_toolkit PUBLIC defrecon_util CLI11::CLI11 PRIVATE defrecon_warnings)
+target_link_libraries(defrecon_toolkit PUBLIC defrecon_util CLI11::CLI11 opencv_core
+                                       PRIVATE defrecon_warnings)
 
 # Tool-level tests depend on this, so every executable is built before they run.
 add_custom_target(all_tools)

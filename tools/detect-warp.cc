@@ -85,6 +85,11 @@ int main(int argc, char** argv) {
                        "Clean matches an object needs to be accepted")
             ->capture_default_str()
             ->check(CLI::Range(3, 1000000));
+        app.add_option("--min-word-matches", o.detect.min_word_matches,
+                       "Hypotheses with fewer matches inside visual words (recognize) are "
+                       "rejected without matching")
+            ->capture_default_str()
+            ->check(CLI::Range(0, 1000000));
         app.add_option("--ratio", o.detect.match.ratio, "Lowe's ratio test threshold")
             ->capture_default_str()
             ->check(CLI::Range(0.1, 1.0));
@@ -130,6 +135,7 @@ int main(int argc, char** argv) {
           if (!p.error.empty() || p.skipped) continue;
           for (const Hypothesis& h : p.hypotheses.hypotheses) {
             if (objects.count(h.name) || absent.count(h.name)) continue;
+            if (!ReasonNotToMatch(h, o.detect).empty()) continue;
             const std::optional<ObjectRecord> record = db.FindObject(h.name);
             if (!record) {
               absent[h.name] = "object \"" + h.name + "\" is not in the database " + o.db;
@@ -155,7 +161,9 @@ int main(int argc, char** argv) {
           const Hypothesis& h = p.hypotheses.hypotheses[tasks[t].hypothesis];
           WarpResult& r = p.results[tasks[t].hypothesis];
           const int n = static_cast<int>(p.query.features.size());
-          if (absent.count(h.name)) {
+          if (const std::string why = ReasonNotToMatch(h, o.detect); !why.empty()) {
+            r = RejectedHypothesis(h, n, why);
+          } else if (absent.count(h.name)) {
             r = RejectedHypothesis(h, n, absent.at(h.name));
           } else {
             try {

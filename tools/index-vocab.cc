@@ -18,10 +18,14 @@ int main(int argc, char** argv) {
       "tree over all objects' descriptors and each object's visual words (idf and inverted "
       "files are derived from them when recognize loads the index). --add indexes only the "
       "objects that are new or replaced since, without retraining (and trains when there is no "
-      "tree yet); --rebuild retrains.",
+      "tree yet); --rebuild retrains. Then writes the index file recognize maps (tree, inverted "
+      "files, descriptors by visual word) when it is missing or stale; the database stays the "
+      "source of truth, so a lost file is rebuilt from it without quantizing again.",
       argc, argv,
       [&](CLI::App& app) {
         app.add_option("--db", db_path, "Object database")->required();
+        app.add_option("--index", options.index_file,
+                       "Recognition index file to write (default: <db>.rindex)");
         auto* add_flag = app.add_flag("--add", add,
                                       "Index new and replaced objects on the "
                                       "current tree (the default without a flag)");
@@ -59,8 +63,12 @@ int main(int argc, char** argv) {
                std::to_string(static_cast<int>(r.train_ms)) + " ms");
         Info("index-vocab: " + std::to_string(r.objects_indexed) + " object(s) indexed, " +
              std::to_string(r.stale_removed) + " stale removed, " +
-             std::to_string(r.objects_total) + " in the index; " +
+             std::to_string(r.objects_total) + " in the database; " +
              std::to_string(static_cast<int>(clock.Ms())) + " ms");
+        Info("index-vocab: " + r.index_file.string() +
+             (r.file_written ? ": written, " : ": up to date, ") +
+             std::to_string(r.file_bytes >> 20) + " MiB" +
+             (r.file_written ? " in " + std::to_string(static_cast<int>(r.file_ms)) + " ms" : ""));
         return 0;
       });
 }

@@ -3,7 +3,6 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <memory>
 #include <opencv2/imgcodecs.hpp>
 
 #include "common/tool_main.h"
@@ -13,6 +12,7 @@
 #include "objects/sheet_template.h"
 #include "objects/template_files.h"
 #include "util/error.h"
+#include "util/files.h"
 #include "util/progress.h"
 
 using namespace defrecon;
@@ -22,6 +22,7 @@ namespace {
 struct Options {
   std::vector<std::string> templates;
   std::string db;
+  std::string stamp;
   double spacing_mm = 0;
   int vertices = 400;
   SurfaceOptions surface;
@@ -74,6 +75,9 @@ int main(int argc, char** argv) {
             ->required()
             ->check(CLI::ExistingDirectory);
         app.add_option("--db", o.db, "Object database (created when missing)")->required();
+        app.add_option("--stamp", o.stamp,
+                       "After the commit, touch WORK/<name>/STAMP for every object written "
+                       "(pipelines use it to tell which templates are in the database)");
         app.add_option("--spacing-mm", o.spacing_mm,
                        "Vertex spacing of a developable sheet's grid (0: from --vertices)")
             ->capture_default_str();
@@ -100,25 +104,31 @@ int main(int argc, char** argv) {
           } catch (const std::exception& e) {
             errors[i] = e.what();
           }
-        });
-        // Opened only now, so a run whose templates all fail creates no database.
-        std::unique_ptr<ObjectDatabase> db;
-        if (std::any_of(entries.begin(), entries.end(),
-                        [](const auto& e) { return e.has_value(); }))
-          db = std::make_unique<ObjectDatabase>(o.db, ObjectDatabase::Mode::kCreate);
-        for (size_t i = 0; i < entries.size(); ++i) {
-          if (entries[i]) {
-            try {
-              db->PutObject(*entries[i]);
-              Info("mesh-and-flatten: " + entries[i]->record.name + ": " +
-                   std::to_string(entries[i]->mesh.NumVertices()) + " vertices, " +
-                   std::to_string(entries[i]->mesh.NumFaces()) + " faces, " +
-                   std::to_string(entries[i]->features.size()) + " features");
-            } catch (const std::exception& e) {
-              errors[i] = e.what();
-            }
-          }
           progress.Step();
+        });
+        // Opened only now, so a run whose templates all fail creates no database. All the
+        // objects go in in one transaction: one commit (and fsync) per run, not per object.
+        std::vector<const ObjectEntry*> built;
+        std::vector<size_t> built_index;
+        for (size_t i = 0; i < entries.size(); ++i)
+          if (entries[i]) {
+            built.push_back(&*entries[i]);
+            built_index.push_back(i);
+          }
+        if (!built.empty()) {
+          try {
+            ObjectDatabase db(o.db, ObjectDatabase::Mode::kCreate);
+            db.PutObjects(built);
+            for (const ObjectEntry* e : built)
+              Info("mesh-and-flatten: " + e->record.name + ": " +
+                   std::to_string(e->mesh.NumVertices()) + " vertices, " +
+                   std::to_string(e->mesh.NumFaces()) + " faces, " +
+                   std::to_string(e->features.size()) + " features");
+            if (!o.stamp.empty())
+              for (size_t i : built_index) WriteFileAtomic(fs::path(o.templates[i]) / o.stamp, "");
+          } catch (const std::exception& e) {
+            for (size_t i : built_index) errors[i] = e.what();
+          }
         }
         progress.Done();
         return ReportBatch("mesh-and-flatten", errors, "template(s)");

@@ -12,10 +12,11 @@
 using namespace defrecon;
 
 int main(int argc, char** argv) {
-  std::string db_path, out = "out", camera;
+  std::string db_path, out = "out", camera, index_file;
   std::vector<std::string> inputs;
   RecognizeOptions options;
   SiftCliOptions sift;
+  bool force = false;
   return RunTool(
       "recognize",
       "Finds which database objects each photo may show: extracts its features (kept in "
@@ -27,6 +28,8 @@ int main(int argc, char** argv) {
       [&](CLI::App& app) {
         app.add_option("--db", db_path, "Object database with a recognition index (index-vocab)")
             ->required();
+        app.add_option("--index", index_file,
+                       "Recognition index file written by index-vocab (default: <db>.rindex)");
         app.add_option("images", inputs, "Photos, or folders of photos")->required();
         app.add_option("-o,--out", out, "Output folder receiving <stem>/")->capture_default_str();
         app.add_option("--camera", camera,
@@ -46,6 +49,9 @@ int main(int argc, char** argv) {
                        "Lowe's ratio for the matches inside visual words")
             ->check(CLI::Range(0.1, 1.0))
             ->capture_default_str();
+        app.add_flag("-f,--force", force,
+                     "Redo photos whose hypotheses are newer than the photo, its camera files, "
+                     "the database and the index");
         AddSiftOptions(app, sift);
       },
       [&]() {
@@ -54,7 +60,15 @@ int main(int argc, char** argv) {
         options.camera = camera;
         const std::vector<fs::path> images = CollectImages(inputs);
         const ObjectDatabase db(db_path, ObjectDatabase::Mode::kReadOnly);
-        const RecognitionIndex index = LoadRecognitionIndex(db);
+        const Stopwatch open_clock;
+        const RecognitionIndex index = LoadRecognitionIndex(db, index_file);
+        char opened[160];
+        std::snprintf(opened, sizeof(opened),
+                      "recognize: index of %zu objects, %zu descriptors opened in %.1f ms",
+                      index.objects.size(), index.matcher.num_descriptors(), open_clock.Ms());
+        Info(opened);
+        const fs::path index_path =
+            index_file.empty() ? DefaultIndexPath(db_path) : fs::path(index_file);
         if (index.unindexed)
           Warn("recognize: " + std::to_string(index.unindexed) +
                " object(s) of the database are not indexed; run 'index-vocab --db " + db_path +
@@ -62,10 +76,17 @@ int main(int argc, char** argv) {
         Progress progress("recognize", images.size());
         std::vector<std::string> errors(images.size());
         tbb::parallel_for(size_t{0}, images.size(), [&](size_t i) {
+          const fs::path dir = fs::path(out) / ImageStem(images[i]);
           try {
+            if (!force &&
+                RecognitionUpToDate(dir, images[i], options.camera, {db_path, index_path})) {
+              Info("recognize: " + images[i].string() + ": up to date");
+              progress.Step();
+              return;
+            }
             const PhotoRecognition r = RecognizePhoto(index, images[i], options);
             for (const std::string& w : r.warnings) Warn("recognize: " + w);
-            WritePhotoRecognition(fs::path(out) / ImageStem(images[i]), r);
+            WritePhotoRecognition(dir, r);
             std::string best = r.hypotheses.hypotheses.empty()
                                    ? "no hypothesis"
                                    : "best " + r.hypotheses.hypotheses[0].name + " (" +
@@ -75,6 +96,11 @@ int main(int argc, char** argv) {
                  std::to_string(r.hypotheses.num_features) + " features, " + best);
           } catch (const std::exception& e) {
             errors[i] = e.what();
+            // Results of an earlier version of the photo must not pass for this one's: without
+            // hypotheses the later steps fail for it too.
+            std::error_code ignored;
+            for (const char* stale : {"hypotheses.json", "result.json"})
+              fs::remove(dir / stale, ignored);
           }
           progress.Step();
         });

@@ -70,18 +70,21 @@ void WriteOpenCvCamera(const std::filesystem::path& path, const Camera& camera) 
   });
 }
 
+std::vector<std::filesystem::path> CameraFiles(const std::filesystem::path& image,
+                                               const std::filesystem::path& override_path) {
+  if (!override_path.empty()) return {override_path};
+  std::vector<fs::path> found;
+  for (const fs::path& p : {image.parent_path() / (image.stem().string() + ".camera.yml"),
+                            image.parent_path() / "camera.yml"})
+    if (fs::exists(p)) found.push_back(p);
+  return found;
+}
+
 Camera ResolveCamera(const std::filesystem::path& image, int width, int height,
                      const std::filesystem::path& override_path, bool* is_default) {
   *is_default = false;
-  std::vector<fs::path> candidates;
-  if (!override_path.empty()) {
-    candidates.push_back(override_path);
-  } else {
-    candidates.push_back(image.parent_path() / (image.stem().string() + ".camera.yml"));
-    candidates.push_back(image.parent_path() / "camera.yml");
-  }
-  for (const fs::path& p : candidates) {
-    if (!override_path.empty() || fs::exists(p)) {
+  for (const fs::path& p : CameraFiles(image, override_path)) {
+    {
       Camera c = ReadOpenCvCamera(p);
       if (c.width != width || c.height != height) {
         Fail(p.string(), "image_width/image_height",

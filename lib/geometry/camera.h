@@ -35,6 +35,9 @@ void WriteOpenCvCamera(const std::filesystem::path& path, const Camera& camera);
 // "<dir>/camera.yml", else the default for the image size (is_default set).
 Camera ResolveCamera(const std::filesystem::path& image, int width, int height,
                      const std::filesystem::path& override_path, bool* is_default);
+// The files ResolveCamera would look at, in its order (those that exist and the override).
+std::vector<std::filesystem::path> CameraFiles(const std::filesystem::path& image,
+                                               const std::filesystem::path& override_path);
 
 // Removes distortion from pixel coordinates (result still in pixels, through K).
 std::vector<Eigen::Vector2d> UndistortPixels(const Camera& camera,

@@ -178,21 +178,45 @@ void ObjectDatabase::WriteTransaction(const std::function<void()>& body) {
   t.Commit();
 }
 
-int64_t ObjectDatabase::PutObject(const ObjectEntry& e) {
+void ObjectDatabase::ReadTransaction(const std::function<void()>& body) const {
+  db_->Exec("BEGIN");  // deferred: a snapshot from the first read on
+  try {
+    body();
+  } catch (...) {
+    sqlite3_exec(db_->handle(), "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+  db_->Exec("COMMIT");
+}
+
+int64_t ObjectDatabase::PutObject(const ObjectEntry& entry) { return PutObjects({&entry})[0]; }
+
+std::vector<int64_t> ObjectDatabase::PutObjects(const std::vector<const ObjectEntry*>& entries) {
   const std::string where = path_.string();
+  for (const ObjectEntry* e : entries) {
+    const std::string object = "object " + e->record.name;
+    const size_t n = e->features.keypoints.size();
+    if (static_cast<size_t>(e->features.descriptors.rows()) != n ||
+        e->features.points.size() != n || e->features.locations.size() != n)
+      Fail(where, object, "features: keypoints, descriptors, points and locations differ in count");
+    if (e->mesh.uv.size() != e->mesh.vertices.size())
+      Fail(where, object, "mesh: uv and vertices differ in count");
+    if (!e->face_metric.empty() && e->face_metric.size() != e->mesh.faces.size())
+      Fail(where, object, "mesh: face_metric and faces differ in count");
+  }
+  std::vector<int64_t> ids;
+  WriteTransaction([&] {
+    for (const ObjectEntry* e : entries) ids.push_back(InsertObject(*e));
+  });
+  return ids;
+}
+
+int64_t ObjectDatabase::InsertObject(const ObjectEntry& e) {
   const ObjectRecord& r = e.record;
   const ObjectFeatures& f = e.features;
   const size_t n = f.keypoints.size();
-  if (static_cast<size_t>(f.descriptors.rows()) != n || f.points.size() != n ||
-      f.locations.size() != n)
-    Fail(where, "object " + r.name,
-         "features: keypoints, descriptors, points and locations differ in count");
-  if (e.mesh.uv.size() != e.mesh.vertices.size())
-    Fail(where, "object " + r.name, "mesh: uv and vertices differ in count");
-  if (!e.face_metric.empty() && e.face_metric.size() != e.mesh.faces.size())
-    Fail(where, "object " + r.name, "mesh: face_metric and faces differ in count");
   int64_t id = 0;
-  WriteTransaction([&] {
+  {
     SqliteStatement del(*db_, "DELETE FROM objects WHERE name = ?");
     del.Bind(1, r.name).Run();
     SqliteStatement ins(*db_,
@@ -258,7 +282,7 @@ int64_t ObjectDatabase::PutObject(const ObjectEntry& e) {
       BindVector(tex, 6, t.data);
       tex.Run();
     }
-  });
+  }
   return id;
 }
 
@@ -304,6 +328,19 @@ ObjectRecord ObjectDatabase::GetObject(const std::string& name) const {
   auto r = FindObject(name);
   if (!r) Fail(path_.string(), "object " + name, "no such object ('objectdb list' shows them)");
   return *r;
+}
+
+Descriptors ObjectDatabase::LoadDescriptors(int64_t object_id) const {
+  SqliteStatement s(*db_, "SELECT count, descriptors FROM features WHERE object_id = ?");
+  s.Bind(1, object_id);
+  Descriptors d(0, kDescriptorDim);
+  if (!s.Step()) return d;
+  const size_t n = static_cast<size_t>(s.Int(0));
+  const auto bytes =
+      FromBlob<uint8_t>(s.Blob(1), n * kDescriptorDim, path_.string(), "features.descriptors");
+  d.resize(static_cast<Eigen::Index>(n), kDescriptorDim);
+  if (n) std::memcpy(d.data(), bytes.data(), bytes.size());
+  return d;
 }
 
 ObjectFeatures ObjectDatabase::LoadFeatures(int64_t object_id) const {

@@ -93,6 +93,9 @@ class ObjectDatabase {
   // Inserts the object, replacing any object of the same name, atomically.
   // Returns the new id.
   int64_t PutObject(const ObjectEntry& entry);
+  // The same for many objects in one transaction (ingesting a batch costs one commit, not one
+  // per object); fails writing nothing when any entry is inconsistent. Ids in entry order.
+  std::vector<int64_t> PutObjects(const std::vector<const ObjectEntry*>& entries);
   // False when there is no such object.
   bool RemoveObject(const std::string& name);
   // Removes all of `names` in one transaction; returns how many were there.
@@ -103,12 +106,17 @@ class ObjectDatabase {
   // Fails naming the database and the object when it is not there.
   ObjectRecord GetObject(const std::string& name) const;
   ObjectFeatures LoadFeatures(int64_t object_id) const;
+  // Only the descriptors (what the recognition index needs), without the rest of the features.
+  Descriptors LoadDescriptors(int64_t object_id) const;
   TriMesh LoadMesh(int64_t object_id, std::vector<Eigen::Vector3f>* face_metric) const;
   std::optional<ObjectTexture> LoadTexture(int64_t object_id) const;
   ObjectEntry LoadEntry(const std::string& name) const;
 
   // Runs `body` in one write transaction: committed if it returns, rolled back if it throws.
   void WriteTransaction(const std::function<void()>& body);
+  // Runs `body` in one read transaction: all its reads see one state of the database, even
+  // while another process writes.
+  void ReadTransaction(const std::function<void()>& body) const;
 
   // Integrity: SQLite's own check, foreign keys, blob sizes against counts, indices in range.
   // Returns the problems found (empty when all is well).
@@ -121,6 +129,7 @@ class ObjectDatabase {
  private:
   void Open(Mode mode, const std::vector<Migration>& migrations, int target_version);
   void LoadSources(ObjectRecord& record) const;
+  int64_t InsertObject(const ObjectEntry& entry);  // inside a write transaction
 
   std::filesystem::path path_;
   std::unique_ptr<SqliteConnection> db_;

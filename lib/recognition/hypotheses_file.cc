@@ -75,8 +75,10 @@ HypothesesFile ReadHypothesesFile(const std::filesystem::path& path) {
     if (!id.is_number_integer()) Fail(where, field + ".object_id", "expected an integer");
     h.object_id = id.get<int64_t>();
     h.score = RequireNumber(RequireField(hs[i], "score", where), where, field + ".score");
-    if (hs[i].contains("word_matches"))  // absent in files of earlier versions
-      h.word_matches = RequireInt(hs[i]["word_matches"], where, field + ".word_matches");
+    // Absent in files of earlier versions: unknown.
+    h.word_matches = hs[i].contains("word_matches")
+                         ? RequireInt(hs[i]["word_matches"], where, field + ".word_matches")
+                         : -1;
     f.hypotheses.push_back(h);
   }
   if (j.contains("timings_ms")) {

@@ -19,7 +19,7 @@ struct Hypothesis {
   std::string name;
   int64_t object_id = 0;
   double score = 0;      // similarity 1 - ||q - d||_1 / 2, in [0, 1], higher is better
-  int word_matches = 0;  // photo descriptors matched to it inside their visual words
+  int word_matches = 0;  // photo descriptors matched to it inside their visual words (-1: unknown)
 };
 
 struct HypothesesFile {

@@ -121,17 +121,20 @@ TEST(InvertedIndex, AnObjectMatchesItselfBest) {
   EXPECT_EQ(index.Score({}), std::vector<double>(objects.size(), 0.0));
 }
 
-TEST(InvertedIndex, WordBlobsRoundTripAndAreValidated) {
+TEST(InvertedIndex, LeafBlobsRoundTripAndAreValidated) {
   const VocabTree tree = RandomTree(3, 2, 4);
   const std::vector<int> leaves = Leaves(tree);
-  const WordCounts words = {{leaves[0], 3}, {leaves[4], 1}, {leaves[8], 7}};
-  EXPECT_EQ(DeserializeWords(SerializeWords(words), tree, "db"), words);
-  EXPECT_THROW(DeserializeWords(SerializeWords({{1, 1}}), tree, "db"), Error);  // not a leaf
-  EXPECT_THROW(DeserializeWords(SerializeWords({{leaves[4], 1}, {leaves[0], 1}}), tree, "db"),
-               Error);  // order
-  std::vector<unsigned char> blob = SerializeWords(words);
+  const std::vector<int> per_descriptor = {leaves[4], leaves[0], leaves[8], leaves[4]};
+  const auto read = [&](const std::vector<unsigned char>& blob, size_t expected) {
+    return DeserializeLeaves(blob.data(), blob.size(), tree, expected, "db");
+  };
+  EXPECT_EQ(read(SerializeLeaves(per_descriptor), 4), per_descriptor);
+  EXPECT_THROW(read(SerializeLeaves(per_descriptor), 5), Error);  // not the descriptor count
+  EXPECT_THROW(read(SerializeLeaves({1}), 1), Error);             // an inner node
+  EXPECT_THROW(read(SerializeLeaves({tree.num_nodes()}), 1), Error);
+  std::vector<unsigned char> blob = SerializeLeaves(per_descriptor);
   blob.pop_back();
-  EXPECT_THROW(DeserializeWords(blob, tree, "db"), Error);
+  EXPECT_THROW(read(blob, 4), Error);
 }
 
 }  // namespace

@@ -77,6 +77,22 @@ PhotoRecognition RecognizePhoto(const RecognitionIndex& index, const std::filesy
   return r;
 }
 
+bool RecognitionUpToDate(const std::filesystem::path& out_dir, const std::filesystem::path& image,
+                         const std::filesystem::path& camera_override,
+                         const std::vector<std::filesystem::path>& inputs) {
+  std::error_code ec;
+  const auto t = std::filesystem::last_write_time(out_dir / "hypotheses.json", ec);
+  if (ec) return false;
+  std::vector<std::filesystem::path> files = CameraFiles(image, camera_override);
+  files.push_back(image);
+  files.insert(files.end(), inputs.begin(), inputs.end());
+  for (const auto& f : files) {
+    const auto ft = std::filesystem::last_write_time(f, ec);
+    if (ec || ft > t) return false;
+  }
+  return true;
+}
+
 void WritePhotoRecognition(const std::filesystem::path& out_dir, const PhotoRecognition& result) {
   ReplaceDirectory(out_dir, [&](const std::filesystem::path& tmp) {
     WriteFeatureFile(tmp / result.hypotheses.features, result.features);

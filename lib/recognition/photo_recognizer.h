@@ -34,6 +34,13 @@ struct PhotoRecognition {
 PhotoRecognition RecognizePhoto(const RecognitionIndex& index, const std::filesystem::path& image,
                                 const RecognizeOptions& options);
 
+// OUT/<stem>/hypotheses.json is newer than the photo, the camera files that apply to it and
+// every one of `inputs` (the database, the index file): recognizing it again would change
+// nothing.
+bool RecognitionUpToDate(const std::filesystem::path& out_dir, const std::filesystem::path& image,
+                         const std::filesystem::path& camera_override,
+                         const std::vector<std::filesystem::path>& inputs);
+
 // OUT/<stem>/features.feat and hypotheses.json, swapped in as a whole.
 void WritePhotoRecognition(const std::filesystem::path& out_dir, const PhotoRecognition& result);
 

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <numeric>
 #include <random>
 
@@ -60,10 +61,10 @@ Descriptors TrainingSample(const ObjectDatabase& db,
   size_t offset = 0, next = 0;
   for (const auto& [id, count] : counts) {
     if (next < sample.size() && sample[next] < offset + count) {
-      const ObjectFeatures f = db.LoadFeatures(id);
+      const Descriptors d = db.LoadDescriptors(id);
       while (next < sample.size() && sample[next] < offset + count) {
         training.row(static_cast<Eigen::Index>(next)) =
-            f.descriptors.row(static_cast<Eigen::Index>(sample[next] - offset));
+            d.row(static_cast<Eigen::Index>(sample[next] - offset));
         ++next;
       }
     }
@@ -81,12 +82,52 @@ std::vector<std::vector<int>> QuantizeAll(const VocabTree& tree,
   return leaves;
 }
 
+// Objects without current words (new since the last index-vocab).
+size_t CountUnindexed(const SqliteConnection& c) {
+  SqliteStatement s(c,
+                    "SELECT count(*) FROM objects o LEFT JOIN object_words w ON w.object_id = o.id "
+                    "AND w.format_version = ? WHERE w.object_id IS NULL");
+  s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
+  return s.Step() ? static_cast<size_t>(s.Int(0)) : 0;
+}
+
 }  // namespace
+
+std::filesystem::path DefaultIndexPath(const std::filesystem::path& database) {
+  std::filesystem::path p = database;
+  p += ".rindex";
+  return p;
+}
+
+std::string IndexStamp(const ObjectDatabase& db) {
+  const SqliteConnection& c = db.connection();
+  std::string tree_id;
+  {
+    SqliteStatement s(c, "SELECT format_version, params FROM vocab_tree WHERE id = 1");
+    if (!s.Step() || s.Int(0) != kVocabFormatVersion) return "";
+    tree_id = Json::parse(s.Text(1), nullptr, false).value("tree_id", std::string());
+  }
+  // FNV-1a over the ids of the objects with current words, in id order.
+  uint64_t hash = 0xcbf29ce484222325ULL;
+  size_t count = 0;
+  SqliteStatement s(
+      c, "SELECT object_id FROM object_words WHERE format_version = ? ORDER BY object_id");
+  s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
+  while (s.Step()) {
+    uint64_t id = static_cast<uint64_t>(s.Int(0));
+    for (int b = 0; b < 8; ++b, id >>= 8) hash = (hash ^ (id & 0xff)) * 0x100000001b3ULL;
+    ++count;
+  }
+  char text[64];
+  std::snprintf(text, sizeof(text), ":%zu:%016llx", count, static_cast<unsigned long long>(hash));
+  return tree_id + text;
+}
 
 IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options) {
   const std::string where = db.path().string();
   SqliteConnection& c = db.connection();
   IndexReport report;
+  report.index_file = options.index_file.empty() ? DefaultIndexPath(db.path()) : options.index_file;
   const auto counts = DescriptorCounts(c);
   report.objects_total = counts.size();
   for (const auto& [id, n] : counts) report.total_descriptors += n;
@@ -105,7 +146,13 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
     tree = VocabTree::Train(training, options.tree);
     report.training_descriptors = sample.size();
     report.train_ms = clock.Ms();
-    params = {{"branching", tree.branching()},
+    // The tree's identity for index files: random, so two databases never share one (the
+    // tree itself is a function of the seed and the descriptors).
+    std::random_device entropy;
+    char tree_id[32];
+    std::snprintf(tree_id, sizeof(tree_id), "%08x%08x", entropy(), entropy());
+    params = {{"tree_id", tree_id},
+              {"branching", tree.branching()},
               {"depth", tree.depth()},
               {"seed", options.tree.seed},
               {"iterations", options.tree.iterations},
@@ -134,6 +181,14 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
     s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
     while (s.Step()) todo.push_back(s.Int(0));
   }
+  size_t stale = 0;
+  if (!report.trained) {
+    SqliteStatement count(c,
+                          "SELECT count(*) FROM object_words WHERE object_id NOT IN (SELECT id "
+                          "FROM objects) OR format_version != ?");
+    count.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
+    if (count.Step()) stale = static_cast<size_t>(count.Int(0));
+  }
   Stopwatch clock;
   std::vector<std::vector<unsigned char>> blobs(todo.size());
   Progress progress("index-vocab: quantizing", todo.size());
@@ -142,10 +197,9 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
   for (size_t start = 0; start < todo.size(); start += batch) {
     const size_t end = std::min(todo.size(), start + batch);
     std::vector<Descriptors> descriptors(end - start);
-    for (size_t i = start; i < end; ++i)
-      descriptors[i - start] = db.LoadFeatures(todo[i]).descriptors;
+    for (size_t i = start; i < end; ++i) descriptors[i - start] = db.LoadDescriptors(todo[i]);
     tbb::parallel_for(start, end, [&](size_t i) {
-      blobs[i] = SerializeWords(CountWords(tree.Quantize(descriptors[i - start])));
+      blobs[i] = SerializeLeaves(tree.Quantize(descriptors[i - start]));
       progress.Step();
     });
   }
@@ -153,73 +207,115 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
   report.quantize_ms = clock.Ms();
   report.objects_indexed = todo.size();
 
-  db.WriteTransaction([&] {
-    if (report.trained) {
-      c.Exec("DELETE FROM object_words");
-      c.Exec("DELETE FROM vocab_tree");
-      const std::vector<unsigned char> data = tree.Serialize();
-      SqliteStatement s(c,
-                        "INSERT INTO vocab_tree (id, format_version, params, created_at, data) "
-                        "VALUES (1, ?, ?, ?, ?)");
-      s.Bind(1, static_cast<int64_t>(kVocabFormatVersion)).Bind(2, params.dump());
-      s.Bind(3, UtcTimestamp()).BindBlob(4, data.data(), data.size()).Run();
-    } else {
-      SqliteStatement count(c,
-                            "SELECT count(*) FROM object_words WHERE object_id NOT IN (SELECT id "
-                            "FROM objects) OR format_version != ?");
-      count.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
-      if (count.Step()) report.stale_removed = static_cast<size_t>(count.Int(0));
-      SqliteStatement del(c,
-                          "DELETE FROM object_words WHERE object_id NOT IN (SELECT id FROM "
-                          "objects) OR format_version != ?");
-      del.Bind(1, static_cast<int64_t>(kVocabFormatVersion)).Run();
-    }
-    SqliteStatement ins(c,
-                        "INSERT OR REPLACE INTO object_words (object_id, format_version, data) "
-                        "VALUES (?, ?, ?)");
-    for (size_t i = 0; i < todo.size(); ++i) {
-      ins.Reset();
-      ins.Bind(1, todo[i]).Bind(2, static_cast<int64_t>(kVocabFormatVersion));
-      ins.BindBlob(3, blobs[i].data(), blobs[i].size()).Run();
-    }
-  });
+  // Nothing changed: no write at all (the database's modification time is what pipelines
+  // compare photos' results with).
+  if (report.trained || !todo.empty() || stale) {
+    db.WriteTransaction([&] {
+      if (report.trained) {
+        c.Exec("DELETE FROM object_words");
+        c.Exec("DELETE FROM vocab_tree");
+        const std::vector<unsigned char> data = tree.Serialize();
+        SqliteStatement s(c,
+                          "INSERT INTO vocab_tree (id, format_version, params, created_at, data) "
+                          "VALUES (1, ?, ?, ?, ?)");
+        s.Bind(1, static_cast<int64_t>(kVocabFormatVersion)).Bind(2, params.dump());
+        s.Bind(3, UtcTimestamp()).BindBlob(4, data.data(), data.size()).Run();
+      } else {
+        SqliteStatement del(c,
+                            "DELETE FROM object_words WHERE object_id NOT IN (SELECT id FROM "
+                            "objects) OR format_version != ?");
+        del.Bind(1, static_cast<int64_t>(kVocabFormatVersion)).Run();
+        report.stale_removed = stale;
+      }
+      SqliteStatement ins(c,
+                          "INSERT OR REPLACE INTO object_words (object_id, format_version, data) "
+                          "VALUES (?, ?, ?)");
+      for (size_t i = 0; i < todo.size(); ++i) {
+        ins.Reset();
+        ins.Bind(1, todo[i]).Bind(2, static_cast<int64_t>(kVocabFormatVersion));
+        ins.BindBlob(3, blobs[i].data(), blobs[i].size()).Run();
+      }
+    });
+  }
+
+  // The index file follows the tables; a kill before its rename leaves the old file, which
+  // the stamp then shows to be stale.
+  if (ReadIndexFileStamp(report.index_file) != IndexStamp(db)) {
+    Stopwatch file_clock;
+    const RecognitionIndex index = BuildRecognitionIndex(db);
+    WriteIndexFile(report.index_file, index);
+    report.file_written = true;
+    report.file_ms = file_clock.Ms();
+  }
+  std::error_code ec;
+  report.file_bytes = static_cast<size_t>(std::filesystem::file_size(report.index_file, ec));
   return report;
 }
 
-RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db) {
+RecognitionIndex BuildRecognitionIndex(const ObjectDatabase& db) {
   const std::string where = db.path().string();
   const SqliteConnection& c = db.connection();
-  const std::optional<StoredTree> stored = ReadStoredTree(c);
-  if (!stored) Fail(where, "vocab_tree", "no recognition index; " + RunIndexVocab(db));
-  if (stored->format_version != kVocabFormatVersion)
+  RecognitionIndex r;
+  std::vector<Descriptors> descriptors;
+  std::vector<std::vector<int>> leaves;
+  db.ReadTransaction([&] {
+    const std::optional<StoredTree> stored = ReadStoredTree(c);
+    if (!stored || stored->format_version != kVocabFormatVersion)
+      Fail(where, "vocab_tree", "no current recognition index; " + RunIndexVocab(db));
+    r.tree = VocabTree::Deserialize(stored->data, where);
+    r.params = Json::parse(stored->params, nullptr, false);
+    r.stamp = IndexStamp(db);
+    SqliteStatement s(c,
+                      "SELECT o.id, o.name, w.data FROM objects o JOIN object_words w ON "
+                      "w.object_id = o.id WHERE w.format_version = ? ORDER BY o.id");
+    s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
+    while (s.Step()) {
+      r.objects.push_back({s.Int(0), s.Text(1)});
+      descriptors.push_back(db.LoadDescriptors(r.objects.back().id));
+      const std::vector<unsigned char> blob = s.Blob(2);
+      leaves.push_back(DeserializeLeaves(blob.data(), blob.size(), r.tree,
+                                         static_cast<size_t>(descriptors.back().rows()),
+                                         where + ": object " + r.objects.back().name));
+    }
+    r.unindexed = CountUnindexed(c);
+  });
+  if (r.objects.empty())
+    Fail(where, "object_words", "no object is indexed; " + RunIndexVocab(db, " --add"));
+  std::vector<WordCounts> words(leaves.size());
+  for (size_t o = 0; o < leaves.size(); ++o) words[o] = CountWords(leaves[o]);
+  r.index = InvertedIndex(r.tree, words);
+  r.matcher = WordMatcher(r.tree.num_nodes(), descriptors, leaves);
+  return r;
+}
+
+RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db,
+                                      const std::filesystem::path& index_file) {
+  const std::string where = db.path().string();
+  const std::filesystem::path file = index_file.empty() ? DefaultIndexPath(db.path()) : index_file;
+  std::string stamp;
+  size_t unindexed = 0;
+  db.ReadTransaction([&] {
+    stamp = IndexStamp(db);
+    unindexed = CountUnindexed(db.connection());
+  });
+  if (stamp.empty()) {
+    const std::optional<StoredTree> stored = ReadStoredTree(db.connection());
+    if (!stored) Fail(where, "vocab_tree", "no recognition index; " + RunIndexVocab(db));
     Fail(where, "vocab_tree",
          "recognition index of format version " + std::to_string(stored->format_version) +
              ", this defrecon reads version " + std::to_string(kVocabFormatVersion) + "; " +
              RunIndexVocab(db, " --rebuild"));
-  RecognitionIndex r;
-  r.tree = VocabTree::Deserialize(stored->data, where);
-  r.params = Json::parse(stored->params, nullptr, false);
-  std::vector<WordCounts> words;
-  SqliteStatement s(c,
-                    "SELECT o.id, o.name, w.format_version, w.data FROM objects o LEFT JOIN "
-                    "object_words w ON w.object_id = o.id ORDER BY o.id");
-  while (s.Step()) {
-    if (s.IsNull(3) || s.Int(2) != kVocabFormatVersion) {
-      ++r.unindexed;
-      continue;
-    }
-    r.objects.push_back({s.Int(0), s.Text(1)});
-    words.push_back(DeserializeWords(s.Blob(3), r.tree, where + ": object " + s.Text(1)));
   }
+  if (!std::filesystem::exists(file))
+    Fail(file.string(), "", "no recognition index file; " + RunIndexVocab(db) + " to write it");
+  RecognitionIndex r = ReadIndexFile(file);
+  if (r.stamp != stamp)
+    Fail(file.string(), "stamp",
+         "built from another state of " + where + " (index '" + r.stamp + "', database '" + stamp +
+             "'); " + RunIndexVocab(db) + " to bring it up to date");
   if (r.objects.empty())
     Fail(where, "object_words", "no object is indexed; " + RunIndexVocab(db, " --add"));
-  r.index = InvertedIndex(r.tree, words);
-  // The word matcher needs each descriptor's leaf; the stored words keep only counts, so the
-  // descriptors are quantized again.
-  std::vector<Descriptors> descriptors(r.objects.size());
-  for (size_t o = 0; o < r.objects.size(); ++o)
-    descriptors[o] = db.LoadFeatures(r.objects[o].id).descriptors;
-  r.matcher = WordMatcher(r.tree.num_nodes(), descriptors, QuantizeAll(r.tree, descriptors));
+  r.unindexed = unindexed;
   return r;
 }
 

@@ -1,12 +1,14 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "objectdb/object_database.h"
 #include "recognition/hypotheses_file.h"
+#include "recognition/index_file.h"
 #include "recognition/inverted_index.h"
 #include "recognition/vocab_tree.h"
 #include "recognition/word_matcher.h"
@@ -19,6 +21,8 @@ struct IndexOptions {
   // Training uses a seeded random sample of this many descriptors when there are more.
   size_t max_training = 200000;
   bool rebuild = false;  // retrain even when a current tree exists
+  // The recognition index file written after the tables; empty: DefaultIndexPath(database).
+  std::filesystem::path index_file;
 };
 
 struct IndexReport {
@@ -29,33 +33,38 @@ struct IndexReport {
   size_t training_descriptors = 0, total_descriptors = 0;
   int num_nodes = 0, num_leaves = 0, depth = 0;
   double train_ms = 0, quantize_ms = 0;
+  bool file_written = false;  // the index file was missing, stale or out of date
+  std::filesystem::path index_file;
+  size_t file_bytes = 0;
+  double file_ms = 0;  // reading the database and writing the index file
 };
+
+// "<database>.rindex": where index-vocab writes and recognize reads the index by default.
+std::filesystem::path DefaultIndexPath(const std::filesystem::path& database);
+
+// What an index file must have been built from to be current: the tree's identity, chosen at
+// random when it is trained, and the set of objects indexed on it ("<tree id>:<n>:<hash>").
+// Any change of the index tables changes it; reading it costs two small queries.
+std::string IndexStamp(const ObjectDatabase& db);
 
 // index-vocab: brings the database's recognition index (tables vocab_tree, object_words)
 // up to date in one transaction. Without a current tree, or with options.rebuild, it trains
 // one over all objects' descriptors and quantizes every object; otherwise it quantizes only
 // the objects that have no words yet (new or replaced ones: replacing an object gives it a new
-// row, and its old words go with the old row) and drops words of removed objects.
+// row, and its old words go with the old row) and drops words of removed objects. Then it
+// writes the index file from the tables when that file is not current (IndexStamp), so a
+// lost or stale file is rebuilt without quantizing anything again.
 IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options);
 
-struct IndexedObject {
-  int64_t id = 0;
-  std::string name;
-};
+// The index of the tables as they are, built in memory from one snapshot of the database
+// (what index-vocab writes to the index file).
+RecognitionIndex BuildRecognitionIndex(const ObjectDatabase& db);
 
-// What recognize loads once: the tree, the indexed objects and their inverted files.
-struct RecognitionIndex {
-  VocabTree tree;
-  Json params;
-  std::vector<IndexedObject> objects;  // in InvertedIndex order
-  InvertedIndex index;
-  WordMatcher matcher;   // the objects' descriptors by leaf, same order
-  size_t unindexed = 0;  // objects of the database without words (run index-vocab --add)
-};
-
-// Fails with a message to run index-vocab when the database has no index or one of another
-// format version.
-RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db);
+// Maps the index file (default: DefaultIndexPath) and checks it against the database: fails
+// with the command that fixes it when the database has no index, or the file is missing, of
+// another version, malformed, or built from another state of the database.
+RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db,
+                                      const std::filesystem::path& index_file = {});
 
 // The same built in memory on `tree` from the objects' descriptors (benchmarks and
 // experiments: the words are those index-vocab would store); first_level as InvertedIndex.

@@ -6,6 +6,7 @@
 
 #include "testing.h"
 #include "util/error.h"
+#include "util/files.h"
 
 namespace defrecon {
 namespace {
@@ -73,6 +74,7 @@ TEST(RecognitionIndex, NoIndexTellsToRunIndexVocab) {
   UpdateRecognitionIndex(db, SmallTree());
   EXPECT_EQ(LoadRecognitionIndex(db).objects.size(), 1u);
   db.connection().Exec("UPDATE vocab_tree SET format_version = 0");
+  db.connection().Exec("UPDATE object_words SET format_version = 0");
   try {
     LoadRecognitionIndex(db);
     FAIL() << "loaded an index of an older format";
@@ -151,6 +153,146 @@ TEST(RecognitionIndex, TrainingSampleIsCappedAndDeterministic) {
   o.rebuild = true;
   UpdateRecognitionIndex(db, o);
   EXPECT_EQ(LoadRecognitionIndex(db).tree.Serialize(), blob);
+}
+
+// The message of the Error `body` throws ("" when it does not throw).
+template <typename F>
+std::string ErrorOf(F&& body) {
+  try {
+    body();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(RecognitionIndexFile, MappedFileQueriesAsTheIndexBuiltInMemory) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  for (int i = 0; i < 5; ++i)
+    db.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(200 + i, 150)));
+  const IndexReport r = UpdateRecognitionIndex(db, SmallTree());
+  EXPECT_TRUE(r.file_written);
+  EXPECT_EQ(r.index_file, DefaultIndexPath(db.path()));
+  EXPECT_GT(r.file_bytes, 5u * 150 * kDescriptorDim);
+  const RecognitionIndex mapped = LoadRecognitionIndex(db);
+  const RecognitionIndex memory = BuildRecognitionIndex(db);
+  ASSERT_EQ(mapped.objects.size(), 5u);
+  EXPECT_EQ(mapped.stamp, IndexStamp(db));
+  EXPECT_EQ(mapped.tree.Serialize(), memory.tree.Serialize());
+  RankOptions options;
+  options.max_hypotheses = 10;
+  for (uint64_t seed : {200, 203, 204, 999}) {
+    const Descriptors query = ObjectDescriptors(seed, 80);
+    const std::vector<Hypothesis> a = RecognizeDescriptors(mapped, query, options);
+    const std::vector<Hypothesis> b = RecognizeDescriptors(memory, query, options);
+    ASSERT_EQ(a.size(), b.size()) << seed;
+    for (size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].name, b[i].name);
+      EXPECT_EQ(a[i].word_matches, b[i].word_matches);
+      EXPECT_DOUBLE_EQ(a[i].score, b[i].score);
+    }
+    if (seed != 999) {
+      ASSERT_FALSE(a.empty());
+      EXPECT_EQ(a[0].name, "obj" + std::to_string(seed - 200));
+    }
+  }
+}
+
+TEST(RecognitionIndexFile, StaleMissingOrForeignFilesAreRefusedAndRebuiltWithoutQuantizing) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  for (int i = 0; i < 4; ++i)
+    db.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(300 + i, 100)));
+  UpdateRecognitionIndex(db, SmallTree());
+  const fs::path file = DefaultIndexPath(db.path());
+
+  // Nothing changed: neither the database nor the file is written again.
+  const std::string db_bytes = testing::FileBytes(db.path());
+  const auto file_time = fs::last_write_time(file);
+  const IndexReport again = UpdateRecognitionIndex(db, SmallTree());
+  EXPECT_FALSE(again.file_written);
+  EXPECT_EQ(again.objects_indexed, 0u);
+  EXPECT_EQ(testing::FileBytes(db.path()), db_bytes);
+  EXPECT_EQ(fs::last_write_time(file), file_time);
+
+  // A new object leaves the file current (recognize warns that it is not indexed yet).
+  db.PutObject(MakeEntry("obj4", ObjectDescriptors(304, 100)));
+  EXPECT_EQ(LoadRecognitionIndex(db).unindexed, 1u);
+  UpdateRecognitionIndex(db, SmallTree());
+  EXPECT_EQ(LoadRecognitionIndex(db).objects.size(), 5u);
+
+  // Replacing or removing one makes the file stale: refused with the command that fixes it.
+  const fs::path kept = dir / "before.rindex";
+  fs::copy_file(file, kept);
+  db.PutObject(MakeEntry("obj1", ObjectDescriptors(311, 100)));
+  UpdateRecognitionIndex(db, SmallTree());
+  std::string error = ErrorOf([&] { LoadRecognitionIndex(db, kept); });
+  EXPECT_NE(error.find("another state"), std::string::npos) << error;
+  EXPECT_NE(error.find("index-vocab --db " + db.path().string()), std::string::npos) << error;
+  ASSERT_TRUE(db.RemoveObject("obj2"));
+  error = ErrorOf([&] { LoadRecognitionIndex(db); });
+  EXPECT_NE(error.find("another state"), std::string::npos) << error;
+
+  // A lost file is rebuilt from the tables alone: no object is quantized again.
+  fs::remove(file);
+  error = ErrorOf([&] { LoadRecognitionIndex(db); });
+  EXPECT_NE(error.find("no recognition index file"), std::string::npos) << error;
+  const IndexReport rewrite = UpdateRecognitionIndex(db, SmallTree());
+  EXPECT_TRUE(rewrite.file_written);
+  EXPECT_EQ(rewrite.objects_indexed, 0u);
+  EXPECT_EQ(LoadRecognitionIndex(db).objects.size(), 4u);
+
+  // Another database's index, even one built from the same objects, is foreign.
+  ObjectDatabase other(dir / "other.db", ObjectDatabase::Mode::kCreate);
+  for (int i = 0; i < 4; ++i)
+    other.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(300 + i, 100)));
+  UpdateRecognitionIndex(other, SmallTree());
+  error = ErrorOf([&] { LoadRecognitionIndex(db, DefaultIndexPath(other.path())); });
+  EXPECT_NE(error.find("another state"), std::string::npos) << error;
+}
+
+TEST(RecognitionIndexFile, DamagedFilesFailNamingTheFile) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  for (int i = 0; i < 3; ++i)
+    db.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(400 + i, 100)));
+  UpdateRecognitionIndex(db, SmallTree());
+  const fs::path file = DefaultIndexPath(db.path());
+  const std::string bytes = testing::FileBytes(file);
+  const fs::path damaged = dir / "damaged.rindex";
+  const auto expect_refused = [&](const std::string& contents, const std::string& what) {
+    WriteFileAtomic(damaged, contents);
+    const std::string e = ErrorOf([&] { ReadIndexFile(damaged); });
+    EXPECT_NE(e.find(damaged.string()), std::string::npos) << what << ": " << e;
+  };
+  expect_refused("", "empty");
+  expect_refused(bytes.substr(0, 5000), "truncated");
+  expect_refused(bytes.substr(0, bytes.size() - 100), "cut short");
+  std::string version = bytes;
+  version[8] = 9;
+  expect_refused(version, "another file version");
+  std::string magic = bytes;
+  magic[0] = 'X';
+  expect_refused(magic, "not an index file");
+  // A name that would become a path downstream.
+  const IndexReport r = UpdateRecognitionIndex(db, SmallTree());
+  EXPECT_FALSE(r.file_written);
+  RecognitionIndex index = ReadIndexFile(file);
+  index.objects[1].name = "../x";
+  WriteIndexFile(damaged, index);
+  const std::string e = ErrorOf([&] { ReadIndexFile(damaged); });
+  EXPECT_NE(e.find("[a-z0-9_-]+"), std::string::npos) << e;
+  // Corrupt numbers inside the lists never read out of bounds (the matcher's and inverted
+  // files' object numbers are checked where they are used).
+  std::string corrupt = bytes;
+  for (size_t i = bytes.size() / 2; i < bytes.size(); i += 7) corrupt[i] = static_cast<char>(0xff);
+  WriteFileAtomic(damaged, corrupt);
+  try {
+    const RecognitionIndex c = ReadIndexFile(damaged);
+    RecognizeDescriptors(c, ObjectDescriptors(400, 50), RankOptions());
+  } catch (const Error&) {
+  }
 }
 
 }  // namespace

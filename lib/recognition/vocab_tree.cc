@@ -250,22 +250,26 @@ std::vector<unsigned char> VocabTree::Serialize() const {
 }
 
 VocabTree VocabTree::Deserialize(const std::vector<unsigned char>& blob, const std::string& where) {
+  return Deserialize(blob.data(), blob.size(), where);
+}
+
+VocabTree VocabTree::Deserialize(const unsigned char* data, size_t size, const std::string& where) {
   const std::string field = "vocab_tree.data";
-  if (blob.size() < 20 || std::memcmp(blob.data(), "DRVOCAB", 8) != 0)
+  if (size < 20 || std::memcmp(data, "DRVOCAB", 8) != 0)
     Fail(where, field, "not a vocabulary tree blob (run 'index-vocab --rebuild')");
   int32_t header[3];
-  std::memcpy(header, blob.data() + 8, sizeof(header));
+  std::memcpy(header, data + 8, sizeof(header));
   VocabTree tree;
   tree.branching_ = header[0];
   tree.depth_ = header[1];
   const int64_t count = header[2];
   const size_t expected = 20 + static_cast<size_t>(count) * (12 + 4 * kDescriptorDim);
-  if (count < 1 || blob.size() != expected)
+  if (count < 1 || size != expected)
     Fail(where, field,
-         std::to_string(blob.size()) + " bytes, expected " + std::to_string(expected) + " for " +
+         std::to_string(size) + " bytes, expected " + std::to_string(expected) + " for " +
              std::to_string(count) + " nodes");
   tree.nodes_.resize(count);
-  std::memcpy(static_cast<void*>(tree.nodes_.data()), blob.data() + 20, count * 12);
+  std::memcpy(static_cast<void*>(tree.nodes_.data()), data + 20, count * 12);
   for (int64_t i = 0; i < count; ++i) {
     const Node& n = tree.nodes_[i];
     if (n.num_children < 0 ||
@@ -274,8 +278,7 @@ VocabTree VocabTree::Deserialize(const std::vector<unsigned char>& blob, const s
       Fail(where, field, "node " + std::to_string(i) + " has out-of-range links");
   }
   tree.centres_.resize(count, kDescriptorDim);
-  std::memcpy(tree.centres_.data(), blob.data() + 20 + count * 12,
-              count * kDescriptorDim * sizeof(float));
+  std::memcpy(tree.centres_.data(), data + 20 + count * 12, count * kDescriptorDim * sizeof(float));
   return tree;
 }
 

@@ -11,7 +11,8 @@ namespace defrecon {
 
 // Bumped whenever the tree blob or the object_words blob changes; an index of another
 // version is refused with a message to run index-vocab.
-inline constexpr int kVocabFormatVersion = 1;
+// 2: object_words holds every descriptor's leaf (it held word counts in 1).
+inline constexpr int kVocabFormatVersion = 2;
 
 struct VocabTreeParams {
   int branching = 10;
@@ -63,6 +64,7 @@ class VocabTree {
   std::vector<unsigned char> Serialize() const;
   // Fails naming `where` on a malformed blob.
   static VocabTree Deserialize(const std::vector<unsigned char>& blob, const std::string& where);
+  static VocabTree Deserialize(const unsigned char* data, size_t size, const std::string& where);
 
  private:
   using CentreMatrix = Eigen::Matrix<float, Eigen::Dynamic, kDescriptorDim, Eigen::RowMajor>;

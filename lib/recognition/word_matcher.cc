@@ -10,8 +10,7 @@
 namespace defrecon {
 
 WordMatcher::WordMatcher(int num_nodes, const std::vector<Descriptors>& descriptors,
-                         const std::vector<std::vector<int>>& leaves)
-    : num_objects_(descriptors.size()) {
+                         const std::vector<std::vector<int>>& leaves) {
   if (descriptors.size() != leaves.size())
     Fail("WordMatcher", "leaves", "expected one leaf list per object");
   std::vector<uint32_t> count(static_cast<size_t>(num_nodes) + 1, 0);
@@ -23,29 +22,52 @@ WordMatcher::WordMatcher(int num_nodes, const std::vector<Descriptors>& descript
       ++count[leaf + 1];
     }
   }
-  leaf_start_.assign(count.size(), 0);
-  for (size_t i = 1; i < count.size(); ++i) leaf_start_[i] = leaf_start_[i - 1] + count[i];
-  size_t occupied = 0;
-  for (size_t i = 1; i < count.size(); ++i) occupied += count[i] > 0;
-  const double mean = occupied ? static_cast<double>(leaf_start_.back()) / occupied : 0.0;
-  crowded_ = std::max<uint32_t>(8, static_cast<uint32_t>(std::ceil(kStopWordFactor * mean)));
-  object_.resize(leaf_start_.back());
-  data_.resize(object_.size() * kDescriptorDim);
-  std::vector<uint32_t> fill(leaf_start_.begin(), leaf_start_.end() - 1);
+  std::vector<uint32_t> leaf_start(count.size(), 0);
+  for (size_t i = 1; i < count.size(); ++i) leaf_start[i] = leaf_start[i - 1] + count[i];
+  std::vector<int32_t> object(leaf_start.back());
+  std::vector<uint8_t> data(object.size() * kDescriptorDim);
+  std::vector<uint32_t> fill(leaf_start.begin(), leaf_start.end() - 1);
   for (size_t o = 0; o < leaves.size(); ++o)
     for (size_t r = 0; r < leaves[o].size(); ++r) {
       const uint32_t item = fill[leaves[o][r]]++;
-      object_[item] = static_cast<int32_t>(o);
+      object[item] = static_cast<int32_t>(o);
       const uint8_t* row = descriptors[o].data() + r * kDescriptorDim;
       std::copy(row, row + kDescriptorDim,
-                data_.data() + static_cast<size_t>(item) * kDescriptorDim);
+                data.data() + static_cast<size_t>(item) * kDescriptorDim);
     }
+  a_.leaf_start = SharedArray<uint32_t>(std::move(leaf_start));
+  a_.object = SharedArray<int32_t>(std::move(object));
+  a_.data = SharedArray<uint8_t>(std::move(data));
+  a_.num_objects = descriptors.size();
+  SetStopWords();
+}
+
+WordMatcher::WordMatcher(Arrays arrays, const std::string& where) : a_(std::move(arrays)) {
+  const auto malformed = [&](const std::string& what) {
+    Fail(where, "word matcher", what + " (run 'index-vocab')");
+  };
+  if (a_.leaf_start.empty()) malformed("no leaf table");
+  for (size_t i = 1; i < a_.leaf_start.size(); ++i)
+    if (a_.leaf_start[i] < a_.leaf_start[i - 1]) malformed("leaf table not increasing");
+  if (a_.leaf_start[0] != 0 || a_.leaf_start.back() != a_.object.size())
+    malformed("leaf table does not match the item count");
+  if (a_.data.size() != a_.object.size() * kDescriptorDim)
+    malformed("descriptor block does not match the item count");
+  SetStopWords();
+}
+
+void WordMatcher::SetStopWords() {
+  size_t occupied = 0;
+  for (size_t i = 1; i < a_.leaf_start.size(); ++i)
+    occupied += a_.leaf_start[i] > a_.leaf_start[i - 1];
+  const double mean = occupied ? static_cast<double>(a_.leaf_start.back()) / occupied : 0.0;
+  crowded_ = std::max<uint32_t>(8, static_cast<uint32_t>(std::ceil(kStopWordFactor * mean)));
 }
 
 std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
                                          const std::vector<int>& query_leaves, double ratio) const {
-  std::vector<uint32_t> votes(num_objects_, 0);
-  if (leaf_start_.empty()) return votes;
+  std::vector<uint32_t> votes(a_.num_objects, 0);
+  if (a_.leaf_start.empty()) return votes;
   const double ratio2 = ratio * ratio;
   // Queries in leaf order: the database side is then read front to back, once per leaf (the
   // 1000-object benchmark holds 19 MB of descriptors; random leaf order was memory-bound).
@@ -56,8 +78,8 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
   });
   for (const uint32_t q : order) {
     const int leaf = query_leaves[q];
-    if (leaf < 0 || leaf + 1 >= static_cast<int>(leaf_start_.size())) continue;
-    const uint32_t begin = leaf_start_[leaf], end = leaf_start_[leaf + 1];
+    if (leaf < 0 || leaf + 1 >= static_cast<int>(a_.leaf_start.size())) continue;
+    const uint32_t begin = a_.leaf_start[leaf], end = a_.leaf_start[leaf + 1];
     if (end - begin < 2) continue;         // no second nearest to test against
     if (end - begin > crowded_) continue;  // a stop word
     const uint8_t* a = query.data() + static_cast<size_t>(q) * kDescriptorDim;
@@ -65,16 +87,17 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
     int best = -1;
     for (uint32_t item = begin; item < end; ++item) {
       const uint32_t d =
-          SquaredDistance(a, data_.data() + static_cast<size_t>(item) * kDescriptorDim);
+          SquaredDistance(a, a_.data.data() + static_cast<size_t>(item) * kDescriptorDim);
       if (d < d1) {
         d2 = d1;
         d1 = d;
-        best = object_[item];
+        best = a_.object[item];
       } else if (d < d2) {
         d2 = d;
       }
     }
-    if (best >= 0 && d1 < ratio2 * d2) ++votes[best];
+    if (best >= 0 && static_cast<uint64_t>(best) < a_.num_objects && d1 < ratio2 * d2)
+      ++votes[best];
   }
   return votes;
 }

@@ -1,9 +1,11 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "features/features.h"
+#include "util/shared_array.h"
 
 namespace defrecon {
 
@@ -16,28 +18,41 @@ namespace defrecon {
 // passes Lowe's ratio test against the second nearest there.
 class WordMatcher {
  public:
+  // Everything the matcher holds, as the recognition index file stores it: the database
+  // descriptors grouped by leaf ("items"), with the object of each.
+  struct Arrays {
+    SharedArray<uint32_t> leaf_start;  // leaf i's items: [leaf_start[i], leaf_start[i + 1])
+    SharedArray<int32_t> object;       // per item
+    SharedArray<uint8_t> data;         // per item, kDescriptorDim bytes
+    uint64_t num_objects = 0;
+  };
+
   WordMatcher() = default;
   // `leaves[o][r]`: the leaf of object o's descriptor r (the tree's Quantize).
   WordMatcher(int num_nodes, const std::vector<Descriptors>& descriptors,
               const std::vector<std::vector<int>>& leaves);
+  // From stored arrays; fails naming `where` when their sizes do not fit together. Items
+  // naming an object out of range never vote, so a corrupt file cannot read out of bounds.
+  WordMatcher(Arrays arrays, const std::string& where);
+
+  const Arrays& arrays() const { return a_; }
 
   // Per object (index order): how many of the query descriptors match it. A leaf holding a
   // single database descriptor has no second nearest to test against: it never counts.
   std::vector<uint32_t> Votes(const Descriptors& query, const std::vector<int>& query_leaves,
                               double ratio) const;
-  size_t num_objects() const { return num_objects_; }
-  size_t num_descriptors() const { return object_.size(); }
+  size_t num_objects() const { return a_.num_objects; }
+  size_t num_descriptors() const { return a_.object.size(); }
 
  private:
   // Stop words: leaves holding more than this many times the mean occupied leaf's items.
   // Photo descriptors fall into crowded leaves most often, so those would dominate the cost,
   // and a ratio test among that many near-equal descriptors rarely passes anyway.
   static constexpr double kStopWordFactor = 3.0;
-  size_t num_objects_ = 0;
-  uint32_t crowded_ = 0;              // items above which a leaf is a stop word
-  std::vector<uint32_t> leaf_start_;  // leaf i's items: [leaf_start_[i], leaf_start_[i + 1])
-  std::vector<int32_t> object_;       // per item
-  std::vector<uint8_t> data_;         // per item, kDescriptorDim bytes
+  void SetStopWords();
+
+  Arrays a_;
+  uint32_t crowded_ = 0;  // items above which a leaf is a stop word
 };
 
 }  // namespace defrecon

@@ -46,13 +46,16 @@ std::string RequireString(const Json& value, const std::string& where, const std
   return value.get<std::string>();
 }
 
+bool IsObjectName(const std::string& name) {
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
+}
+
 std::string RequireObjectName(const Json& value, const std::string& where,
                               const std::string& field) {
   const std::string name = RequireString(value, where, field);
-  const bool ok = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
-  });
-  if (!ok) Fail(where, field, "expected [a-z0-9_-]+, got \"" + name + "\"");
+  if (!IsObjectName(name)) Fail(where, field, "expected [a-z0-9_-]+, got \"" + name + "\"");
   return name;
 }
 

@@ -20,6 +20,7 @@ const Json& RequireField(const Json& object, const std::string& key, const std::
 double RequireNumber(const Json& value, const std::string& where, const std::string& field);
 std::string RequireString(const Json& value, const std::string& where, const std::string& field);
 // An object name: [a-z0-9_-]+ (names become folder, file and database keys).
+bool IsObjectName(const std::string& name);
 std::string RequireObjectName(const Json& value, const std::string& where,
                               const std::string& field);
 

@@ -102,6 +102,13 @@ QueryFeatures PrepareQuery(Features features, const Camera& camera) {
   return q;
 }
 
+std::string ReasonNotToMatch(const Hypothesis& hypothesis, const DetectOptions& options) {
+  if (hypothesis.word_matches < 0 || hypothesis.word_matches >= options.min_word_matches) return "";
+  return "only " + std::to_string(hypothesis.word_matches) +
+         " matches inside visual words in recognize (need " +
+         std::to_string(options.min_word_matches) + "); not matched";
+}
+
 WarpResult RejectedHypothesis(const Hypothesis& h, int num_query_features,
                               const std::string& reason) {
   WarpResult r;

@@ -22,7 +22,11 @@ struct DetectOptions {
   TpsFitOptions fit;
   int grid_long_side = 8;  // spline centres along the template's longer side
   int min_inliers = 25;    // the seed's range is about 20-30
-  int fold_samples = 24;   // det J is checked on this many points per side of the region
+  // Hypotheses with fewer matches inside visual words (recognize) are rejected unmatched: on
+  // sample_data/eval the accepted objects had 1.4-2x as many inliers as word matches at most,
+  // so below 10 they cannot reach min_inliers, and matching them cost 20 ms each.
+  int min_word_matches = 10;
+  int fold_samples = 24;  // det J is checked on this many points per side of the region
   // A developable sheet never folds in the image where it is matched; a non-developable
   // surface seen obliquely does, just before its occluding contour, and LSCM may leave a few
   // flipped faces in P. Folds over more than this fraction of the region reject the warp.
@@ -53,6 +57,9 @@ QueryFeatures PrepareQuery(Features features, const Camera& camera);
 // hypothesis failing a test is a rejected result with its reason, never an error.
 WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query,
                       const Hypothesis& hypothesis, const DetectOptions& options);
+
+// Empty when the hypothesis is worth matching; else why not (too few word matches).
+std::string ReasonNotToMatch(const Hypothesis& hypothesis, const DetectOptions& options);
 
 // The result for a hypothesis that cannot be tried (its object is not in the database).
 WarpResult RejectedHypothesis(const Hypothesis& hypothesis, int num_query_features,

@@ -1,6 +1,8 @@
 #include "common/tool_main.h"
 
 #include <cstdio>
+#include <cstdlib>
+#include <opencv2/core/utility.hpp>
 
 #include "util/error.h"
 #include "util/parallel.h"
@@ -15,7 +17,8 @@ int RunTool(const std::string& name, const std::string& description, int argc, c
   CommonOptions common;
   app.set_version_flag("--version", name + " (defrecon) " + kVersion);
   app.add_flag("-q,--quiet", common.quiet, "Only errors on stderr (for scripts)");
-  app.add_option("-j,--threads", common.threads, "Worker threads (default: all cores)")
+  app.add_option("-j,--threads", common.threads,
+                 "Worker threads (default: $DEFRECON_THREADS, else all cores)")
       ->check(CLI::NonNegativeNumber);
   define(app);
   try {
@@ -25,7 +28,22 @@ int RunTool(const std::string& name, const std::string& description, int argc, c
     return code == 0 ? 0 : 2;
   }
   SetQuiet(common.quiet);
+  if (common.threads == 0) {
+    if (const char* env = std::getenv("DEFRECON_THREADS"); env && *env) {
+      char* end = nullptr;
+      const long n = std::strtol(env, &end, 10);
+      if (*end || n < 0 || n > 4096) {
+        std::fprintf(stderr, "%s: error: DEFRECON_THREADS: expected a thread count, got \"%s\"\n",
+                     name.c_str(), env);
+        return 2;
+      }
+      common.threads = static_cast<int>(n);
+    }
+  }
   ThreadLimit limit(common.threads);
+  // OpenCV's own pool (TBB here) gets the same share, so a tool under 'make -jN' with
+  // -j cores/N never runs more threads than its share (0 would mean serial to OpenCV).
+  if (common.threads > 0) cv::setNumThreads(common.threads);
   try {
     return run();
   } catch (const Error& e) {

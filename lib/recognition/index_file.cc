@@ -1,0 +1,218 @@
+#include "recognition/index_file.h"
+
+#include <cstring>
+#include <fstream>
+
+#include "util/error.h"
+#include "util/files.h"
+#include "util/mapped_file.h"
+
+namespace defrecon {
+namespace {
+
+constexpr char kMagic[8] = "DRINDEX";
+constexpr size_t kHeaderBytes = 4096;
+constexpr size_t kStampBytes = 128;
+constexpr size_t kAlignment = 64;
+constexpr size_t kStampOffset = 16;
+constexpr size_t kCountsOffset = kStampOffset + kStampBytes;  // num_objects, num_sections
+constexpr size_t kSectionsOffset = kCountsOffset + 16;
+
+enum Section {
+  kTree,
+  kParams,
+  kObjectIds,
+  kNameOffsets,
+  kNames,
+  kParents,
+  kWeights,
+  kListStart,
+  kEntries,
+  kLeafStart,
+  kItemObjects,
+  kItemData,
+  kNumSections
+};
+static_assert(kSectionsOffset + kNumSections * 16 <= kHeaderBytes, "header too small");
+
+struct Blob {
+  const void* data;
+  size_t bytes;
+};
+
+template <typename T>
+Blob BlobOf(const SharedArray<T>& a) {
+  return {a.data(), a.size() * sizeof(T)};
+}
+template <typename T>
+Blob BlobOf(const std::vector<T>& a) {
+  return {a.data(), a.size() * sizeof(T)};
+}
+
+size_t Aligned(size_t n) { return (n + kAlignment - 1) / kAlignment * kAlignment; }
+
+template <typename T>
+void Put(unsigned char* at, const T& value) {
+  std::memcpy(at, &value, sizeof(T));
+}
+template <typename T>
+T Get(const unsigned char* at) {
+  T value;
+  std::memcpy(&value, at, sizeof(T));
+  return value;
+}
+
+std::string StampOf(const unsigned char* header) {
+  const char* s = reinterpret_cast<const char*>(header + kStampOffset);
+  return std::string(s, strnlen(s, kStampBytes));
+}
+
+}  // namespace
+
+void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index) {
+  if (index.stamp.size() >= kStampBytes)
+    Fail(path.string(), "stamp", "longer than " + std::to_string(kStampBytes - 1) + " bytes");
+  const std::vector<unsigned char> tree = index.tree.Serialize();
+  const std::string params = index.params.dump();
+  std::vector<int64_t> ids;
+  std::vector<uint32_t> name_offsets = {0};
+  std::string names;
+  for (const IndexedObject& o : index.objects) {
+    ids.push_back(o.id);
+    names += o.name;
+    name_offsets.push_back(static_cast<uint32_t>(names.size()));
+  }
+  const InvertedIndex::Arrays& inv = index.index.arrays();
+  const WordMatcher::Arrays& words = index.matcher.arrays();
+  if (inv.num_objects != ids.size() || words.num_objects != ids.size())
+    Fail(path.string(), "objects", "the inverted index and word matcher disagree on the objects");
+  const Blob blobs[kNumSections] = {BlobOf(tree),
+                                    {params.data(), params.size()},
+                                    BlobOf(ids),
+                                    BlobOf(name_offsets),
+                                    {names.data(), names.size()},
+                                    BlobOf(inv.parents),
+                                    BlobOf(inv.weights),
+                                    BlobOf(inv.list_start),
+                                    BlobOf(inv.entries),
+                                    BlobOf(words.leaf_start),
+                                    BlobOf(words.object),
+                                    BlobOf(words.data)};
+  std::vector<unsigned char> header(kHeaderBytes, 0);
+  std::memcpy(header.data(), kMagic, sizeof(kMagic));
+  Put(header.data() + 8, kIndexFileVersion);
+  Put(header.data() + 12, static_cast<uint32_t>(kVocabFormatVersion));
+  std::memcpy(header.data() + kStampOffset, index.stamp.data(), index.stamp.size());
+  Put(header.data() + kCountsOffset, static_cast<uint64_t>(ids.size()));
+  Put(header.data() + kCountsOffset + 8, static_cast<uint64_t>(kNumSections));
+  size_t offset = kHeaderBytes;
+  for (int s = 0; s < kNumSections; ++s) {
+    Put(header.data() + kSectionsOffset + 16 * s, static_cast<uint64_t>(offset));
+    Put(header.data() + kSectionsOffset + 16 * s + 8, static_cast<uint64_t>(blobs[s].bytes));
+    offset = Aligned(offset + blobs[s].bytes);
+  }
+  WriteAtomic(path, [&](const std::filesystem::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) Fail(tmp.string(), "", "cannot open for writing");
+    out.write(reinterpret_cast<const char*>(header.data()), kHeaderBytes);
+    const char zeros[kAlignment] = {};
+    size_t at = kHeaderBytes;
+    for (const Blob& b : blobs) {
+      if (b.bytes)
+        out.write(static_cast<const char*>(b.data), static_cast<std::streamsize>(b.bytes));
+      at += b.bytes;
+      out.write(zeros, static_cast<std::streamsize>(Aligned(at) - at));
+      at = Aligned(at);
+    }
+    out.close();
+    if (!out) Fail(tmp.string(), "", "write error (disk full?)");
+  });
+}
+
+std::string ReadIndexFileStamp(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char header[kSectionsOffset] = {};
+  if (!in.read(reinterpret_cast<char*>(header), sizeof(header))) return "";
+  if (std::memcmp(header, kMagic, sizeof(kMagic)) != 0) return "";
+  return StampOf(header);
+}
+
+RecognitionIndex ReadIndexFile(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  const std::shared_ptr<const MappedFile> file = MappedFile::Open(path);
+  const unsigned char* base = file->data();
+  const size_t size = file->size();
+  const auto rebuild = [&](const std::string& what) {
+    Fail(where, "", what + "; rebuild it with 'index-vocab --db <database>'");
+  };
+  if (size < kHeaderBytes || std::memcmp(base, kMagic, sizeof(kMagic)) != 0)
+    rebuild("not a recognition index file");
+  const uint32_t version = Get<uint32_t>(base + 8), vocab = Get<uint32_t>(base + 12);
+  if (version != kIndexFileVersion || vocab != static_cast<uint32_t>(kVocabFormatVersion))
+    rebuild("index file version " + std::to_string(version) + "." + std::to_string(vocab) +
+            ", this defrecon reads " + std::to_string(kIndexFileVersion) + "." +
+            std::to_string(kVocabFormatVersion));
+  const uint64_t num_objects = Get<uint64_t>(base + kCountsOffset);
+  if (Get<uint64_t>(base + kCountsOffset + 8) != kNumSections) rebuild("unexpected section count");
+
+  struct Span {
+    const unsigned char* data;
+    size_t bytes;
+  };
+  Span spans[kNumSections];
+  for (int s = 0; s < kNumSections; ++s) {
+    const uint64_t offset = Get<uint64_t>(base + kSectionsOffset + 16 * s);
+    const uint64_t bytes = Get<uint64_t>(base + kSectionsOffset + 16 * s + 8);
+    if (offset % kAlignment || offset < kHeaderBytes || offset > size || bytes > size - offset)
+      rebuild("section " + std::to_string(s) + " lies outside the file (truncated?)");
+    spans[s] = {base + offset, bytes};
+  }
+  // A typed view of a section, kept alive by the mapping.
+  const auto view = [&](auto type_tag, int s, size_t expected_count) {
+    using T = decltype(type_tag);
+    if (spans[s].bytes % sizeof(T) ||
+        (expected_count != SIZE_MAX && spans[s].bytes / sizeof(T) != expected_count))
+      rebuild("section " + std::to_string(s) + " has " + std::to_string(spans[s].bytes) +
+              " bytes, which does not fit its contents");
+    return SharedArray<T>(reinterpret_cast<const T*>(spans[s].data), spans[s].bytes / sizeof(T),
+                          file);
+  };
+
+  RecognitionIndex r;
+  r.stamp = StampOf(base);
+  r.tree = VocabTree::Deserialize(spans[kTree].data, spans[kTree].bytes, where);
+  r.params = Json::parse(
+      std::string(reinterpret_cast<const char*>(spans[kParams].data), spans[kParams].bytes),
+      nullptr, false);
+  const size_t num_nodes = static_cast<size_t>(r.tree.num_nodes());
+  const SharedArray<int64_t> ids = view(int64_t{}, kObjectIds, num_objects);
+  const SharedArray<uint32_t> name_offsets = view(uint32_t{}, kNameOffsets, num_objects + 1);
+  const char* names = reinterpret_cast<const char*>(spans[kNames].data);
+  r.objects.resize(num_objects);
+  for (size_t o = 0; o < num_objects; ++o) {
+    const uint32_t a = name_offsets[o], b = name_offsets[o + 1];
+    if (a > b || b > spans[kNames].bytes) rebuild("object name table is malformed");
+    r.objects[o] = {ids[o], std::string(names + a, b - a)};
+    // Names become file names downstream: the file must not smuggle in a path.
+    if (!IsObjectName(r.objects[o].name))
+      Fail(where, "names",
+           "object " + std::to_string(o) + " has the name \"" + r.objects[o].name +
+               "\", expected [a-z0-9_-]+");
+  }
+  InvertedIndex::Arrays inv;
+  inv.parents = view(int32_t{}, kParents, num_nodes);
+  inv.weights = view(double{}, kWeights, num_nodes);
+  inv.list_start = view(uint32_t{}, kListStart, num_nodes + 1);
+  inv.entries = view(InvertedIndex::Entry{}, kEntries, SIZE_MAX);
+  inv.num_objects = num_objects;
+  r.index = InvertedIndex(std::move(inv), where);
+  WordMatcher::Arrays words;
+  words.leaf_start = view(uint32_t{}, kLeafStart, num_nodes + 1);
+  words.object = view(int32_t{}, kItemObjects, SIZE_MAX);
+  words.data = view(uint8_t{}, kItemData, words.object.size() * kDescriptorDim);
+  words.num_objects = num_objects;
+  r.matcher = WordMatcher(std::move(words), where);
+  return r;
+}
+
+}  // namespace defrecon

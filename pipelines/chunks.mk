@@ -1,0 +1,36 @@
+# Shared by ingest.mk and reconstruct.mk: items (photos, objects) cut into chunks, the unit of
+# work of one tool process, of one 'make -j' job and of one cluster task.
+
+CORES := $(shell nproc 2>/dev/null || echo 1)
+# make hands -jN to recipes only (not to the parse), so these expand inside recipes: each
+# tool gets cores / N threads, and OpenCV's pool the same (tools/common/tool_main.cc).
+JOBS = $(or $(patsubst -j%,%,$(filter -j%,$(MAKEFLAGS))),1)
+THREADS ?= $$(( $(CORES) / $(JOBS) > 0 ? $(CORES) / $(JOBS) : 1 ))
+
+# Default chunk size for n items: about two chunks per core, so the last ones do not leave
+# cores idle, and at most 32 items, so a failure or a re-run costs little.
+auto_chunk = $(shell n=$(1); c=$$(( (n + 2 * $(CORES) - 1) / (2 * $(CORES)) )); \
+  [ $$c -lt 1 ] && c=1; [ $$c -gt 32 ] && c=32; echo $$c)
+# Chunks as "first-last" item positions (1-based), from one shell call.
+chunk_ids = $(if $(filter-out 0,$(1)),$(join $(shell seq 1 $(2) $(1)),$(addprefix -,$(shell \
+  seq $(2) $(2) $$(( $(1) + $(2) - 1 ))))))
+# The items of chunk $(1) in the list $(2), and the chunk's name: its first and last items,
+# so that state files follow the chunk's contents, not only its position.
+chunk_items = $(wordlist $(firstword $(subst -, ,$(1))),$(lastword $(subst -, ,$(1))),$(2))
+chunk_name = $(firstword $(call chunk_items,$(1),$(2)))..$(lastword $(call chunk_items,$(1),$(2)))
+
+# End of a chunk's recipe, after its tools set rc (0: all items succeeded): a complete chunk
+# is stamped done; a failed one keeps its errors in <chunk>.failed, and the recipe still
+# succeeds, so the later steps (index, summary) run over what did work; 'report_failures'
+# makes the pipeline fail at the very end.
+finish_chunk = cat $(1).err >&2; \
+  if [ $$rc = 0 ]; then rm -f $(1).err; touch $(1).done; \
+  else grep -h 'error:' $(1).err > $(1).failed || echo "$(1): failed" > $(1).failed; fi
+
+# The failures of the chunks $(1) (their <chunk>.failed files), then exit 1; nothing when none.
+report_failures = failed=$$(cat $(1) 2>/dev/null); \
+  if [ -n "$$failed" ]; then \
+    echo "$$failed" >&2; \
+    echo "$(2): $$(echo "$$failed" | wc -l) failure(s), listed above" >&2; \
+    exit 1; \
+  fi
