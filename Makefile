@@ -16,7 +16,7 @@ DEMO_OUT ?= demo_out
 DEB_PACKAGES := build-essential cmake pkg-config \
   libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libopenmesh-dev \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
-  libgtest-dev colmap opencv-doc python3-skimage
+  libgtest-dev colmap opencv-doc python3-skimage time
 
 .PHONY: all deps build test demo eval install bench format clean
 
@@ -71,6 +71,7 @@ eval: build
 bench: build
 	cmake --build $(BUILD_DIR) -j$(JOBS) --target benchmarks
 	@for b in $(BUILD_DIR)/bench/bench_*; do [ -x $$b ] && $$b; done
+	bench/bench_scale.sh $(BUILD_DIR)
 
 install: build
 	cmake --install $(BUILD_DIR) --prefix $(PREFIX)

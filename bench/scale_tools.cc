@@ -3,6 +3,7 @@
 //                                         Debian ships (never the sample or evaluation ones)
 //   scale_tools sift-floor PHOTOS... plain OpenCV SIFT (default options) over the photos
 //                                         in this process: prints "sift_floor_ms <total>"
+//   scale_tools resize IN OUT W H         a photo resized (the 2048 x 1536 query)
 //   scale_tools synth-db SRC DST N  a database of N objects whose descriptors are drawn
 //                                         from SRC's objects (with noise): the 10 000-object
 //                                         index of the benchmark, without ingesting 10 000 photos
@@ -163,9 +164,16 @@ int main(int argc, char** argv) {
   const std::string what = argc > 1 ? argv[1] : "";
   if (what == "distractors" && argc == 4) return Distractors(argv[2], std::stoi(argv[3]));
   if (what == "sift-floor") return SiftFloor(argc - 2, argv + 2);
+  if (what == "resize" && argc == 6) {
+    cv::Mat image = cv::imread(argv[2], cv::IMREAD_COLOR);
+    if (image.empty()) return 1;
+    cv::resize(image, image, cv::Size(std::stoi(argv[4]), std::stoi(argv[5])), 0, 0,
+               cv::INTER_CUBIC);
+    return cv::imwrite(argv[3], image) ? 0 : 1;
+  }
   if (what == "synth-db" && argc == 5) return SynthDb(argv[2], argv[3], std::stoi(argv[4]));
   std::fprintf(stderr,
                "usage: scale_tools distractors OUT N | sift-floor PHOTOS... | synth-db SRC "
-               "DST N\n");
+               "DST N | resize IN OUT W H\n");
   return 2;
 }

@@ -77,7 +77,8 @@ CREATE TABLE vocab_tree (
 CREATE TABLE object_words (
   object_id      INTEGER PRIMARY KEY REFERENCES objects(id) ON DELETE CASCADE,
   format_version INTEGER NOT NULL,
-  -- uint32 n | n x (int32 leaf node id, uint32 descriptor count), by increasing node id
-  -- (lib/recognition/inverted_index.h)
+  -- format_version 2: uint32 n | n x int32 leaf node id, one per descriptor in descriptor
+  -- order (version 1 held word counts); lib/recognition/inverted_index.h. index-vocab derives
+  -- the recognition index file <database>.rindex from these rows and the descriptors.
   data           BLOB NOT NULL
 );

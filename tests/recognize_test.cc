@@ -36,6 +36,7 @@ class Recognition : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
   static fs::path Db() { return dir_->path() / "objects.db"; }
+  static fs::path DefaultIndexFile() { return dir_->path() / "objects.db.rindex"; }
 
   CommandResult Recognize(const std::string& args, const fs::path& db = Db()) {
     return testing::RunTool("recognize",
@@ -193,6 +194,63 @@ TEST(RecognitionTools, HelpAndUsage) {
     EXPECT_EQ(testing::RunTool(tool, "--no-such-option").exit_code, 2) << tool;
   }
   EXPECT_EQ(testing::RunTool("index-vocab", "--db x.db --add --rebuild").exit_code, 2);
+}
+
+TEST_F(Recognition, StaleOrMissingIndexFileIsRefusedWithTheCommandThatFixesIt) {
+  const fs::path db = out_.path() / "copy.db", index = out_.path() / "copy.db.rindex";
+  fs::copy_file(Db(), db);
+  const fs::path photo = testing::SampleData("real/graf3.png");
+  CommandResult r = Recognize("-q " + photo.string(), db);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("no recognition index file"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("index-vocab --db " + db.string()), std::string::npos) << r.err;
+  // index-vocab rebuilds a lost file from the database without quantizing anything.
+  r = testing::RunTool("index-vocab", "--db " + db.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("0 object(s) indexed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("written"), std::string::npos) << r.err;
+  ASSERT_EQ(Recognize("-q " + photo.string(), db).exit_code, 0);
+  // Another database's file (the fixture's, built on another tree) is refused.
+  fs::copy_file(DefaultIndexFile(), index, fs::copy_options::overwrite_existing);
+  r = Recognize("-q " + photo.string(), db);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("another state"), std::string::npos) << r.err;
+  ASSERT_EQ(testing::RunTool("index-vocab", "-q --db " + db.string()).exit_code, 0);
+  // Removing an object makes the file stale until index-vocab runs.
+  ASSERT_EQ(testing::RunTool("objectdb", "-q --db " + db.string() + " remove sudoku").exit_code, 0);
+  r = Recognize("-q " + photo.string(), db);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("another state"), std::string::npos) << r.err;
+  ASSERT_EQ(testing::RunTool("index-vocab", "-q --db " + db.string()).exit_code, 0);
+  r = Recognize("-q --force " + photo.string(), db);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(Names(Hypotheses("graf3"))[0], "graffiti");
+}
+
+TEST_F(Recognition, KillingAnIndexRebuildLeavesAWorkingDatabaseAndIndex) {
+  const fs::path db = out_.path() / "killed.db";
+  const fs::path photo = testing::SampleData("real/graf3.png");
+  for (const char* delay : {"0.02", "0.1", "0.2", "0.4"}) {
+    fs::copy_file(Db(), db, fs::copy_options::overwrite_existing);
+    fs::copy_file(DefaultIndexFile(), out_.path() / "killed.db.rindex",
+                  fs::copy_options::overwrite_existing);
+    ASSERT_EQ(testing::RunTool("index-vocab", "-q --db " + db.string()).exit_code, 0);
+    testing::RunShell("(" + (testing::BinDir() / "index-vocab").string() + " -q --db " +
+                      db.string() + " --rebuild --max-training 100000 & pid=$!; sleep " + delay +
+                      "; kill -9 $pid; wait) 2>/dev/null");
+    CommandResult r = testing::RunTool("objectdb", "--db " + db.string() + " check");
+    EXPECT_EQ(r.exit_code, 0) << "killed after " << delay << " s: " << r.out << r.err;
+    // Either the old index still matches the database, or it is refused as stale; one
+    // index-vocab run brings it back in every case.
+    r = Recognize("-q --force " + photo.string(), db);
+    if (r.exit_code != 0) {
+      EXPECT_NE(r.err.find("index-vocab"), std::string::npos) << r.err;
+      ASSERT_EQ(testing::RunTool("index-vocab", "-q --db " + db.string()).exit_code, 0);
+      r = Recognize("-q --force " + photo.string(), db);
+    }
+    ASSERT_EQ(r.exit_code, 0) << "killed after " << delay << " s: " << r.err;
+    EXPECT_EQ(Names(Hypotheses("graf3"))[0], "graffiti");
+  }
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <functional>
+#include <map>
 
 #include "geometry/mesh_io.h"
 #include "results/evaluation.h"
@@ -121,6 +123,86 @@ TEST_F(Reconstruct, UpToDatePhotosAreSkipped) {
   // No chunk ran: no tool was started.
   EXPECT_EQ(again.out.find("reconstruct.mk: chunk"), std::string::npos) << again.out;
   EXPECT_EQ(again.err, "");
+}
+
+// Everything a batch wrote, timings aside: JSON files without their "*_ms" fields, other
+// files (PLY meshes, features, overlay) byte for byte.
+std::map<std::string, std::string> BatchContents(const fs::path& out) {
+  std::function<void(Json&)> strip = [&](Json& j) {
+    if (j.is_object()) {
+      for (auto it = j.begin(); it != j.end();) {
+        const std::string& key = it.key();
+        if (key.size() > 3 && key.compare(key.size() - 3, 3, "_ms") == 0) {
+          it = j.erase(it);
+        } else {
+          strip(*it);
+          ++it;
+        }
+      }
+    } else if (j.is_array()) {
+      for (Json& x : j) strip(x);
+    }
+  };
+  std::map<std::string, std::string> contents;
+  for (const auto& e : fs::recursive_directory_iterator(out)) {
+    const std::string rel = fs::relative(e.path(), out).string();
+    if (!e.is_regular_file() || rel.rfind(".chunks", 0) == 0 || rel == "summary.json") continue;
+    if (e.path().extension() == ".json") {
+      Json j = ReadJsonFile(e.path());
+      strip(j);
+      contents[rel] = j.dump();
+    } else {
+      contents[rel] = testing::FileBytes(e.path());
+    }
+  }
+  return contents;
+}
+
+TEST_F(Reconstruct, ResultsDoNotDependOnChunkSizeOrThreads) {
+  ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
+  const fs::path one = *tmp_ / "out-chunk1", three = *tmp_ / "out-chunk3";
+  const std::string batch =
+      Make("reconstruct.mk") + " IMAGES=" + (*tmp_ / "images").string() + " DB=" + Db();
+  CommandResult r = testing::RunShell(batch + " OUT=" + one.string() + " CHUNK=1 THREADS=1 -j1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 photo(s) in 3 chunk(s)"), std::string::npos) << r.out;
+  r = testing::RunShell(batch + " OUT=" + three.string() + " CHUNK=3 THREADS=2 -j2");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("3 photo(s) in 1 chunk(s)"), std::string::npos) << r.out;
+  const auto a = BatchContents(one), b = BatchContents(three), c = BatchContents(Out());
+  ASSERT_GT(a.size(), 10u);
+  for (const auto& [file, bytes] : a) {
+    ASSERT_TRUE(b.count(file)) << file;
+    EXPECT_TRUE(b.at(file) == bytes) << file << " differs between CHUNK=1 and CHUNK=3";
+    ASSERT_TRUE(c.count(file)) << file;
+    EXPECT_TRUE(c.at(file) == bytes) << file << " differs from the default batch";
+  }
+  EXPECT_EQ(a.size(), b.size());
+}
+
+TEST_F(Reconstruct, AFailingPhotoOnlyFailsItself) {
+  ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
+  const fs::path images = *tmp_ / "images-with-bad", out = *tmp_ / "out-with-bad";
+  fs::create_directories(images);
+  for (const char* f : {"p00-poster.jpg", "camera.yml"})
+    fs::copy_file(*tmp_ / "images" / f, images / f);
+  WriteFileAtomic(images / "broken.jpg", "not a photo");
+  const std::string batch = Make("reconstruct.mk") + " IMAGES=" + images.string() + " DB=" + Db() +
+                            " OUT=" + out.string() + " CHUNK=2";
+  CommandResult r = testing::RunShell(batch);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("broken.jpg"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("1 failure(s)"), std::string::npos) << r.err;
+  // The good photo of the same chunk went through, and the summary lists the bad one.
+  EXPECT_TRUE(ReadResultFolder(out / "p00-poster").Find("poster"));
+  const Json summary = ReadJsonFile(out / "summary.json");
+  ASSERT_EQ(summary["failed"].size(), 1u) << summary.dump(1);
+  EXPECT_EQ(summary["failed"][0]["photo"], "broken");
+  // A re-run retries only the failed photo: the good one is not recognized again.
+  const auto before = fs::last_write_time(out / "p00-poster" / "hypotheses.json");
+  r = testing::RunShell(batch);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(fs::last_write_time(out / "p00-poster" / "hypotheses.json"), before);
 }
 
 // A real photo of a planar poster with unknown intrinsics (default camera).
