@@ -31,6 +31,6 @@ finish_chunk = cat $(1).err >&2; \
 report_failures = failed=$$(cat $(1) 2>/dev/null); \
   if [ -n "$$failed" ]; then \
     echo "$$failed" >&2; \
-    echo "$(2): $$(echo "$$failed" | wc -l) failure(s), listed above" >&2; \
+    echo "$(2): errors in $$(ls $(1) 2>/dev/null | wc -l) chunk(s), listed above" >&2; \
     exit 1; \
   fi

@@ -210,7 +210,8 @@ TEST_F(Recognition, StaleOrMissingIndexFileIsRefusedWithTheCommandThatFixesIt) {
   EXPECT_NE(r.err.find("0 object(s) indexed"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("written"), std::string::npos) << r.err;
   ASSERT_EQ(Recognize("-q " + photo.string(), db).exit_code, 0);
-  // Another database's file (the fixture's, built on another tree) is refused.
+  // A copy of a database shares its index; once retrained, the original's file is foreign.
+  ASSERT_EQ(testing::RunTool("index-vocab", "-q --db " + db.string() + " --rebuild").exit_code, 0);
   fs::copy_file(DefaultIndexFile(), index, fs::copy_options::overwrite_existing);
   r = Recognize("-q " + photo.string(), db);
   EXPECT_NE(r.exit_code, 0);

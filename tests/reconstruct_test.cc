@@ -192,7 +192,7 @@ TEST_F(Reconstruct, AFailingPhotoOnlyFailsItself) {
   CommandResult r = testing::RunShell(batch);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("broken.jpg"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("1 failure(s)"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("errors in 1 chunk(s)"), std::string::npos) << r.err;
   // The good photo of the same chunk went through, and the summary lists the bad one.
   EXPECT_TRUE(ReadResultFolder(out / "p00-poster").Find("poster"));
   const Json summary = ReadJsonFile(out / "summary.json");

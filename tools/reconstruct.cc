@@ -236,8 +236,8 @@ int main(int argc, char** argv) {
       "<name>.ply (x y z in the camera frame, mm; u v template coordinates) and overlay.png.",
       argc, argv,
       [&](CLI::App& app) {
-        app.add_option("stems", o.stems, "Photo folders OUT/<stem>/ (after detect-warp)")
-            ->check(CLI::ExistingDirectory);
+        // Not checked here: a missing folder fails that photo only.
+        app.add_option("stems", o.stems, "Photo folders OUT/<stem>/ (after detect-warp)");
         app.add_option("--summarize", o.summarize,
                        "Only write OUT/summary.json of the result folders under OUT");
         app.add_option("--photo", o.summary_photos,
