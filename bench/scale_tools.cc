@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,12 @@ using namespace defrecon;
 namespace {
 
 std::vector<fs::path> SourcePhotos() {
+  // The evaluation set's objects and backgrounds are cut from some of these photos
+  // (sample_data/textures): a distractor from them would really be in the evaluation photos.
+  std::set<std::string> used;
+  const fs::path textures = fs::path(DEFRECON_SOURCE_DIR) / "sample_data" / "textures";
+  if (fs::is_directory(textures))
+    for (const auto& e : fs::directory_iterator(textures)) used.insert(e.path().stem().string());
   std::vector<fs::path> photos;
   for (const char* dir :
        {"/usr/share/doc/opencv-doc/examples/data", "/usr/lib/python3/dist-packages/skimage/data"}) {
@@ -34,6 +41,7 @@ std::vector<fs::path> SourcePhotos() {
       const std::string ext = e.path().extension().string(), stem = e.path().stem().string();
       // The sample objects' photos stay out: they are what the benchmark must still find.
       if (stem.rfind("box", 0) == 0 || stem.rfind("graf", 0) == 0 || stem == "sudoku") continue;
+      if (used.count(stem)) continue;
       if (ext == ".jpg" || ext == ".png") photos.push_back(e.path());
     }
   }
