@@ -17,6 +17,7 @@
 #include "features/sift_extractor.h"
 #include "objectdb/object_database.h"
 #include "recognition/recognition_index.h"
+#include "source_photos.h"
 #include "util/files.h"
 #include "util/progress.h"
 #include "util/statistics.h"
@@ -28,26 +29,6 @@ namespace {
 constexpr int kTile = 128;  // object size in pixels
 constexpr int kMinObjectFeatures = 40;
 constexpr size_t kObjects = 1000;
-
-std::vector<fs::path> SourcePhotos() {
-  std::vector<fs::path> photos;
-  for (const char* dir :
-       {"/usr/share/doc/opencv-doc/examples/data", "/usr/lib/python3/dist-packages/skimage/data"}) {
-    if (!fs::is_directory(dir)) {
-      std::printf("(missing %s)\n", dir);
-      continue;
-    }
-    for (const auto& e : fs::directory_iterator(dir)) {
-      const std::string ext = e.path().extension().string();
-      const std::string stem = e.path().stem().string();
-      // The sample objects' photos are left out: they are the real-photo test below.
-      if (stem.rfind("box", 0) == 0 || stem.rfind("graf", 0) == 0 || stem == "sudoku") continue;
-      if (ext == ".jpg" || ext == ".png") photos.push_back(e.path());
-    }
-  }
-  std::sort(photos.begin(), photos.end());
-  return photos;
-}
 
 struct Tile {
   int photo;
@@ -165,7 +146,7 @@ std::pair<double, double> QueryTime(const RecognitionIndex& index,
 
 int main() {
   Stopwatch total;
-  const std::vector<fs::path> photos = SourcePhotos();
+  const std::vector<fs::path> photos = DebianPhotos(/*skip_eval_textures=*/false);
   std::vector<cv::Mat> images;
   for (const fs::path& p : photos) {
     cv::Mat m = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);

@@ -64,16 +64,13 @@ for n in 0 $SIZES; do
   rm -rf "$(dirname "$db")" && mkdir -p "$(dirname "$db")"
   timed "ingest_eval_$n" make --no-print-directory -k -f pipelines/ingest.mk BIN="$BIN" \
     OBJECTS="$objects" DB="$db" WORK="$WORK/templates" -j2 || true
-  for cores in 1 2; do
+  for cores in 1 2; do  # one core: the whole run pinned to core 0
     out="$WORK/out-$n-$cores"
     rm -rf "$out"
-    if [ "$cores" = 1 ]; then
-      timed "reconstruct_${n}_1core" taskset -c 0 make --no-print-directory -f pipelines/reconstruct.mk \
-        BIN="$BIN" IMAGES="$EVAL/images" DB="$db" OUT="$out" -j1
-    else
-      timed "reconstruct_${n}_2cores" make --no-print-directory -f pipelines/reconstruct.mk \
-        BIN="$BIN" IMAGES="$EVAL/images" DB="$db" OUT="$out" -j2
-    fi
+    pin=()
+    [ "$cores" = 1 ] && pin=(taskset -c 0)
+    timed "reconstruct_${n}_${cores}core" "${pin[@]}" make --no-print-directory \
+      -f pipelines/reconstruct.mk BIN="$BIN" IMAGES="$EVAL/images" DB="$db" OUT="$out" -j"$cores"
   done
   "$BIN/evaluate" "$WORK/out-$n-1" "$EVAL/gt" --json > "$WORK/eval-$n.json" 2>/dev/null || true
 done
@@ -104,7 +101,7 @@ echo "== reconstruct.mk on the 12 evaluation photos (plain SIFT on them, 1 core:
 printf "%-10s %9s %9s %9s %9s %9s %9s %10s %10s\n" objects 1core_s x_sift per_photo_s 2cores_s speedup peak_MB precision recall
 base=$(field reconstruct_0_1core 2)
 for n in 0 $SIZES; do
-  one=$(field "reconstruct_${n}_1core" 2); two=$(field "reconstruct_${n}_2cores" 2)
+  one=$(field "reconstruct_${n}_1core" 2); two=$(field "reconstruct_${n}_2core" 2)
   rss=$(( $(field "reconstruct_${n}_1core" 5) / 1024 ))
   pr=$(python3 -c "import json,sys; d=json.load(open(sys.argv[1]))['detection']; print(f\"{d['precision']:.3f} {d['recall']:.3f}\")" "$WORK/eval-$n.json" 2>/dev/null || echo "? ?")
   printf "%-10s %9s %9s %9s %9s %9s %9s %10s %10s\n" "$((n + 4))" "$one" "$(ratio "$one" "$floor")" \

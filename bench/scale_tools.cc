@@ -1,23 +1,23 @@
 // Helpers of bench/bench_scale.sh (the batch-throughput benchmark at database scale):
-//   scale_tools distractors OUT N   N developable object folders cut from the photos
-//                                         Debian ships (never the sample or evaluation ones)
-//   scale_tools sift-floor PHOTOS... plain OpenCV SIFT (default options) over the photos
-//                                         in this process: prints "sift_floor_ms <total>"
-//   scale_tools resize IN OUT W H         a photo resized (the 2048 x 1536 query)
-//   scale_tools synth-db SRC DST N  a database of N objects whose descriptors are drawn
-//                                         from SRC's objects (with noise): the 10 000-object
-//                                         index of the benchmark, without ingesting 10 000 photos
+//   scale_tools distractors OUT N     N developable object folders cut from the photos Debian
+//                                     ships (DebianPhotos: never the sample or evaluation ones)
+//   scale_tools sift-floor PHOTOS...  plain OpenCV SIFT (default options) over the photos in
+//                                     this process: prints "sift_floor_ms <total>"
+//   scale_tools resize IN OUT W H     a photo resized (the 2048 x 1536 query)
+//   scale_tools synth-db SRC DST N    a database of N objects whose descriptors are drawn from
+//                                     SRC's objects (with noise): the 10 000-object index of
+//                                     the benchmark, without ingesting 10 000 photos
 #include <algorithm>
 #include <cstdio>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
-#include <set>
 #include <string>
 #include <vector>
 
 #include "objectdb/object_database.h"
+#include "source_photos.h"
 #include "util/files.h"
 #include "util/json_io.h"
 #include "util/progress.h"
@@ -26,35 +26,12 @@ using namespace defrecon;
 
 namespace {
 
-std::vector<fs::path> SourcePhotos() {
-  // The evaluation set's objects and backgrounds are cut from some of these photos
-  // (sample_data/textures): a distractor from them would really be in the evaluation photos.
-  std::set<std::string> used;
-  const fs::path textures = fs::path(DEFRECON_SOURCE_DIR) / "sample_data" / "textures";
-  if (fs::is_directory(textures))
-    for (const auto& e : fs::directory_iterator(textures)) used.insert(e.path().stem().string());
-  std::vector<fs::path> photos;
-  for (const char* dir :
-       {"/usr/share/doc/opencv-doc/examples/data", "/usr/lib/python3/dist-packages/skimage/data"}) {
-    if (!fs::is_directory(dir)) continue;
-    for (const auto& e : fs::directory_iterator(dir)) {
-      const std::string ext = e.path().extension().string(), stem = e.path().stem().string();
-      // The sample objects' photos stay out: they are what the benchmark must still find.
-      if (stem.rfind("box", 0) == 0 || stem.rfind("graf", 0) == 0 || stem == "sudoku") continue;
-      if (used.count(stem)) continue;
-      if (ext == ".jpg" || ext == ".png") photos.push_back(e.path());
-    }
-  }
-  std::sort(photos.begin(), photos.end());
-  return photos;
-}
-
 // A crop of 40-90% of a source photo, mirrored or not, rotated by a multiple of 90 degrees,
 // scaled so its longer side is 700-1000 px: textured enough for most, and the few flat ones
 // are refused by sfm-template, as a real object set has some.
 int Distractors(const fs::path& out, int n) {
   std::vector<cv::Mat> sources;
-  for (const fs::path& p : SourcePhotos()) {
+  for (const fs::path& p : DebianPhotos(/*skip_eval_textures=*/true)) {
     cv::Mat m = cv::imread(p.string(), cv::IMREAD_COLOR);
     if (!m.empty() && std::min(m.cols, m.rows) >= 200) sources.push_back(m);
   }

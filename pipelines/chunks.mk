@@ -19,6 +19,12 @@ chunk_ids = $(if $(filter-out 0,$(1)),$(join $(shell seq 1 $(2) $(1)),$(addprefi
 chunk_items = $(wordlist $(firstword $(subst -, ,$(1))),$(lastword $(subst -, ,$(1))),$(2))
 chunk_name = $(firstword $(call chunk_items,$(1),$(2)))..$(lastword $(call chunk_items,$(1),$(2)))
 
+# The list $(1) in chunks of CHUNK: their names, and one rule per chunk from the template
+# $(2), called with the chunk's name and its items.
+chunk_names_of = $(foreach c,$(call chunk_ids,$(words $(1)),$(CHUNK)),$(call chunk_name,$(c),$(1)))
+define_chunks = $(foreach c,$(call chunk_ids,$(words $(1)),$(CHUNK)),\
+  $(eval $(call $(2),$(call chunk_name,$(c),$(1)),$(call chunk_items,$(c),$(1)))))
+
 # End of a chunk's recipe, after its tools set rc (0: all items succeeded): a complete chunk
 # is stamped done; a failed one keeps its errors in <chunk>.failed, and the recipe still
 # succeeds, so the later steps (index, summary) run over what did work; 'report_failures'

@@ -27,7 +27,6 @@ include $(PIPELINES)chunks.mk
 
 NAMES := $(sort $(patsubst $(OBJECTS)/%/object.json,%,$(wildcard $(OBJECTS)/*/object.json)))
 CHUNK ?= $(call auto_chunk,$(words $(NAMES)))
-CHUNK_IDS := $(call chunk_ids,$(words $(NAMES)),$(CHUNK))
 STATE := $(WORK)/.chunks
 INDEXED := $(WORK)/.indexed
 PRUNED := $(WORK)/.pruned
@@ -59,8 +58,8 @@ $(STATE)/$(1).done: $(foreach n,$(2),$(call object_inputs,$(n)))
 	fi; \
 	$$(call finish_chunk,$(STATE)/$(1))
 endef
-CHUNK_NAMES := $(foreach c,$(CHUNK_IDS),$(call chunk_name,$(c),$(NAMES)))
-$(foreach c,$(CHUNK_IDS),$(eval $(call chunk_rule,$(call chunk_name,$(c),$(NAMES)),$(call chunk_items,$(c),$(NAMES)))))
+CHUNK_NAMES := $(call chunk_names_of,$(NAMES))
+$(call define_chunks,$(NAMES),chunk_rule)
 
 # Objects whose folder was deleted leave the database (the folder of folders changes when one
 # goes), after the ingestion so the database exists, and only when every chunk went in: a

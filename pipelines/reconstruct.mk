@@ -1,7 +1,7 @@
 # Batch reconstruction: a folder of photos -> one result folder per photo.
 #   make -f pipelines/reconstruct.mk IMAGES=dir DB=file OUT=dir [BIN=dir] [CHUNK=n] -jN
-# The photos are cut into chunks of CHUNK (default: enough chunks to keep N cores busy, at
-# most 32 photos each); each chunk is one target whose recipe runs recognize, detect-warp and
+# The photos are cut into chunks of CHUNK (default: about two chunks per core, at most 32
+# photos each); each chunk is one target whose recipe runs recognize, detect-warp and
 # reconstruct once over all its photos, so process start-up, index and object loading are paid
 # per chunk, not per photo. Each tool runs with its share of the cores (THREADS, default
 # cores / N). Incremental: a chunk whose photos, camera files, database and index are older
@@ -32,11 +32,9 @@ PHOTOS := $(sort $(foreach e,$(EXTENSIONS),$(wildcard $(IMAGES)/*.$(e))))
 STEMS := $(sort $(basename $(notdir $(PHOTOS))))
 $(foreach p,$(PHOTOS),$(eval PHOTO_$(basename $(notdir $(p))) := $(p)))
 CHUNK ?= $(call auto_chunk,$(words $(STEMS)))
-CHUNK_IDS := $(call chunk_ids,$(words $(STEMS)),$(CHUNK))
 STATE := $(OUT)/.chunks
 
 .PHONY: all
-.SECONDEXPANSION:
 all: $(OUT)/summary.json
 
 # The camera files that apply to a photo (<stem>.camera.yml, camera.yml) are inputs too; a
@@ -58,12 +56,12 @@ $(STATE)/$(1).done: $(foreach s,$(2),$(call photo_inputs,$(s))) $(wildcard $(IMA
 	  2>>$(STATE)/$(1).err || rc=1; \
 	$$(call finish_chunk,$(STATE)/$(1))
 endef
-CHUNK_NAMES := $(foreach c,$(CHUNK_IDS),$(call chunk_name,$(c),$(STEMS)))
-$(foreach c,$(CHUNK_IDS),$(eval $(call chunk_rule,$(call chunk_name,$(c),$(STEMS)),$(call chunk_items,$(c),$(STEMS)))))
+CHUNK_NAMES := $(call chunk_names_of,$(STEMS))
+$(call define_chunks,$(STEMS),chunk_rule)
 
 $(OUT)/summary.json: $(CHUNK_NAMES:%=$(STATE)/%.done)
 	@$(BIN)/reconstruct -q --summarize $(OUT) $(STEMS:%=--photo %) || true
-	@echo "reconstruct.mk: $(words $(STEMS)) photo(s) in $(words $(CHUNK_IDS)) chunk(s) of up to $(CHUNK); summary in $@"
+	@echo "reconstruct.mk: $(words $(STEMS)) photo(s) in $(words $(CHUNK_NAMES)) chunk(s) of up to $(CHUNK); summary in $@"
 	@$(call report_failures,$(CHUNK_NAMES:%=$(STATE)/%.failed),reconstruct.mk)
 
 .PHONY: FORCE

@@ -67,8 +67,7 @@ int main(int argc, char** argv) {
                       "recognize: index of %zu objects, %zu descriptors opened in %.1f ms",
                       index.objects.size(), index.matcher.num_descriptors(), open_clock.Ms());
         Info(opened);
-        const fs::path index_path =
-            index_file.empty() ? DefaultIndexPath(db_path) : fs::path(index_file);
+        const fs::path index_path = IndexPath(db_path, index_file);
         if (index.unindexed)
           Warn("recognize: " + std::to_string(index.unindexed) +
                " object(s) of the database are not indexed; run 'index-vocab --db " + db_path +

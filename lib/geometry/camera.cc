@@ -82,21 +82,17 @@ std::vector<std::filesystem::path> CameraFiles(const std::filesystem::path& imag
 
 Camera ResolveCamera(const std::filesystem::path& image, int width, int height,
                      const std::filesystem::path& override_path, bool* is_default) {
-  *is_default = false;
-  for (const fs::path& p : CameraFiles(image, override_path)) {
-    {
-      Camera c = ReadOpenCvCamera(p);
-      if (c.width != width || c.height != height) {
-        Fail(p.string(), "image_width/image_height",
-             "expected " + std::to_string(width) + "x" + std::to_string(height) + " to match " +
-                 image.string() + ", got " + std::to_string(c.width) + "x" +
-                 std::to_string(c.height));
-      }
-      return c;
-    }
+  // The first file that applies wins.
+  const std::vector<fs::path> files = CameraFiles(image, override_path);
+  *is_default = files.empty();
+  if (files.empty()) return DefaultCamera(width, height);
+  Camera c = ReadOpenCvCamera(files.front());
+  if (c.width != width || c.height != height) {
+    Fail(files.front().string(), "image_width/image_height",
+         "expected " + std::to_string(width) + "x" + std::to_string(height) + " to match " +
+             image.string() + ", got " + std::to_string(c.width) + "x" + std::to_string(c.height));
   }
-  *is_default = true;
-  return DefaultCamera(width, height);
+  return c;
 }
 
 std::vector<Eigen::Vector2d> UndistortPixels(const Camera& camera,

@@ -24,7 +24,6 @@ enum Section {
   kObjectIds,
   kNameOffsets,
   kNames,
-  kParents,
   kWeights,
   kListStart,
   kEntries,
@@ -35,18 +34,16 @@ enum Section {
 };
 static_assert(kSectionsOffset + kNumSections * 16 <= kHeaderBytes, "header too small");
 
-struct Blob {
-  const void* data;
+// A section's bytes, in the file or about to be written to it.
+struct Span {
+  const unsigned char* data;
   size_t bytes;
 };
 
-template <typename T>
-Blob BlobOf(const SharedArray<T>& a) {
-  return {a.data(), a.size() * sizeof(T)};
-}
-template <typename T>
-Blob BlobOf(const std::vector<T>& a) {
-  return {a.data(), a.size() * sizeof(T)};
+// Any contiguous array (std::vector, std::string, SharedArray) as a section.
+template <typename Array>
+Span SpanOf(const Array& a) {
+  return {reinterpret_cast<const unsigned char*>(a.data()), a.size() * sizeof(*a.data())};
 }
 
 size_t Aligned(size_t n) { return (n + kAlignment - 1) / kAlignment * kAlignment; }
@@ -86,18 +83,11 @@ void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& i
   const WordMatcher::Arrays& words = index.matcher.arrays();
   if (inv.num_objects != ids.size() || words.num_objects != ids.size())
     Fail(path.string(), "objects", "the inverted index and word matcher disagree on the objects");
-  const Blob blobs[kNumSections] = {BlobOf(tree),
-                                    {params.data(), params.size()},
-                                    BlobOf(ids),
-                                    BlobOf(name_offsets),
-                                    {names.data(), names.size()},
-                                    BlobOf(inv.parents),
-                                    BlobOf(inv.weights),
-                                    BlobOf(inv.list_start),
-                                    BlobOf(inv.entries),
-                                    BlobOf(words.leaf_start),
-                                    BlobOf(words.object),
-                                    BlobOf(words.data)};
+  const Span blobs[kNumSections] = {
+      SpanOf(tree),           SpanOf(params),      SpanOf(ids),
+      SpanOf(name_offsets),   SpanOf(names),       SpanOf(inv.weights),
+      SpanOf(inv.list_start), SpanOf(inv.entries), SpanOf(words.leaf_start),
+      SpanOf(words.object),   SpanOf(words.data)};
   std::vector<unsigned char> header(kHeaderBytes, 0);
   std::memcpy(header.data(), kMagic, sizeof(kMagic));
   Put(header.data() + 8, kIndexFileVersion);
@@ -117,9 +107,9 @@ void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& i
     out.write(reinterpret_cast<const char*>(header.data()), kHeaderBytes);
     const char zeros[kAlignment] = {};
     size_t at = kHeaderBytes;
-    for (const Blob& b : blobs) {
+    for (const Span& b : blobs) {
       if (b.bytes)
-        out.write(static_cast<const char*>(b.data), static_cast<std::streamsize>(b.bytes));
+        out.write(reinterpret_cast<const char*>(b.data), static_cast<std::streamsize>(b.bytes));
       at += b.bytes;
       out.write(zeros, static_cast<std::streamsize>(Aligned(at) - at));
       at = Aligned(at);
@@ -155,10 +145,6 @@ RecognitionIndex ReadIndexFile(const std::filesystem::path& path) {
   const uint64_t num_objects = Get<uint64_t>(base + kCountsOffset);
   if (Get<uint64_t>(base + kCountsOffset + 8) != kNumSections) rebuild("unexpected section count");
 
-  struct Span {
-    const unsigned char* data;
-    size_t bytes;
-  };
   Span spans[kNumSections];
   for (int s = 0; s < kNumSections; ++s) {
     const uint64_t offset = Get<uint64_t>(base + kSectionsOffset + 16 * s);
@@ -200,12 +186,11 @@ RecognitionIndex ReadIndexFile(const std::filesystem::path& path) {
                "\", expected [a-z0-9_-]+");
   }
   InvertedIndex::Arrays inv;
-  inv.parents = view(int32_t{}, kParents, num_nodes);
   inv.weights = view(double{}, kWeights, num_nodes);
   inv.list_start = view(uint32_t{}, kListStart, num_nodes + 1);
   inv.entries = view(InvertedIndex::Entry{}, kEntries, SIZE_MAX);
   inv.num_objects = num_objects;
-  r.index = InvertedIndex(std::move(inv), where);
+  r.index = InvertedIndex(r.tree, std::move(inv), where);
   WordMatcher::Arrays words;
   words.leaf_start = view(uint32_t{}, kLeafStart, num_nodes + 1);
   words.object = view(int32_t{}, kItemObjects, SIZE_MAX);

@@ -37,10 +37,9 @@ struct RecognitionIndex {
 //     version | char[128] stamp, NUL-padded | uint64 number of objects | uint64 number of
 //     sections | per section uint64 offset, uint64 bytes
 //   sections, in this order: tree (the VocabTree blob) | params (JSON text) | object ids
-//     (int64) | name offsets (uint32, objects + 1) | names (chars) | parents (int32 per node)
-//     | weights (float64 per node) | list starts (uint32, nodes + 1) | entries ((int32 object,
-//     float32 d_i)) | leaf starts (uint32, nodes + 1) | item objects (int32) | item
-//     descriptors (uint8[128])
+//     (int64) | name offsets (uint32, objects + 1) | names (chars) | weights (float64 per
+//     node) | list starts (uint32, nodes + 1) | entries ((int32 object, float32 d_i)) | leaf
+//     starts (uint32, nodes + 1) | item objects (int32) | item descriptors (uint8[128])
 // A file of another version, a truncated or inconsistent one, fails naming the file.
 inline constexpr uint32_t kIndexFileVersion = 1;
 

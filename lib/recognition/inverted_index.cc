@@ -62,19 +62,27 @@ void InvertedIndex::AccumulateNodes(const WordCounts& words, std::vector<uint32_
                                     std::vector<int32_t>& touched) const {
   for (const auto& [leaf, count] : words) {
     if (leaf <= 0 || static_cast<size_t>(leaf) >= counts.size()) continue;
-    for (int32_t node = leaf; node > 0; node = a_.parents[node]) {
+    for (int32_t node = leaf; node > 0; node = parents_[node]) {
       if (counts[node] == 0) touched.push_back(node);
       counts[node] += count;
     }
   }
 }
 
+namespace {
+
+std::vector<int32_t> Parents(const VocabTree& tree) {
+  std::vector<int32_t> parents(tree.num_nodes());
+  for (int i = 0; i < tree.num_nodes(); ++i) parents[i] = tree.node(i).parent;
+  return parents;
+}
+
+}  // namespace
+
 InvertedIndex::InvertedIndex(const VocabTree& tree, const std::vector<WordCounts>& objects,
-                             int first_level) {
+                             int first_level)
+    : parents_(Parents(tree)) {
   const int num_nodes = tree.num_nodes();
-  std::vector<int32_t> parents(num_nodes);
-  for (int i = 0; i < num_nodes; ++i) parents[i] = tree.node(i).parent;
-  a_.parents = SharedArray<int32_t>(std::move(parents));
   a_.num_objects = objects.size();
 
   // Per object: its node counts (sparse), and M_i over objects.
@@ -95,7 +103,7 @@ InvertedIndex::InvertedIndex(const VocabTree& tree, const std::vector<WordCounts
   std::vector<double> weights(num_nodes, 0.0);
   const double m = static_cast<double>(objects.size());
   std::vector<int> level(num_nodes, 0);
-  for (int i = 1; i < num_nodes; ++i) level[i] = level[a_.parents[i]] + 1;  // parents first
+  for (int i = 1; i < num_nodes; ++i) level[i] = level[parents_[i]] + 1;  // parents come first
   for (int i = 1; i < num_nodes; ++i)
     if (objects_at[i] && level[i] >= first_level) weights[i] = std::log(m / objects_at[i]);
 
@@ -121,26 +129,26 @@ InvertedIndex::InvertedIndex(const VocabTree& tree, const std::vector<WordCounts
   a_.entries = SharedArray<Entry>(std::move(entries));
 }
 
-InvertedIndex::InvertedIndex(Arrays arrays, const std::string& where) : a_(std::move(arrays)) {
-  const size_t n = a_.parents.size();
+InvertedIndex::InvertedIndex(const VocabTree& tree, Arrays arrays, const std::string& where)
+    : parents_(Parents(tree)), a_(std::move(arrays)) {
+  // The tree's own reader checked its links (parents come first, so every walk up ends at the
+  // root); what is left are the lists.
+  const size_t n = parents_.size();
   if (n == 0 || a_.weights.size() != n || a_.list_start.size() != n + 1)
     Fail(where, "inverted index",
          "array sizes do not match the tree's " + std::to_string(n) + " nodes (run 'index-vocab')");
-  for (size_t i = 0; i < n; ++i) {
-    // Parents come first (breadth-first numbering), so every walk up ends at the root.
-    if ((i == 0) != (a_.parents[i] < 0) || (i > 0 && static_cast<size_t>(a_.parents[i]) >= i) ||
-        a_.list_start[i] > a_.list_start[i + 1] || !std::isfinite(a_.weights[i]))
+  for (size_t i = 0; i < n; ++i)
+    if (a_.list_start[i] > a_.list_start[i + 1] || !std::isfinite(a_.weights[i]))
       Fail(where, "inverted index",
            "node " + std::to_string(i) + " is malformed (run 'index-vocab')");
-  }
   if (a_.list_start[n] != a_.entries.size())
     Fail(where, "inverted index", "entry count does not match its lists (run 'index-vocab')");
 }
 
 std::vector<double> InvertedIndex::Score(const WordCounts& query) const {
   std::vector<double> accumulated(a_.num_objects, 0.0);
-  if (a_.parents.empty()) return accumulated;
-  std::vector<uint32_t> counts(a_.parents.size(), 0);
+  if (parents_.empty()) return accumulated;
+  std::vector<uint32_t> counts(parents_.size(), 0);
   std::vector<int32_t> touched;
   AccumulateNodes(query, counts, touched);
   double norm = 0;
@@ -162,10 +170,9 @@ std::vector<double> InvertedIndex::Score(const WordCounts& query) const {
 }
 
 Eigen::VectorXd InvertedIndex::DenseVector(const WordCounts& words) const {
-  Eigen::VectorXd v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(a_.parents.size()));
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(parents_.size()));
   for (const auto& [leaf, count] : words)
-    for (int32_t node = leaf; node > 0; node = a_.parents[node])
-      v[node] += count * a_.weights[node];
+    for (int32_t node = leaf; node > 0; node = parents_[node]) v[node] += count * a_.weights[node];
   const double norm = v.lpNorm<1>();
   if (norm > 0) v /= norm;
   return v;

@@ -35,9 +35,9 @@ class InvertedIndex {
     int32_t object;
     float value;  // d_i
   };
-  // Everything the index holds, as the recognition index file stores it.
+  // Everything the index holds, as the recognition index file stores it; the node parents
+  // come from the tree.
   struct Arrays {
-    SharedArray<int32_t> parents;      // per node (the root's -1)
     SharedArray<double> weights;       // w_i per node
     SharedArray<uint32_t> list_start;  // node i's entries: [list_start[i], list_start[i+1])
     SharedArray<Entry> entries;
@@ -48,10 +48,10 @@ class InvertedIndex {
   // first_level > 1 leaves the nodes above that level out (weight 0), for experiments with
   // scoring on the finer levels only; 1 is BRIEF §4 (every node but the root).
   InvertedIndex(const VocabTree& tree, const std::vector<WordCounts>& objects, int first_level = 1);
-  // From stored arrays; fails naming `where` when their sizes or links do not fit together.
-  // Entries naming an object out of range are ignored when scoring, so a corrupt file can
-  // give wrong scores but never reads out of bounds.
-  InvertedIndex(Arrays arrays, const std::string& where);
+  // From stored arrays on `tree`; fails naming `where` when their sizes or lists do not fit
+  // together. Entries naming an object out of range are ignored when scoring, so a corrupt
+  // file can give wrong scores but never reads out of bounds.
+  InvertedIndex(const VocabTree& tree, Arrays arrays, const std::string& where);
 
   const Arrays& arrays() const { return a_; }
   size_t num_objects() const { return a_.num_objects; }
@@ -72,6 +72,7 @@ class InvertedIndex {
   void AccumulateNodes(const WordCounts& words, std::vector<uint32_t>& counts,
                        std::vector<int32_t>& touched) const;
 
+  std::vector<int32_t> parents_;  // per node, from the tree (the root's -1)
   Arrays a_;
 };
 

@@ -82,6 +82,11 @@ std::vector<std::vector<int>> QuantizeAll(const VocabTree& tree,
   return leaves;
 }
 
+// Word rows of objects no longer there, or of another format version: counted to decide
+// whether to write, then deleted.
+constexpr const char* kStaleWords =
+    "FROM object_words WHERE object_id NOT IN (SELECT id FROM objects) OR format_version != ?";
+
 // Objects without current words (new since the last index-vocab).
 size_t CountUnindexed(const SqliteConnection& c) {
   SqliteStatement s(c,
@@ -97,6 +102,11 @@ std::filesystem::path DefaultIndexPath(const std::filesystem::path& database) {
   std::filesystem::path p = database;
   p += ".rindex";
   return p;
+}
+
+std::filesystem::path IndexPath(const std::filesystem::path& database,
+                                const std::filesystem::path& index_file) {
+  return index_file.empty() ? DefaultIndexPath(database) : index_file;
 }
 
 std::string IndexStamp(const ObjectDatabase& db) {
@@ -127,7 +137,7 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
   const std::string where = db.path().string();
   SqliteConnection& c = db.connection();
   IndexReport report;
-  report.index_file = options.index_file.empty() ? DefaultIndexPath(db.path()) : options.index_file;
+  report.index_file = IndexPath(db.path(), options.index_file);
   const auto counts = DescriptorCounts(c);
   report.objects_total = counts.size();
   for (const auto& [id, n] : counts) report.total_descriptors += n;
@@ -183,9 +193,7 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
   }
   size_t stale = 0;
   if (!report.trained) {
-    SqliteStatement count(c,
-                          "SELECT count(*) FROM object_words WHERE object_id NOT IN (SELECT id "
-                          "FROM objects) OR format_version != ?");
+    SqliteStatement count(c, std::string("SELECT count(*) ") + kStaleWords);
     count.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
     if (count.Step()) stale = static_cast<size_t>(count.Int(0));
   }
@@ -221,9 +229,7 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
         s.Bind(1, static_cast<int64_t>(kVocabFormatVersion)).Bind(2, params.dump());
         s.Bind(3, UtcTimestamp()).BindBlob(4, data.data(), data.size()).Run();
       } else {
-        SqliteStatement del(c,
-                            "DELETE FROM object_words WHERE object_id NOT IN (SELECT id FROM "
-                            "objects) OR format_version != ?");
+        SqliteStatement del(c, std::string("DELETE ") + kStaleWords);
         del.Bind(1, static_cast<int64_t>(kVocabFormatVersion)).Run();
         report.stale_removed = stale;
       }
@@ -291,7 +297,7 @@ RecognitionIndex BuildRecognitionIndex(const ObjectDatabase& db) {
 RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db,
                                       const std::filesystem::path& index_file) {
   const std::string where = db.path().string();
-  const std::filesystem::path file = index_file.empty() ? DefaultIndexPath(db.path()) : index_file;
+  const std::filesystem::path file = IndexPath(db.path(), index_file);
   std::string stamp;
   size_t unindexed = 0;
   db.ReadTransaction([&] {

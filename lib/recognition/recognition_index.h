@@ -41,6 +41,9 @@ struct IndexReport {
 
 // "<database>.rindex": where index-vocab writes and recognize reads the index by default.
 std::filesystem::path DefaultIndexPath(const std::filesystem::path& database);
+// `index_file`, or the default for `database` when it is empty (the --index options).
+std::filesystem::path IndexPath(const std::filesystem::path& database,
+                                const std::filesystem::path& index_file);
 
 // What an index file must have been built from to be current: the tree's identity, chosen at
 // random when it is trained, and the set of objects indexed on it ("<tree id>:<n>:<hash>").

@@ -43,6 +43,12 @@ ObjectEntry MakeEntry(const std::string& name, const Descriptors& descriptors) {
   return e;
 }
 
+// Objects "obj<first>"... "obj<first + n - 1>", each of `count` descriptors from its own seed.
+void PutObjects(ObjectDatabase& db, int n, uint64_t first_seed, int count) {
+  for (int i = 0; i < n; ++i)
+    db.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(first_seed + i, count)));
+}
+
 std::vector<std::string> Ranking(const RecognitionIndex& index, const Descriptors& query) {
   RankOptions all;
   all.max_hypotheses = 1000;
@@ -90,8 +96,7 @@ TEST(RecognitionIndex, NoIndexTellsToRunIndexVocab) {
 TEST(RecognitionIndex, AddRanksAsARebuildOnTheSameTree) {
   testing::TempDir dir;
   ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
-  for (int i = 0; i < 6; ++i)
-    db.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(100 + i, 120)));
+  PutObjects(db, 6, 100, 120);
   const IndexReport first = UpdateRecognitionIndex(db, SmallTree());
   EXPECT_TRUE(first.trained);
   EXPECT_EQ(first.objects_indexed, 6u);
@@ -169,8 +174,7 @@ std::string ErrorOf(F&& body) {
 TEST(RecognitionIndexFile, MappedFileQueriesAsTheIndexBuiltInMemory) {
   testing::TempDir dir;
   ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
-  for (int i = 0; i < 5; ++i)
-    db.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(200 + i, 150)));
+  PutObjects(db, 5, 200, 150);
   const IndexReport r = UpdateRecognitionIndex(db, SmallTree());
   EXPECT_TRUE(r.file_written);
   EXPECT_EQ(r.index_file, DefaultIndexPath(db.path()));
@@ -202,8 +206,7 @@ TEST(RecognitionIndexFile, MappedFileQueriesAsTheIndexBuiltInMemory) {
 TEST(RecognitionIndexFile, StaleMissingOrForeignFilesAreRefusedAndRebuiltWithoutQuantizing) {
   testing::TempDir dir;
   ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
-  for (int i = 0; i < 4; ++i)
-    db.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(300 + i, 100)));
+  PutObjects(db, 4, 300, 100);
   UpdateRecognitionIndex(db, SmallTree());
   const fs::path file = DefaultIndexPath(db.path());
 
@@ -245,8 +248,7 @@ TEST(RecognitionIndexFile, StaleMissingOrForeignFilesAreRefusedAndRebuiltWithout
 
   // Another database's index, even one built from the same objects, is foreign.
   ObjectDatabase other(dir / "other.db", ObjectDatabase::Mode::kCreate);
-  for (int i = 0; i < 4; ++i)
-    other.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(300 + i, 100)));
+  PutObjects(other, 4, 300, 100);
   UpdateRecognitionIndex(other, SmallTree());
   error = ErrorOf([&] { LoadRecognitionIndex(db, DefaultIndexPath(other.path())); });
   EXPECT_NE(error.find("another state"), std::string::npos) << error;
@@ -255,8 +257,7 @@ TEST(RecognitionIndexFile, StaleMissingOrForeignFilesAreRefusedAndRebuiltWithout
 TEST(RecognitionIndexFile, DamagedFilesFailNamingTheFile) {
   testing::TempDir dir;
   ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
-  for (int i = 0; i < 3; ++i)
-    db.PutObject(MakeEntry("obj" + std::to_string(i), ObjectDescriptors(400 + i, 100)));
+  PutObjects(db, 3, 400, 100);
   UpdateRecognitionIndex(db, SmallTree());
   const fs::path file = DefaultIndexPath(db.path());
   const std::string bytes = testing::FileBytes(file);

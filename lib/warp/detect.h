@@ -23,8 +23,9 @@ struct DetectOptions {
   int grid_long_side = 8;  // spline centres along the template's longer side
   int min_inliers = 25;    // the seed's range is about 20-30
   // Hypotheses with fewer matches inside visual words (recognize) are rejected unmatched: on
-  // sample_data/eval the accepted objects had 1.4-2x as many inliers as word matches at most,
-  // so below 10 they cannot reach min_inliers, and matching them cost 20 ms each.
+  // sample_data/eval no accepted object had more than 1.5 times as many inliers as word
+  // matches, so below 10 they cannot reach min_inliers, and matching is detect-warp's main
+  // cost per hypothesis.
   int min_word_matches = 10;
   int fold_samples = 24;  // det J is checked on this many points per side of the region
   // A developable sheet never folds in the image where it is matched; a non-developable
@@ -61,7 +62,8 @@ WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query,
 // Empty when the hypothesis is worth matching; else why not (too few word matches).
 std::string ReasonNotToMatch(const Hypothesis& hypothesis, const DetectOptions& options);
 
-// The result for a hypothesis that cannot be tried (its object is not in the database).
+// The result for a hypothesis that is not tried (its object is not in the database, or
+// ReasonNotToMatch).
 WarpResult RejectedHypothesis(const Hypothesis& hypothesis, int num_query_features,
                               const std::string& reason);
 
