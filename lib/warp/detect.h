@@ -23,9 +23,9 @@ struct DetectOptions {
   int grid_long_side = 8;  // spline centres along the template's longer side
   int min_inliers = 25;    // the seed's range is about 20-30
   // Hypotheses with fewer matches inside visual words (recognize) are rejected unmatched: on
-  // sample_data/eval no accepted object had more than 1.5 times as many inliers as word
-  // matches, so below 10 they cannot reach min_inliers, and matching is detect-warp's main
-  // cost per hypothesis.
+  // sample_data/eval (three fresh ingests) no accepted object had more than 1.8 times as many
+  // inliers as word matches, so below 10 they cannot reach min_inliers, and matching is
+  // detect-warp's main cost per hypothesis.
   int min_word_matches = 10;
   int fold_samples = 24;  // det J is checked on this many points per side of the region
   // A developable sheet never folds in the image where it is matched; a non-developable
