@@ -1,9 +1,9 @@
--- defrecon object database, schema version 1 (PRAGMA user_version).
+-- defrecon object database, schema version 2 (PRAGMA user_version).
 -- Blobs are little-endian arrays; their element layout is given beside each column.
 -- A later version adds schemas/migrations/NNN_to_MMM.sql and raises user_version; the
 -- library applies migrations in order, each in one transaction.
 
-PRAGMA user_version = 1;
+PRAGMA user_version = 2;
 
 CREATE TABLE objects (
   id          INTEGER PRIMARY KEY,
@@ -19,6 +19,14 @@ CREATE TABLE objects (
   manifest    TEXT NOT NULL,   -- object.json as ingested
   created_at  TEXT NOT NULL    -- ISO 8601, UTC
 );
+
+-- The last object id handed out: ids are never reused, so an object removed or replaced and
+-- a new one never share one (index files are stamped with the indexed ids).
+CREATE TABLE object_id_sequence (
+  id      INTEGER PRIMARY KEY CHECK (id = 1),
+  last_id INTEGER NOT NULL
+);
+INSERT INTO object_id_sequence (id, last_id) VALUES (1, 0);
 
 -- The files an object was built from, so a rebuild can tell changed contents from a touch.
 CREATE TABLE source_files (

@@ -68,7 +68,10 @@ int main(int argc, char** argv) {
         Info("index-vocab: " + r.index_file.string() +
              (r.file_written ? ": written, " : ": up to date, ") +
              std::to_string(r.file_bytes >> 20) + " MiB" +
-             (r.file_written ? " in " + std::to_string(static_cast<int>(r.file_ms)) + " ms" : ""));
+             (r.file_written ? " in " + std::to_string(static_cast<int>(r.file_ms)) + " ms" : "") +
+             (r.file_reused_objects ? " (" + std::to_string(r.file_reused_objects) +
+                                          " object(s) taken from the previous file)"
+                                    : ""));
         return 0;
       });
 }

@@ -90,7 +90,10 @@ std::string UtcTimestamp() {
 }
 
 ObjectDatabase::ObjectDatabase(const std::filesystem::path& path, Mode mode) : path_(path) {
-  Open(mode, {}, kObjectDbSchemaVersion);
+  std::vector<Migration> migrations;
+  for (const EmbeddedMigration& m : kObjectDbMigrations)
+    migrations.push_back({m.from_version, m.sql});
+  Open(mode, migrations, kObjectDbSchemaVersion);
 }
 
 ObjectDatabase::ObjectDatabase(const std::filesystem::path& path, Mode mode,
@@ -219,10 +222,15 @@ int64_t ObjectDatabase::InsertObject(const ObjectEntry& e) {
   {
     SqliteStatement del(*db_, "DELETE FROM objects WHERE name = ?");
     del.Bind(1, r.name).Run();
+    // A fresh id, never one a removed or replaced object had (object_id_sequence).
+    db_->Exec(
+        "UPDATE object_id_sequence SET last_id = max(last_id, (SELECT coalesce(max(id), 0) FROM "
+        "objects)) + 1 WHERE id = 1");
     SqliteStatement ins(*db_,
-                        "INSERT INTO objects (name, kind, material, deformation, stiffness, "
+                        "INSERT INTO objects (id, name, kind, material, deformation, stiffness, "
                         "width_mm, height_mm, extent_mm, notes, manifest, created_at) "
-                        "VALUES (?,?,?,?,?,?,?,?,?,?,?)");
+                        "VALUES ((SELECT last_id FROM object_id_sequence WHERE id = 1),"
+                        "?,?,?,?,?,?,?,?,?,?,?)");
     ins.Bind(1, r.name).Bind(2, ToString(r.kind)).Bind(3, r.material).Bind(4, r.deformation);
     BindOptional(ins, 5, r.stiffness);
     BindOptional(ins, 6, r.width_mm);

@@ -14,7 +14,7 @@
 
 namespace defrecon {
 
-inline constexpr int kObjectDbSchemaVersion = 1;
+inline constexpr int kObjectDbSchemaVersion = 2;
 
 enum class ObjectKind { kDevelopable, kNonDevelopable };
 std::string ToString(ObjectKind kind);

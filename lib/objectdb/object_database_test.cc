@@ -253,26 +253,54 @@ TEST(ObjectDatabase, ConcurrentCreatorsOfANewDatabaseAllSucceed) {
 TEST(ObjectDatabase, MigrationsApplyInOrderAndAFailedOneLeavesTheOldVersion) {
   testing::TempDir dir;
   const auto path = dir / "o.db";
+  const int v = kObjectDbSchemaVersion;
   {
     ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
     db.PutObject(MakeEntry("a", 4, false));
   }
+  const auto set_version = [](int n) { return "PRAGMA user_version = " + std::to_string(n) + ";"; };
   const std::vector<Migration> broken = {
-      {1, "ALTER TABLE objects ADD COLUMN colour TEXT; PRAGMA user_version = 2;"},
-      {2, "ALTER TABLE no_such_table ADD COLUMN x TEXT; PRAGMA user_version = 3;"}};
-  EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadWrite, broken, 3), Error);
+      {v, "ALTER TABLE objects ADD COLUMN colour TEXT; " + set_version(v + 1)},
+      {v + 1, "ALTER TABLE no_such_table ADD COLUMN x TEXT; " + set_version(v + 2)}};
+  EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadWrite, broken, v + 2), Error);
   {
-    // The first step committed on its own; the failed second left version 2 intact.
-    ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite, broken, 2);
-    EXPECT_EQ(db.SchemaVersion(), 2);
+    // The first step committed on its own; the failed second left its version intact.
+    ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite, broken, v + 1);
+    EXPECT_EQ(db.SchemaVersion(), v + 1);
     EXPECT_EQ(db.ListObjects().size(), 1u);
   }
   const std::vector<Migration> good = {
-      {2, "CREATE TABLE extra (x INTEGER); PRAGMA user_version = 3;"}};
-  ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite, good, 3);
-  EXPECT_EQ(db.SchemaVersion(), 3);
+      {v + 1, "CREATE TABLE extra (x INTEGER); " + set_version(v + 2)}};
+  ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite, good, v + 2);
+  EXPECT_EQ(db.SchemaVersion(), v + 2);
   // Read-only opening of an older database asks for an upgrade instead of migrating.
-  EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadOnly, good, 4), Error);
+  EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadOnly, good, v + 3), Error);
+}
+
+// A version-1 database (ids could be reused) is migrated by the built-in migrations when
+// opened for writing, keeps its objects, and from then on never reuses an id.
+TEST(ObjectDatabase, VersionOneDatabaseIsMigratedAndIdsAreNeverReused) {
+  testing::TempDir dir;
+  const auto path = dir / "o.db";
+  int64_t b_id = 0;
+  {
+    ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
+    db.PutObject(MakeEntry("a", 4, false));
+    b_id = db.PutObject(MakeEntry("b", 4, false));
+    db.connection().Exec("DROP TABLE object_id_sequence; PRAGMA user_version = 1;");
+  }
+  EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadOnly), Error);
+  ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite);
+  EXPECT_EQ(db.SchemaVersion(), kObjectDbSchemaVersion);
+  ASSERT_EQ(db.ListObjects().size(), 2u);
+  // The newest object removed, then another added: SQLite alone would hand out b's id again.
+  ASSERT_TRUE(db.RemoveObject("b"));
+  const int64_t c_id = db.PutObject(MakeEntry("c", 4, false));
+  EXPECT_GT(c_id, b_id);
+  // Replacing the newest object gives it a new id too.
+  const int64_t c2_id = db.PutObject(MakeEntry("c", 5, false));
+  EXPECT_GT(c2_id, c_id);
+  EXPECT_EQ(db.FindObject("c")->id, c2_id);
 }
 
 TEST(ObjectDatabase, CheckFindsCorruptBlobs) {

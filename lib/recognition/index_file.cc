@@ -66,9 +66,52 @@ std::string StampOf(const unsigned char* header) {
 
 }  // namespace
 
-void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index) {
+namespace {
+
+// Writes the sections, each the concatenation of its pieces.
+void WriteSections(const std::filesystem::path& path, const RecognitionIndex& index,
+                   const std::vector<Span> (&sections)[kNumSections], uint64_t num_objects) {
   if (index.stamp.size() >= kStampBytes)
     Fail(path.string(), "stamp", "longer than " + std::to_string(kStampBytes - 1) + " bytes");
+  std::vector<unsigned char> header(kHeaderBytes, 0);
+  std::memcpy(header.data(), kMagic, sizeof(kMagic));
+  Put(header.data() + 8, kIndexFileVersion);
+  Put(header.data() + 12, static_cast<uint32_t>(kVocabFormatVersion));
+  std::memcpy(header.data() + kStampOffset, index.stamp.data(), index.stamp.size());
+  Put(header.data() + kCountsOffset, num_objects);
+  Put(header.data() + kCountsOffset + 8, static_cast<uint64_t>(kNumSections));
+  size_t offset = kHeaderBytes;
+  for (int s = 0; s < kNumSections; ++s) {
+    size_t bytes = 0;
+    for (const Span& piece : sections[s]) bytes += piece.bytes;
+    Put(header.data() + kSectionsOffset + 16 * s, static_cast<uint64_t>(offset));
+    Put(header.data() + kSectionsOffset + 16 * s + 8, static_cast<uint64_t>(bytes));
+    offset = Aligned(offset + bytes);
+  }
+  WriteAtomic(path, [&](const std::filesystem::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) Fail(tmp.string(), "", "cannot open for writing");
+    out.write(reinterpret_cast<const char*>(header.data()), kHeaderBytes);
+    const char zeros[kAlignment] = {};
+    size_t at = kHeaderBytes;
+    for (const std::vector<Span>& section : sections) {
+      for (const Span& piece : section) {
+        if (piece.bytes)
+          out.write(reinterpret_cast<const char*>(piece.data),
+                    static_cast<std::streamsize>(piece.bytes));
+        at += piece.bytes;
+      }
+      out.write(zeros, static_cast<std::streamsize>(Aligned(at) - at));
+      at = Aligned(at);
+    }
+    out.close();
+    if (!out) Fail(tmp.string(), "", "write error (disk full?)");
+  });
+}
+
+void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index,
+                    const Span& leaf_start, const Span& item_objects, std::vector<Span> item_data,
+                    uint64_t matcher_objects) {
   const std::vector<unsigned char> tree = index.tree.Serialize();
   const std::string params = index.params.dump();
   std::vector<int64_t> ids;
@@ -80,43 +123,30 @@ void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& i
     name_offsets.push_back(static_cast<uint32_t>(names.size()));
   }
   const InvertedIndex::Arrays& inv = index.index.arrays();
-  const WordMatcher::Arrays& words = index.matcher.arrays();
-  if (inv.num_objects != ids.size() || words.num_objects != ids.size())
+  if (inv.num_objects != ids.size() || matcher_objects != ids.size())
     Fail(path.string(), "objects", "the inverted index and word matcher disagree on the objects");
-  const Span blobs[kNumSections] = {
-      SpanOf(tree),           SpanOf(params),      SpanOf(ids),
-      SpanOf(name_offsets),   SpanOf(names),       SpanOf(inv.weights),
-      SpanOf(inv.list_start), SpanOf(inv.entries), SpanOf(words.leaf_start),
-      SpanOf(words.object),   SpanOf(words.data)};
-  std::vector<unsigned char> header(kHeaderBytes, 0);
-  std::memcpy(header.data(), kMagic, sizeof(kMagic));
-  Put(header.data() + 8, kIndexFileVersion);
-  Put(header.data() + 12, static_cast<uint32_t>(kVocabFormatVersion));
-  std::memcpy(header.data() + kStampOffset, index.stamp.data(), index.stamp.size());
-  Put(header.data() + kCountsOffset, static_cast<uint64_t>(ids.size()));
-  Put(header.data() + kCountsOffset + 8, static_cast<uint64_t>(kNumSections));
-  size_t offset = kHeaderBytes;
-  for (int s = 0; s < kNumSections; ++s) {
-    Put(header.data() + kSectionsOffset + 16 * s, static_cast<uint64_t>(offset));
-    Put(header.data() + kSectionsOffset + 16 * s + 8, static_cast<uint64_t>(blobs[s].bytes));
-    offset = Aligned(offset + blobs[s].bytes);
-  }
-  WriteAtomic(path, [&](const std::filesystem::path& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) Fail(tmp.string(), "", "cannot open for writing");
-    out.write(reinterpret_cast<const char*>(header.data()), kHeaderBytes);
-    const char zeros[kAlignment] = {};
-    size_t at = kHeaderBytes;
-    for (const Span& b : blobs) {
-      if (b.bytes)
-        out.write(reinterpret_cast<const char*>(b.data), static_cast<std::streamsize>(b.bytes));
-      at += b.bytes;
-      out.write(zeros, static_cast<std::streamsize>(Aligned(at) - at));
-      at = Aligned(at);
-    }
-    out.close();
-    if (!out) Fail(tmp.string(), "", "write error (disk full?)");
-  });
+  const std::vector<Span> sections[kNumSections] = {
+      {SpanOf(tree)},           {SpanOf(params)},      {SpanOf(ids)},
+      {SpanOf(name_offsets)},   {SpanOf(names)},       {SpanOf(inv.weights)},
+      {SpanOf(inv.list_start)}, {SpanOf(inv.entries)}, {leaf_start},
+      {item_objects},           std::move(item_data)};
+  WriteSections(path, index, sections, ids.size());
+}
+
+}  // namespace
+
+void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index) {
+  const WordMatcher::Arrays& words = index.matcher.arrays();
+  WriteIndexFile(path, index, SpanOf(words.leaf_start), SpanOf(words.object), {SpanOf(words.data)},
+                 words.num_objects);
+}
+
+void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index,
+                    const WordMatcher::Layout& matcher) {
+  std::vector<Span> data;
+  for (const auto& [bytes, size] : matcher.data) data.push_back({bytes, size});
+  WriteIndexFile(path, index, SpanOf(matcher.leaf_start), SpanOf(matcher.object), std::move(data),
+                 matcher.num_objects);
 }
 
 std::string ReadIndexFileStamp(const std::filesystem::path& path) {
@@ -124,6 +154,9 @@ std::string ReadIndexFileStamp(const std::filesystem::path& path) {
   unsigned char header[kSectionsOffset] = {};
   if (!in.read(reinterpret_cast<char*>(header), sizeof(header))) return "";
   if (std::memcmp(header, kMagic, sizeof(kMagic)) != 0) return "";
+  if (Get<uint32_t>(header + 8) != kIndexFileVersion ||
+      Get<uint32_t>(header + 12) != static_cast<uint32_t>(kVocabFormatVersion))
+    return "";
   return StampOf(header);
 }
 

@@ -41,15 +41,23 @@ struct RecognitionIndex {
 //     node) | list starts (uint32, nodes + 1) | entries ((int32 object, float32 d_i)) | leaf
 //     starts (uint32, nodes + 1) | item objects (int32) | item descriptors (uint8[128])
 // A file of another version, a truncated or inconsistent one, fails naming the file.
-inline constexpr uint32_t kIndexFileVersion = 1;
+// Version 2: the same layout as 1, written only for databases that never reuse an object id
+// (schema version 2), so that an object of a file on the current tree still has the
+// descriptors the file holds for it (index-vocab --add starts from the file).
+inline constexpr uint32_t kIndexFileVersion = 2;
 
 // Writes atomically (temporary sibling, then rename): a reader sees the old file or the new.
 void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index);
+// The same with the word matcher given by its layout instead of index.matcher: index-vocab
+// --add writes the previous file's descriptor blocks straight from its mapping.
+void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index,
+                    const WordMatcher::Layout& matcher);
 
 // Maps the file; the returned index's arrays stay valid while it (or a copy) lives.
 RecognitionIndex ReadIndexFile(const std::filesystem::path& path);
 
-// Only the stamp in the header ("" when the file is missing or not an index file).
+// Only the stamp in the header ("" when the file is missing, not an index file or of another
+// version: never current).
 std::string ReadIndexFileStamp(const std::filesystem::path& path);
 
 }  // namespace defrecon

@@ -1,5 +1,8 @@
 #include "recognition/inverted_index.h"
 
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -85,21 +88,29 @@ InvertedIndex::InvertedIndex(const VocabTree& tree, const std::vector<WordCounts
   const int num_nodes = tree.num_nodes();
   a_.num_objects = objects.size();
 
-  // Per object: its node counts (sparse), and M_i over objects.
+  // Per object: its node counts (sparse), objects in parallel; then M_i.
   std::vector<std::vector<std::pair<int32_t, uint32_t>>> object_nodes(objects.size());
-  std::vector<uint32_t> objects_at(num_nodes, 0);
-  std::vector<uint32_t> counts(num_nodes, 0);
-  std::vector<int32_t> touched;
-  for (size_t o = 0; o < objects.size(); ++o) {
-    touched.clear();
-    AccumulateNodes(objects[o], counts, touched);
-    std::sort(touched.begin(), touched.end());
-    for (int32_t node : touched) {
-      object_nodes[o].emplace_back(node, counts[node]);
-      ++objects_at[node];
-      counts[node] = 0;
+  struct Scratch {
+    std::vector<uint32_t> counts;
+    std::vector<int32_t> touched;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  tbb::parallel_for(size_t{0}, objects.size(), [&](size_t o) {
+    Scratch& t = scratch.local();
+    t.counts.resize(num_nodes, 0);
+    t.touched.clear();
+    // In the order AccumulateNodes first reaches them (a function of the object's words
+    // alone), so that sums over them are the same however the index is built.
+    AccumulateNodes(objects[o], t.counts, t.touched);
+    object_nodes[o].reserve(t.touched.size());
+    for (int32_t node : t.touched) {
+      object_nodes[o].emplace_back(node, t.counts[node]);
+      t.counts[node] = 0;
     }
-  }
+  });
+  std::vector<uint32_t> objects_at(num_nodes, 0);
+  for (const auto& nodes : object_nodes)
+    for (const auto& [node, count] : nodes) ++objects_at[node];
   std::vector<double> weights(num_nodes, 0.0);
   const double m = static_cast<double>(objects.size());
   std::vector<int> level(num_nodes, 0);

@@ -133,6 +133,100 @@ std::string IndexStamp(const ObjectDatabase& db) {
   return tree_id + text;
 }
 
+namespace {
+
+// One snapshot of the index tables: everything but the word matcher, and what the matcher is
+// made of (the objects kept from `previous`, the others' descriptors and leaves).
+struct Snapshot {
+  RecognitionIndex index;                      // without matcher
+  const RecognitionIndex* previous = nullptr;  // null when of no use
+  std::vector<bool> kept;                      // per object of `previous`
+  std::vector<Descriptors> descriptors;        // of the objects not kept
+  std::vector<std::vector<int>> leaves;
+  size_t reused = 0;
+
+  WordMatcher::Layout Layout() const {
+    return WordMatcher::MergedLayout(previous->matcher, kept, descriptors, leaves);
+  }
+  WordMatcher Matcher() const {
+    return previous ? WordMatcher(Layout())
+                    : WordMatcher(index.tree.num_nodes(), descriptors, leaves);
+  }
+};
+
+Snapshot ReadSnapshot(const ObjectDatabase& db, const RecognitionIndex* previous) {
+  const std::string where = db.path().string();
+  const SqliteConnection& c = db.connection();
+  Snapshot snap;
+  RecognitionIndex& r = snap.index;
+  std::vector<IndexedObject> added;
+  db.ReadTransaction([&] {
+    const std::optional<StoredTree> stored = ReadStoredTree(c);
+    if (!stored || stored->format_version != kVocabFormatVersion)
+      Fail(where, "vocab_tree", "no current recognition index; " + RunIndexVocab(db));
+    r.tree = VocabTree::Deserialize(stored->data, where);
+    r.params = Json::parse(stored->params, nullptr, false);
+    r.stamp = IndexStamp(db);
+    const std::string tree_id = r.params.value("tree_id", std::string());
+    if (previous &&
+        (tree_id.empty() || previous->params.value("tree_id", std::string()) != tree_id))
+      previous = nullptr;
+    std::map<int64_t, size_t> previous_index;
+    if (previous) {
+      snap.kept.assign(previous->objects.size(), false);
+      for (size_t o = 0; o < previous->objects.size(); ++o)
+        previous_index[previous->objects[o].id] = o;
+    }
+    SqliteStatement s(c,
+                      "SELECT o.id, o.name FROM objects o JOIN object_words w ON w.object_id = "
+                      "o.id WHERE w.format_version = ? ORDER BY o.id");
+    s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
+    SqliteStatement words(c, "SELECT data FROM object_words WHERE object_id = ?");
+    while (s.Step()) {
+      const IndexedObject o{s.Int(0), s.Text(1)};
+      r.objects.push_back(o);
+      const auto p = previous_index.find(o.id);
+      if (p != previous_index.end() && previous->objects[p->second].name == o.name) {
+        snap.kept[p->second] = true;
+        continue;
+      }
+      added.push_back(o);
+      snap.descriptors.push_back(db.LoadDescriptors(o.id));
+      words.Reset();
+      words.Bind(1, o.id);
+      if (!words.Step()) Fail(where, "object_words", "words of object " + o.name + " vanished");
+      const std::vector<unsigned char> blob = words.Blob(0);
+      snap.leaves.push_back(DeserializeLeaves(blob.data(), blob.size(), r.tree,
+                                              static_cast<size_t>(snap.descriptors.back().rows()),
+                                              where + ": object " + o.name));
+    }
+    r.unindexed = CountUnindexed(c);
+  });
+  if (r.objects.empty())
+    Fail(where, "object_words", "no object is indexed; " + RunIndexVocab(db, " --add"));
+  // Ids are never reused, so an object of `previous` under the same id has the same
+  // descriptors, and new objects have the highest ids: the kept objects come first, in their
+  // order, then the added ones. Otherwise (an object restored by hand?) read everything.
+  if (previous) {
+    const size_t num_kept = r.objects.size() - added.size();
+    for (size_t o = 0; o < added.size(); ++o)
+      if (r.objects[num_kept + o].id != added[o].id) return ReadSnapshot(db, nullptr);
+    snap.previous = previous;
+    snap.reused = num_kept;
+  }
+  std::vector<WordCounts> words;
+  if (previous) {
+    std::vector<WordCounts> previous_words = previous->matcher.ObjectWords();
+    for (size_t o = 0; o < snap.kept.size(); ++o)
+      if (snap.kept[o]) words.push_back(std::move(previous_words[o]));
+  }
+  for (const std::vector<int>& l : snap.leaves) words.push_back(CountWords(l));
+  r.index = InvertedIndex(r.tree, words);
+  return snap;
+}
+
+}  // namespace
+
 IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options) {
   const std::string where = db.path().string();
   SqliteConnection& c = db.connection();
@@ -245,11 +339,28 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
   }
 
   // The index file follows the tables; a kill before its rename leaves the old file, which
-  // the stamp then shows to be stale.
-  if (ReadIndexFileStamp(report.index_file) != IndexStamp(db)) {
+  // the stamp then shows to be stale. A previous file on the same tree is the start of the
+  // new one (ids are never reused, so its objects still have its descriptors): an --add
+  // reads only the new objects from the database.
+  const std::string file_stamp = ReadIndexFileStamp(report.index_file);
+  if (file_stamp != IndexStamp(db)) {
     Stopwatch file_clock;
-    const RecognitionIndex index = BuildRecognitionIndex(db);
-    WriteIndexFile(report.index_file, index);
+    std::optional<RecognitionIndex> previous;
+    if (!report.trained && !file_stamp.empty()) {
+      try {
+        previous = ReadIndexFile(report.index_file);
+      } catch (const Error&) {  // damaged: built from the tables alone
+      }
+    }
+    const Snapshot snap = ReadSnapshot(db, previous ? &*previous : nullptr);
+    if (snap.previous) {
+      WriteIndexFile(report.index_file, snap.index, snap.Layout());
+    } else {
+      RecognitionIndex index = snap.index;
+      index.matcher = snap.Matcher();
+      WriteIndexFile(report.index_file, index);
+    }
+    report.file_reused_objects = snap.reused;
     report.file_written = true;
     report.file_ms = file_clock.Ms();
   }
@@ -258,40 +369,12 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
   return report;
 }
 
-RecognitionIndex BuildRecognitionIndex(const ObjectDatabase& db) {
-  const std::string where = db.path().string();
-  const SqliteConnection& c = db.connection();
-  RecognitionIndex r;
-  std::vector<Descriptors> descriptors;
-  std::vector<std::vector<int>> leaves;
-  db.ReadTransaction([&] {
-    const std::optional<StoredTree> stored = ReadStoredTree(c);
-    if (!stored || stored->format_version != kVocabFormatVersion)
-      Fail(where, "vocab_tree", "no current recognition index; " + RunIndexVocab(db));
-    r.tree = VocabTree::Deserialize(stored->data, where);
-    r.params = Json::parse(stored->params, nullptr, false);
-    r.stamp = IndexStamp(db);
-    SqliteStatement s(c,
-                      "SELECT o.id, o.name, w.data FROM objects o JOIN object_words w ON "
-                      "w.object_id = o.id WHERE w.format_version = ? ORDER BY o.id");
-    s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
-    while (s.Step()) {
-      r.objects.push_back({s.Int(0), s.Text(1)});
-      descriptors.push_back(db.LoadDescriptors(r.objects.back().id));
-      const std::vector<unsigned char> blob = s.Blob(2);
-      leaves.push_back(DeserializeLeaves(blob.data(), blob.size(), r.tree,
-                                         static_cast<size_t>(descriptors.back().rows()),
-                                         where + ": object " + r.objects.back().name));
-    }
-    r.unindexed = CountUnindexed(c);
-  });
-  if (r.objects.empty())
-    Fail(where, "object_words", "no object is indexed; " + RunIndexVocab(db, " --add"));
-  std::vector<WordCounts> words(leaves.size());
-  for (size_t o = 0; o < leaves.size(); ++o) words[o] = CountWords(leaves[o]);
-  r.index = InvertedIndex(r.tree, words);
-  r.matcher = WordMatcher(r.tree.num_nodes(), descriptors, leaves);
-  return r;
+RecognitionIndex BuildRecognitionIndex(const ObjectDatabase& db, const RecognitionIndex* previous,
+                                       size_t* reused) {
+  Snapshot snap = ReadSnapshot(db, previous);
+  if (reused) *reused = snap.reused;
+  snap.index.matcher = snap.Matcher();
+  return std::move(snap.index);
 }
 
 RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db,

@@ -34,9 +34,12 @@ struct IndexReport {
   int num_nodes = 0, num_leaves = 0, depth = 0;
   double train_ms = 0, quantize_ms = 0;
   bool file_written = false;  // the index file was missing, stale or out of date
+  // Objects the new file took from the previous one (the file was current before this
+  // update and the tree is the same), not from the database.
+  size_t file_reused_objects = 0;
   std::filesystem::path index_file;
   size_t file_bytes = 0;
-  double file_ms = 0;  // reading the database and writing the index file
+  double file_ms = 0;  // reading the database (and the previous file) and writing the new one
 };
 
 // "<database>.rindex": where index-vocab writes and recognize reads the index by default.
@@ -60,8 +63,13 @@ std::string IndexStamp(const ObjectDatabase& db);
 IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options);
 
 // The index of the tables as they are, built in memory from one snapshot of the database
-// (what index-vocab writes to the index file).
-RecognitionIndex BuildRecognitionIndex(const ObjectDatabase& db);
+// (what index-vocab writes to the index file). With `previous`, an index on the same tree
+// (the mapped file before an --add), the objects it holds under the same id and name are
+// taken from it and only the others are read from the database: the result is the same.
+// `reused`, when given, receives the number of objects taken from `previous`.
+RecognitionIndex BuildRecognitionIndex(const ObjectDatabase& db,
+                                       const RecognitionIndex* previous = nullptr,
+                                       size_t* reused = nullptr);
 
 // Maps the index file (default: DefaultIndexPath) and checks it against the database: fails
 // with the command that fixes it when the database has no index, or the file is missing, of

@@ -254,6 +254,57 @@ TEST(RecognitionIndexFile, StaleMissingOrForeignFilesAreRefusedAndRebuiltWithout
   EXPECT_NE(error.find("another state"), std::string::npos) << error;
 }
 
+// index-vocab --add starts from the current file and reads only the new objects from the
+// database; the file it writes is byte for byte the one built from the tables alone.
+TEST(RecognitionIndexFile, AddStartsFromTheCurrentFileAndWritesWhatARebuildOfItWould) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  PutObjects(db, 5, 500, 120);
+  UpdateRecognitionIndex(db, SmallTree());
+  const fs::path file = DefaultIndexPath(db.path());
+  const fs::path scratch = dir / "scratch.rindex";
+  const auto from_tables = [&] {
+    WriteIndexFile(scratch, BuildRecognitionIndex(db));
+    return testing::FileBytes(scratch);
+  };
+
+  // Two added, one replaced, one removed (the newest: its id is not handed out again).
+  db.PutObject(MakeEntry("obj5", ObjectDescriptors(505, 100)));
+  db.PutObject(MakeEntry("obj6", ObjectDescriptors(506, 140)));
+  UpdateRecognitionIndex(db, SmallTree());
+  ASSERT_TRUE(db.RemoveObject("obj6"));
+  db.PutObject(MakeEntry("obj7", ObjectDescriptors(507, 90)));
+  db.PutObject(MakeEntry("obj1", ObjectDescriptors(511, 110)));
+  ASSERT_TRUE(db.RemoveObject("obj3"));
+  const std::string before_add = testing::FileBytes(file);
+  const IndexReport add = UpdateRecognitionIndex(db, SmallTree());
+  EXPECT_TRUE(add.file_written);
+  EXPECT_EQ(add.objects_indexed, 2u);      // obj7 and the new obj1
+  EXPECT_EQ(add.file_reused_objects, 4u);  // obj0, obj2, obj4, obj5
+  EXPECT_EQ(testing::FileBytes(file), from_tables());
+  const RecognitionIndex index = LoadRecognitionIndex(db);
+  EXPECT_EQ(RecognizeDescriptors(index, ObjectDescriptors(507, 60), RankOptions())[0].name, "obj7");
+  EXPECT_EQ(RecognizeDescriptors(index, ObjectDescriptors(511, 60), RankOptions())[0].name, "obj1");
+
+  // Any earlier file on the same tree is a start (here the one before obj7 and the new obj1);
+  // a file on another tree is not.
+  db.PutObject(MakeEntry("obj8", ObjectDescriptors(508, 100)));
+  UpdateRecognitionIndex(db, SmallTree());
+  WriteFileAtomic(file, before_add);
+  db.PutObject(MakeEntry("obj9", ObjectDescriptors(509, 100)));
+  const IndexReport earlier = UpdateRecognitionIndex(db, SmallTree());
+  EXPECT_EQ(earlier.file_reused_objects, 4u);  // obj0, obj2, obj4, obj5 again
+  EXPECT_EQ(testing::FileBytes(file), from_tables());
+  ObjectDatabase other(dir / "other.db", ObjectDatabase::Mode::kCreate);
+  PutObjects(other, 5, 500, 120);
+  UpdateRecognitionIndex(other, SmallTree());
+  fs::copy_file(DefaultIndexPath(other.path()), file, fs::copy_options::overwrite_existing);
+  const IndexReport foreign = UpdateRecognitionIndex(db, SmallTree());
+  EXPECT_TRUE(foreign.file_written);
+  EXPECT_EQ(foreign.file_reused_objects, 0u);
+  EXPECT_EQ(testing::FileBytes(file), from_tables());
+}
+
 TEST(RecognitionIndexFile, DamagedFilesFailNamingTheFile) {
   testing::TempDir dir;
   ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);

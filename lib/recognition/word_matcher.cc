@@ -9,11 +9,13 @@
 
 namespace defrecon {
 
-WordMatcher::WordMatcher(int num_nodes, const std::vector<Descriptors>& descriptors,
-                         const std::vector<std::vector<int>>& leaves) {
+namespace {
+
+// The leaf counts of new objects' descriptors, checked against the tree's node count.
+void CountLeaves(int num_nodes, const std::vector<Descriptors>& descriptors,
+                 const std::vector<std::vector<int>>& leaves, std::vector<uint32_t>& count) {
   if (descriptors.size() != leaves.size())
     Fail("WordMatcher", "leaves", "expected one leaf list per object");
-  std::vector<uint32_t> count(static_cast<size_t>(num_nodes) + 1, 0);
   for (size_t o = 0; o < leaves.size(); ++o) {
     if (leaves[o].size() != static_cast<size_t>(descriptors[o].rows()))
       Fail("WordMatcher", "leaves", "expected one leaf per descriptor");
@@ -22,6 +24,14 @@ WordMatcher::WordMatcher(int num_nodes, const std::vector<Descriptors>& descript
       ++count[leaf + 1];
     }
   }
+}
+
+}  // namespace
+
+WordMatcher::WordMatcher(int num_nodes, const std::vector<Descriptors>& descriptors,
+                         const std::vector<std::vector<int>>& leaves) {
+  std::vector<uint32_t> count(static_cast<size_t>(num_nodes) + 1, 0);
+  CountLeaves(num_nodes, descriptors, leaves, count);
   std::vector<uint32_t> leaf_start(count.size(), 0);
   for (size_t i = 1; i < count.size(); ++i) leaf_start[i] = leaf_start[i - 1] + count[i];
   std::vector<int32_t> object(leaf_start.back());
@@ -40,6 +50,97 @@ WordMatcher::WordMatcher(int num_nodes, const std::vector<Descriptors>& descript
   a_.data = SharedArray<uint8_t>(std::move(data));
   a_.num_objects = descriptors.size();
   SetStopWords();
+}
+
+WordMatcher::Layout WordMatcher::MergedLayout(const WordMatcher& previous,
+                                              const std::vector<bool>& kept,
+                                              const std::vector<Descriptors>& descriptors,
+                                              const std::vector<std::vector<int>>& leaves) {
+  const Arrays& p = previous.a_;
+  if (kept.size() != p.num_objects || p.leaf_start.empty())
+    Fail("WordMatcher", "kept", "expected one flag per object of the previous matcher");
+  const int num_nodes = static_cast<int>(p.leaf_start.size()) - 1;
+  std::vector<int32_t> renumbered(kept.size(), -1);
+  int32_t kept_objects = 0;
+  for (size_t o = 0; o < kept.size(); ++o)
+    if (kept[o]) renumbered[o] = kept_objects++;
+  const auto kept_object = [&](uint32_t item) {
+    const int32_t o = p.object[item];
+    return o >= 0 && static_cast<uint64_t>(o) < p.num_objects ? renumbered[o] : -1;
+  };
+  std::vector<uint32_t> count(p.leaf_start.size(), 0);
+  for (int leaf = 0; leaf < num_nodes; ++leaf)
+    for (uint32_t item = p.leaf_start[leaf]; item < p.leaf_start[leaf + 1]; ++item)
+      count[leaf + 1] += kept_object(item) >= 0;
+  CountLeaves(num_nodes, descriptors, leaves, count);
+  Layout out;
+  out.num_objects = static_cast<uint64_t>(kept_objects) + descriptors.size();
+  out.leaf_start.assign(count.size(), 0);
+  for (size_t i = 1; i < count.size(); ++i) out.leaf_start[i] = out.leaf_start[i - 1] + count[i];
+  out.object.resize(out.leaf_start.back());
+  // The new objects' descriptors by leaf (by object, then descriptor, within a leaf).
+  std::vector<uint32_t> new_start(count.size(), 0);
+  for (const auto& l : leaves)
+    for (int leaf : l) ++new_start[leaf + 1];
+  for (size_t i = 1; i < new_start.size(); ++i) new_start[i] += new_start[i - 1];
+  std::vector<std::pair<int32_t, const uint8_t*>> added(new_start.back());
+  std::vector<uint32_t> fill(new_start.begin(), new_start.end() - 1);
+  for (size_t o = 0; o < leaves.size(); ++o)
+    for (size_t r = 0; r < leaves[o].size(); ++r)
+      added[fill[leaves[o][r]]++] = {kept_objects + static_cast<int32_t>(o),
+                                     descriptors[o].data() + r * kDescriptorDim};
+  // Per leaf the kept items first, in their order, then the new ones: the order the first
+  // constructor gives, since new objects come last. Adjacent bytes join into one piece.
+  const auto append = [&](const uint8_t* bytes) {
+    if (!out.data.empty() && out.data.back().first + out.data.back().second == bytes) {
+      out.data.back().second += kDescriptorDim;
+    } else {
+      out.data.emplace_back(bytes, kDescriptorDim);
+    }
+  };
+  uint32_t to = 0;
+  for (int leaf = 0; leaf < num_nodes; ++leaf) {
+    for (uint32_t item = p.leaf_start[leaf]; item < p.leaf_start[leaf + 1]; ++item) {
+      const int32_t o = kept_object(item);
+      if (o < 0) continue;
+      out.object[to++] = o;
+      append(p.data.data() + static_cast<size_t>(item) * kDescriptorDim);
+    }
+    for (uint32_t a = new_start[leaf]; a < new_start[leaf + 1]; ++a) {
+      out.object[to++] = added[a].first;
+      append(added[a].second);
+    }
+  }
+  return out;
+}
+
+WordMatcher::WordMatcher(Layout layout) {
+  std::vector<uint8_t> data;
+  data.reserve(layout.object.size() * kDescriptorDim);
+  for (const auto& [bytes, size] : layout.data) data.insert(data.end(), bytes, bytes + size);
+  if (data.size() != layout.object.size() * kDescriptorDim)
+    Fail("WordMatcher", "layout", "descriptor pieces do not match the item count");
+  a_.leaf_start = SharedArray<uint32_t>(std::move(layout.leaf_start));
+  a_.object = SharedArray<int32_t>(std::move(layout.object));
+  a_.data = SharedArray<uint8_t>(std::move(data));
+  a_.num_objects = layout.num_objects;
+  SetStopWords();
+}
+
+std::vector<std::vector<std::pair<int32_t, uint32_t>>> WordMatcher::ObjectWords() const {
+  std::vector<std::vector<std::pair<int32_t, uint32_t>>> words(a_.num_objects);
+  for (size_t leaf = 0; leaf + 1 < a_.leaf_start.size(); ++leaf)
+    for (uint32_t item = a_.leaf_start[leaf]; item < a_.leaf_start[leaf + 1]; ++item) {
+      const int32_t o = a_.object[item];
+      if (o < 0 || static_cast<uint64_t>(o) >= a_.num_objects) continue;
+      auto& w = words[o];
+      if (w.empty() || w.back().first != static_cast<int32_t>(leaf)) {
+        w.emplace_back(static_cast<int32_t>(leaf), 1);
+      } else {
+        ++w.back().second;
+      }
+    }
+  return words;
 }
 
 WordMatcher::WordMatcher(Arrays arrays, const std::string& where) : a_(std::move(arrays)) {

@@ -34,6 +34,24 @@ class WordMatcher {
   // From stored arrays; fails naming `where` when their sizes do not fit together. Items
   // naming an object out of range never vote, so a corrupt file cannot read out of bounds.
   WordMatcher(Arrays arrays, const std::string& where);
+  // The arrays of a matcher whose item descriptors are still where they are (runs of bytes
+  // to concatenate), so that a file can be written from them without gathering them first.
+  struct Layout {
+    std::vector<uint32_t> leaf_start;
+    std::vector<int32_t> object;
+    std::vector<std::pair<const uint8_t*, size_t>> data;  // pieces of the item descriptors
+    uint64_t num_objects = 0;
+  };
+  // `previous`'s objects o with kept[o], in their order, followed by new objects as in the
+  // first constructor: item for item the matcher of all their descriptors (index-vocab --add
+  // on the mapped index file). The pieces point into `previous` and `descriptors`.
+  static Layout MergedLayout(const WordMatcher& previous, const std::vector<bool>& kept,
+                             const std::vector<Descriptors>& descriptors,
+                             const std::vector<std::vector<int>>& leaves);
+  explicit WordMatcher(Layout layout);
+
+  // Each object's visual words, as CountWords of its descriptors' leaves.
+  std::vector<std::vector<std::pair<int32_t, uint32_t>>> ObjectWords() const;
 
   const Arrays& arrays() const { return a_; }
 
