@@ -1,6 +1,6 @@
 # Object ingestion: object folders -> object database.
 #   make -f pipelines/ingest.mk OBJECTS=dir DB=file [WORK=dir] [BIN=dir] [CHUNK=n] -jN
-# The objects are cut into chunks of CHUNK (default: about two chunks per core, at most 32
+# The objects are cut into chunks of CHUNK (default: one chunk per core, at most 32
 # objects each); a chunk's recipe runs sfm-template once over its objects, then
 # mesh-and-flatten once over those whose template changed, writing them in one transaction.
 # Each tool runs with its share of the cores (THREADS, default cores / N). Incremental: a

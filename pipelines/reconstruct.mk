@@ -1,6 +1,6 @@
 # Batch reconstruction: a folder of photos -> one result folder per photo.
 #   make -f pipelines/reconstruct.mk IMAGES=dir DB=file OUT=dir [BIN=dir] [CHUNK=n] -jN
-# The photos are cut into chunks of CHUNK (default: about two chunks per core, at most 32
+# The photos are cut into chunks of CHUNK (default: one chunk per core, at most 32
 # photos each); each chunk is one target whose recipe runs recognize, detect-warp and
 # reconstruct once over all its photos, so process start-up, index and object loading are paid
 # per chunk, not per photo. Each tool runs with its share of the cores (THREADS, default

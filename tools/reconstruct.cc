@@ -190,7 +190,8 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
   double recognize_ms = 0, warp_ms = 0;
   for (const auto& [stage, ms] : in.hypotheses.timings_ms) recognize_ms += ms;
   for (const WarpResult& w : in.warps)
-    for (const auto& [stage, ms] : w.timings_ms) warp_ms += ms;
+    if (const auto total = w.timings_ms.find("total"); total != w.timings_ms.end())
+      warp_ms += total->second;  // the sum of its stages (and what lies between them)
   result.timings_ms = {{"recognize", recognize_ms},
                        {"detect_warp", warp_ms},
                        {"reconstruct_analytic", analytic_ms},

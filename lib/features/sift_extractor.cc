@@ -1,5 +1,7 @@
 #include "features/sift_extractor.h"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/features2d.hpp>
@@ -54,6 +56,11 @@ Features ExtractFeatures(const cv::Mat& image, const SiftOptions& options) {
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+  sift.release();
+  grey.release();
+  // The scale space (~250 MB per megapixel, the peak of a query) is freed in pieces the
+  // allocator keeps; give them back so that what follows (the mapped index) does not add to it.
+  malloc_trim(0);
   Features f;
   f.image_width = image.cols;
   f.image_height = image.rows;

@@ -229,7 +229,10 @@ RecognitionIndex ReadIndexFile(const std::filesystem::path& path) {
   words.object = view(int32_t{}, kItemObjects, SIZE_MAX);
   words.data = view(uint8_t{}, kItemData, words.object.size() * kDescriptorDim);
   words.num_objects = num_objects;
+  words.mapping = file;
   r.matcher = WordMatcher(std::move(words), where);
+  // The tree was copied out of the file (and the matcher's checks read its leaf table).
+  file->Release(spans[kTree].data, spans[kTree].bytes);
   return r;
 }
 

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <numeric>
 #include <random>
@@ -244,10 +245,19 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
     if (report.total_descriptors == 0)
       Fail(where, "", "no object descriptors to train a vocabulary tree on (ingest objects first)");
     Stopwatch clock;
+    VocabTreeParams tree_params = options.tree;
+    size_t sample_size = options.max_training;
+    if (tree_params.depth <= 0) {
+      tree_params.depth = DefaultDepth(std::min(report.total_descriptors, options.max_training),
+                                       report.total_descriptors, tree_params.branching);
+      const double ten_per_leaf = 10 * std::pow(tree_params.branching, tree_params.depth);
+      if (ten_per_leaf > static_cast<double>(sample_size))
+        sample_size = static_cast<size_t>(ten_per_leaf);
+    }
     const std::vector<size_t> sample =
-        SampleIndices(report.total_descriptors, options.max_training, options.tree.seed);
+        SampleIndices(report.total_descriptors, sample_size, options.tree.seed);
     const Descriptors training = TrainingSample(db, counts, sample);
-    tree = VocabTree::Train(training, options.tree);
+    tree = VocabTree::Train(training, tree_params);
     report.training_descriptors = sample.size();
     report.train_ms = clock.Ms();
     // The tree's identity for index files: random, so two databases never share one (the

@@ -18,7 +18,8 @@ namespace defrecon {
 
 struct IndexOptions {
   VocabTreeParams tree;
-  // Training uses a seeded random sample of this many descriptors when there are more.
+  // Training uses a seeded random sample of this many descriptors when there are more, or
+  // of ten per leaf when the tree must be deeper (DefaultDepth(training, total, branching)).
   size_t max_training = 200000;
   bool rebuild = false;  // retrain even when a current tree exists
   // The recognition index file written after the tables; empty: DefaultIndexPath(database).

@@ -143,6 +143,16 @@ int DefaultDepth(size_t num_descriptors, int branching) {
   return std::max(1, static_cast<int>(std::lround(std::log(leaves) / std::log(branching))));
 }
 
+int DefaultDepth(size_t training, size_t total, int branching) {
+  int depth = DefaultDepth(training, branching);
+  double leaves = std::pow(static_cast<double>(branching), depth);
+  while (static_cast<double>(total) / leaves > kMaxMeanLeafItems) {
+    ++depth;
+    leaves *= branching;
+  }
+  return depth;
+}
+
 VocabTree VocabTree::Train(const Descriptors& training, const VocabTreeParams& params) {
   if (params.branching < 2) Fail("vocabulary tree", "branching", "expected at least 2");
   if (training.rows() == 0) Fail("vocabulary tree", "training", "no descriptors to train on");

@@ -26,6 +26,13 @@ struct VocabTreeParams {
 
 // The depth giving about n / 10 leaves with branching k (at least 1).
 int DefaultDepth(size_t num_descriptors, int branching);
+// What index-vocab trains when no depth is given: the depth above for the training sample,
+// or deeper when that leaves more than kMaxMeanLeafItems of all `total` descriptors per leaf
+// on average
+// (the word matcher compares each photo descriptor with its whole leaf: at 10 000 objects a
+// depth-4 tree put ~1000 in each, and a photo touched most of the 1.3 GB index).
+inline constexpr size_t kMaxMeanLeafItems = 500;
+int DefaultDepth(size_t training, size_t total, int branching);
 
 // Hierarchical k-means vocabulary tree (Nistér & Stewénius 2006). Nodes are numbered
 // breadth-first from the root (0); the children of a node are consecutive, so their centres

@@ -110,6 +110,14 @@ TEST(VocabTree, SameTreeWhateverTheThreadCount) {
   EXPECT_NE(VocabTree::Train(training, params).Serialize(), one);
 }
 
+TEST(VocabTree, DefaultDepthForADatabaseBoundsTheDescriptorsPerLeaf) {
+  // 1000 objects (2.3 M descriptors, 200 000 sampled): depth 4, as for the sample alone.
+  EXPECT_EQ(DefaultDepth(200000, 2300000, 10), 4);
+  // 10 000 objects: ~1000 per leaf at depth 4, so one more level.
+  EXPECT_EQ(DefaultDepth(200000, 10000000, 10), 5);
+  EXPECT_EQ(DefaultDepth(1000, 1000, 10), DefaultDepth(1000, 10));
+}
+
 TEST(VocabTree, DefaultDepthGivesAboutATenthAsManyLeaves) {
   EXPECT_EQ(DefaultDepth(1000, 10), 2);
   EXPECT_EQ(DefaultDepth(1000000, 10), 5);

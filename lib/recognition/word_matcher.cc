@@ -177,6 +177,19 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
   std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
     return query_leaves[a] != query_leaves[b] ? query_leaves[a] < query_leaves[b] : a < b;
   });
+  // Mapped pages are let go every kReleaseBytes of progress (queries go by leaf, so through the
+  // blocks in file order); the kernel maps pages around each one touched, so a photo's words
+  // would otherwise keep several times what it reads resident (10 000 objects: ~0.6 GB).
+  constexpr size_t kReleaseBytes = size_t{16} << 20;
+  uint32_t released = 0;  // items before this one are released
+  const auto release = [&](uint32_t up_to) {
+    if (!a_.mapping || static_cast<size_t>(up_to - released) * kDescriptorDim < kReleaseBytes)
+      return;
+    a_.mapping->Release(a_.data.data() + static_cast<size_t>(released) * kDescriptorDim,
+                        static_cast<size_t>(up_to - released) * kDescriptorDim);
+    a_.mapping->Release(a_.object.data() + released, (up_to - released) * sizeof(int32_t));
+    released = up_to;
+  };
   for (const uint32_t q : order) {
     const int leaf = query_leaves[q];
     if (leaf < 0 || leaf + 1 >= static_cast<int>(a_.leaf_start.size())) continue;
@@ -199,6 +212,7 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
     }
     if (best >= 0 && static_cast<uint64_t>(best) < a_.num_objects && d1 < ratio2 * d2)
       ++votes[best];
+    release(begin);
   }
   return votes;
 }

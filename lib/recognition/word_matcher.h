@@ -1,10 +1,12 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "features/features.h"
+#include "util/mapped_file.h"
 #include "util/shared_array.h"
 
 namespace defrecon {
@@ -25,6 +27,9 @@ class WordMatcher {
     SharedArray<int32_t> object;       // per item
     SharedArray<uint8_t> data;         // per item, kDescriptorDim bytes
     uint64_t num_objects = 0;
+    // The file `object` and `data` are mapped from, if any: Votes releases the pages it has
+    // gone past, so that a query's resident memory stays a window, not what it read.
+    std::shared_ptr<const MappedFile> mapping;
   };
 
   WordMatcher() = default;

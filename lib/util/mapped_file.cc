@@ -5,7 +5,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 
 #include "util/error.h"
@@ -32,9 +34,22 @@ std::shared_ptr<const MappedFile> MappedFile::Open(const std::filesystem::path& 
       Fail(path.string(), "", std::string("cannot map: ") + std::strerror(err));
     }
     file->data_ = static_cast<const unsigned char*>(p);
+    // Readers jump from block to block (a photo's visual words): no read-ahead, which would
+    // make a photo's pages, and its resident memory, several times what it reads.
+    ::madvise(p, file->size_, MADV_RANDOM);
   }
   ::close(fd);  // the mapping keeps the file
   return file;
+}
+
+void MappedFile::Release(const void* begin, size_t bytes) const {
+  const uintptr_t page = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const uintptr_t lo =
+      std::max(reinterpret_cast<uintptr_t>(begin), reinterpret_cast<uintptr_t>(data_));
+  const uintptr_t hi = std::min(reinterpret_cast<uintptr_t>(begin) + bytes,
+                                reinterpret_cast<uintptr_t>(data_) + size_);
+  const uintptr_t first = (lo + page - 1) / page * page, last = hi / page * page;
+  if (first < last) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_DONTNEED);
 }
 
 MappedFile::~MappedFile() {

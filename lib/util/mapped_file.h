@@ -19,6 +19,10 @@ class MappedFile {
   const unsigned char* data() const { return data_; }
   size_t size() const { return size_; }
   const std::filesystem::path& path() const { return path_; }
+  // Drops the process's view of the whole pages inside [begin, begin + bytes) (they stay in
+  // the page cache and are read again if touched): bounds the resident memory of a reader
+  // that goes through a large part of the file once.
+  void Release(const void* begin, size_t bytes) const;
 
  private:
   MappedFile() = default;
