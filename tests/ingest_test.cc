@@ -147,9 +147,9 @@ TEST_F(Ingest, ExportWritesPlyAndTexturedObj) {
   EXPECT_NE(ply.find("property list uchar int vertex_indices"), std::string::npos);
   const std::string obj = testing::FileBytes(tmp_ / "exp" / "box.obj");
   EXPECT_NE(obj.find("mtllib box.mtl"), std::string::npos);
-  EXPECT_NE(testing::FileBytes(tmp_ / "exp" / "box.mtl").find("map_Kd box_texture.png"),
+  EXPECT_NE(testing::FileBytes(tmp_ / "exp" / "box.mtl").find("map_Kd box_texture.jpg"),
             std::string::npos);
-  EXPECT_TRUE(fs::file_size(tmp_ / "exp" / "box_texture.png") > 1000);
+  EXPECT_TRUE(fs::file_size(tmp_ / "exp" / "box_texture.jpg") > 1000);
   // show and remove
   EXPECT_NE(
       testing::RunTool("objectdb", "--db " + db_.string() + " show box").out.find("\"features\""),

@@ -101,11 +101,11 @@ TEST_F(Recognition, FindsTheObjectsOfRealPhotos) {
 
 TEST_F(Recognition, EachObjectsOwnSheetRanksItFirst) {
   for (const char* name : {"box", "graffiti", "sudoku"})
-    fs::copy_file(dir_->path() / "work" / name / "rectified.png",
-                  out_ / (std::string(name) + ".png"));
+    fs::copy_file(dir_->path() / "work" / name / "rectified.jpg",
+                  out_ / (std::string(name) + ".jpg"));
   fs::create_directories(out_ / "q");
   for (const char* name : {"box", "graffiti", "sudoku"})
-    fs::rename(out_ / (std::string(name) + ".png"), out_ / "q" / (std::string(name) + ".png"));
+    fs::rename(out_ / (std::string(name) + ".jpg"), out_ / "q" / (std::string(name) + ".jpg"));
   const CommandResult r = Recognize((out_ / "q").string() + " --max-hypotheses 2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* name : {"box", "graffiti", "sudoku"}) {

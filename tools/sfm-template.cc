@@ -119,7 +119,10 @@ std::string ProcessObject(const fs::path& folder, const Options& o) {
   ReplaceDirectory(out, [&](const fs::path& tmp) {
     t.dir = tmp;
     WriteFeatureFile(tmp / t.features_file, sheet.features);
-    if (!cv::imwrite((tmp / t.texture_file).string(), sheet.rectified))
+    // JPEG: the texture is only looked at (and exported with the mesh); as PNG, encoding it
+    // took a fifth of the ingest of 1000 one-photo sheets.
+    if (!cv::imwrite((tmp / t.texture_file).string(), sheet.rectified,
+                     {cv::IMWRITE_JPEG_QUALITY, 95}))
       Fail((tmp / t.texture_file).string(), "", "cannot write image");
     WriteTemplateDescription(t);
   });

@@ -56,11 +56,14 @@ Features ExtractFeatures(const cv::Mat& image, const SiftOptions& options) {
   std::vector<cv::KeyPoint> kps;
   cv::Mat desc;
   sift->detectAndCompute(grey, cv::noArray(), kps, desc);
+  // The scale space (~250 MB per megapixel) is freed in pieces the allocator keeps for the
+  // next image. Past a few megapixels it is the peak of a query: give it back, so that what
+  // follows (the mapped index) does not add to it. Not below: faulting the memory in again
+  // for every photo cost an ingest of 1000 photos 40 s of system time.
+  const bool large = static_cast<double>(grey.cols) * grey.rows > 2.0e6;
   sift.release();
   grey.release();
-  // The scale space (~250 MB per megapixel, the peak of a query) is freed in pieces the
-  // allocator keeps; give them back so that what follows (the mapped index) does not add to it.
-  malloc_trim(0);
+  if (large) malloc_trim(0);
   Features f;
   f.image_width = image.cols;
   f.image_height = image.rows;

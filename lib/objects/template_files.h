@@ -11,7 +11,7 @@ namespace defrecon {
 // WORK/<name>/ as sfm-template writes it and mesh-and-flatten reads it:
 //   template.json   this description (schemas/template.schema.json)
 //   features.feat   features of the template image (feature_file.h)
-//   rectified.png   developable: the sheet, fronto-parallel
+//   rectified.jpg   developable: the sheet, fronto-parallel
 //   points.ply      non-developable: the template points (mm), one per feature, same order;
 //                   colmap/ beside it holds COLMAP's database, log and models
 inline constexpr int kTemplateFormatVersion = 1;
@@ -25,7 +25,7 @@ struct TemplateDescription {
   // developable
   double width_mm = 0, height_mm = 0, px_per_mm = 1;
   std::string features_file = "features.feat";
-  std::string texture_file = "rectified.png";
+  std::string texture_file = "rectified.jpg";
   std::string points_file;  // non-developable: "points.ply"
   Json extra;  // stage-specific figures (homography, counts, timings)
 };
