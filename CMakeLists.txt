@@ -44,7 +44,8 @@ function(defrecon_test name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  target_link_libraries(${name} PRIVATE ${T_DEPS} defrecon_testing GTest::gtest_main
+  # Tests may read and write images with OpenCV itself, as an independent reference.
+  target_link_libraries(${name} PRIVATE ${T_DEPS} defrecon_testing GTest::gtest_main opencv_imgcodecs
                                         defrecon_warnings)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "DEFRECON_BIN=${CMAKE_BINARY_DIR}/bin")

@@ -16,6 +16,7 @@ DEMO_OUT ?= demo_out
 DEB_PACKAGES := build-essential cmake pkg-config \
   libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libopenmesh-dev \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
+  libjpeg62-turbo-dev libpng-dev libtiff-dev \
   libgtest-dev colmap opencv-doc python3-skimage time
 
 .PHONY: all deps build test demo eval install bench format clean

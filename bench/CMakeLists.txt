@@ -7,7 +7,7 @@ function(defrecon_bench name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   target_compile_definitions(${name} PRIVATE DEFRECON_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              DEFRECON_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-  target_link_libraries(${name} PRIVATE ${B_DEPS} defrecon_warnings)
+  target_link_libraries(${name} PRIVATE ${B_DEPS} opencv_imgcodecs defrecon_warnings)
   add_dependencies(benchmarks ${name} all_tools)
 endfunction()
 

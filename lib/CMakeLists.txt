@@ -12,6 +12,7 @@ function(defrecon_module name)
 endfunction()
 
 add_subdirectory(util)
+add_subdirectory(imageio)
 add_subdirectory(geometry)
 add_subdirectory(features)
 add_subdirectory(objectdb)

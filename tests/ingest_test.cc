@@ -185,14 +185,14 @@ TEST_F(Ingest, UnreadablePhoto) {
   ExpectRefused(BadObject(R"({"name": "bad", "kind": "developable", "material": "paper",
                               "images": ["bad.png"], "size_mm": [100, 100]})",
                           "this is not a PNG file"),
-                "bad/bad.png: cannot decode as an image");
+                "bad/bad.png: not a JPEG, PNG or TIFF image");
 }
 
 TEST_F(Ingest, EmptyPhoto) {
   const fs::path dir = BadObject(R"({"name": "bad", "kind": "developable", "material": "paper",
                                      "images": ["bad.png"], "size_mm": [100, 100]})");
   std::ofstream(dir / "bad.png").close();
-  ExpectRefused(dir, "bad/bad.png: cannot decode as an image");
+  ExpectRefused(dir, "bad/bad.png: empty file");
 }
 
 TEST_F(Ingest, MissingPhoto) {

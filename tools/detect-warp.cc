@@ -90,6 +90,10 @@ int main(int argc, char** argv) {
                        "rejected without matching")
             ->capture_default_str()
             ->check(CLI::Range(0, 1000000));
+        app.add_flag("--verify-word-matches,!--no-verify-word-matches",
+                     o.detect.verify_word_matches,
+                     "Reject unmatched the hypotheses whose word matches (from recognize) are "
+                     "not geometrically consistent (default: on)");
         app.add_option("--ratio", o.detect.match.ratio, "Lowe's ratio test threshold")
             ->capture_default_str()
             ->check(CLI::Range(0.1, 1.0));

@@ -3,7 +3,6 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <opencv2/imgcodecs.hpp>
 
 #include "common/tool_main.h"
 #include "features/feature_file.h"
@@ -44,9 +43,11 @@ ObjectEntry BuildEntry(const fs::path& dir, const Options& o) {
     const fs::path file = dir / t.texture_file;
     ObjectTexture tex;
     tex.data = ReadBinaryFile(file);
-    const cv::Mat image = cv::imdecode(tex.data, cv::IMREAD_UNCHANGED);
-    if (image.empty()) Fail(file.string(), "", "cannot decode the template image");
-    tex.format = file.extension() == ".jpg" ? "jpg" : "png";
+    const cv::Mat image = DecodeImage(tex.data.data(), tex.data.size(), false, file.string());
+    tex.format =
+        DetectImageFormat(tex.data.data(), tex.data.size(), file.string()) == ImageFormat::kJpeg
+            ? "jpg"
+            : "png";
     tex.width = image.cols;
     tex.height = image.rows;
     tex.px_per_mm = t.px_per_mm;

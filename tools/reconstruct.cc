@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 
 #include "common/tool_main.h"
 #include "features/sift_extractor.h"
@@ -200,9 +199,7 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
   const cv::Mat photo = ReadImage(in.hypotheses.image, false);
   WriteResultFolder(dir, result, meshes, [&](const fs::path& out) {
     const cv::Mat picture = DrawOverlay(photo, used, overlay);
-    WriteAtomic(out / "overlay.png", [&](const fs::path& tmp) {
-      if (!cv::imwrite(tmp.string(), picture)) Fail(tmp.string(), "", "cannot write image");
-    });
+    WriteImage(out / "overlay.png", picture);
     if (!o.obj) return;
     for (const Job& j : jobs) {
       if (!j.result.accepted) continue;

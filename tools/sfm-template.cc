@@ -2,7 +2,6 @@
 #include <tbb/parallel_for.h>
 
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
 
 #include "common/tool_main.h"
 #include "features/feature_file.h"
@@ -121,9 +120,7 @@ std::string ProcessObject(const fs::path& folder, const Options& o) {
     WriteFeatureFile(tmp / t.features_file, sheet.features);
     // JPEG: the texture is only looked at (and exported with the mesh); as PNG, encoding it
     // took a fifth of the ingest of 1000 one-photo sheets.
-    if (!cv::imwrite((tmp / t.texture_file).string(), sheet.rectified,
-                     {cv::IMWRITE_JPEG_QUALITY, 95}))
-      Fail((tmp / t.texture_file).string(), "", "cannot write image");
+    WriteImage(tmp / t.texture_file, sheet.rectified, 95);
     WriteTemplateDescription(t);
   });
   return "built, " + std::to_string(sheet.features.size()) + " features, " +

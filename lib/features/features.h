@@ -12,9 +12,9 @@ inline constexpr int kDescriptorDim = 128;
 using Descriptors = Eigen::Matrix<uint8_t, Eigen::Dynamic, kDescriptorDim, Eigen::RowMajor>;
 
 struct Keypoint {
-  float x = 0, y = 0;        // pixels of the image they came from (centre of pixel 0 at 0)
-  float scale = 0;           // SIFT size / 2, in pixels
-  float orientation = 0;     // radians
+  float x = 0, y = 0;     // pixels of the image they came from (centre of pixel 0 at 0)
+  float scale = 0;        // SIFT size / 2, in pixels
+  float orientation = 0;  // radians
 };
 
 // The features of one image.

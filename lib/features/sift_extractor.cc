@@ -5,24 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/features2d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "util/error.h"
 
 namespace defrecon {
-
-cv::Mat ReadImage(const std::filesystem::path& path, bool grey) {
-  if (!std::filesystem::exists(path)) Fail(path.string(), "", "no such image file");
-  cv::Mat image;
-  try {
-    image = cv::imread(path.string(), grey ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR);
-  } catch (const cv::Exception&) {
-    image.release();
-  }
-  if (image.empty()) Fail(path.string(), "", "cannot decode as an image (empty or corrupt?)");
-  return image;
-}
 
 Descriptors RootSiftToBytes(const cv::Mat& sift) {
   Descriptors out(sift.rows, kDescriptorDim);

@@ -4,6 +4,7 @@
 #include <opencv2/core.hpp>
 
 #include "features/features.h"
+#include "imageio/image_io.h"
 
 namespace defrecon {
 
@@ -22,9 +23,6 @@ Features ExtractFeatures(const cv::Mat& image, const SiftOptions& options);
 
 // Loads the image (fails naming it when unreadable or empty) and extracts.
 Features ExtractFeaturesFromFile(const std::filesystem::path& path, const SiftOptions& options);
-
-// Reads an image as 8-bit grey or colour, failing with the path when it cannot.
-cv::Mat ReadImage(const std::filesystem::path& path, bool grey);
 
 // RootSIFT (Arandjelovic & Zisserman 2012): L1-normalise, square root, then 512 v rounded
 // and clipped to uint8, COLMAP's quantisation. `sift` is N x 128 CV_32F.

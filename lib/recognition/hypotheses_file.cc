@@ -25,12 +25,16 @@ const Json& RequireArray(const Json& value, size_t size, const std::string& wher
 
 void WriteHypothesesFile(const std::filesystem::path& path, const HypothesesFile& f) {
   Json hypotheses = Json::array();
-  for (const Hypothesis& h : f.hypotheses)
+  for (const Hypothesis& h : f.hypotheses) {
+    Json pairs = Json::array();
+    for (const auto& [query, object] : h.word_match_pairs) pairs.push_back({query, object});
     hypotheses.push_back({{"rank", h.rank},
                           {"name", h.name},
                           {"object_id", h.object_id},
                           {"score", h.score},
-                          {"word_matches", h.word_matches}});
+                          {"word_matches", h.word_matches},
+                          {"word_match_pairs", pairs}});
+  }
   Json timings = Json::object();
   for (const auto& [stage, ms] : f.timings_ms) timings[stage] = ms;
   const Json j = {{"format_version", kHypothesesFormatVersion},
@@ -71,6 +75,9 @@ HypothesesFile ReadHypothesesFile(const std::filesystem::path& path) {
     Hypothesis h;
     h.rank = RequireInt(RequireField(hs[i], "rank", where), where, field + ".rank");
     h.name = RequireString(RequireField(hs[i], "name", where), where, field + ".name");
+    // The name becomes a file name downstream (warps/<name>.json): never a path.
+    if (!IsObjectName(h.name))
+      Fail(where, field + ".name", "\"" + h.name + "\" is not an object name ([a-z0-9_-]+)");
     const Json& id = RequireField(hs[i], "object_id", where);
     if (!id.is_number_integer()) Fail(where, field + ".object_id", "expected an integer");
     h.object_id = id.get<int64_t>();
@@ -79,6 +86,18 @@ HypothesesFile ReadHypothesesFile(const std::filesystem::path& path) {
     h.word_matches = hs[i].contains("word_matches")
                          ? RequireInt(hs[i]["word_matches"], where, field + ".word_matches")
                          : -1;
+    if (hs[i].contains("word_match_pairs")) {
+      const std::string pf = field + ".word_match_pairs";
+      const Json& pairs = RequireArray(hs[i]["word_match_pairs"], 0, where, pf);
+      for (size_t k = 0; k < pairs.size(); ++k) {
+        const std::string kf = pf + "[" + std::to_string(k) + "]";
+        const Json& pair = RequireArray(pairs[k], 2, where, kf);
+        const int query = RequireInt(pair[0], where, kf + "[0]");
+        const int object = RequireInt(pair[1], where, kf + "[1]");
+        if (query < 0 || object < 0) Fail(where, kf, "expected feature indices >= 0");
+        h.word_match_pairs.emplace_back(query, object);
+      }
+    }
     f.hypotheses.push_back(h);
   }
   if (j.contains("timings_ms")) {

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "geometry/camera.h"
@@ -20,6 +21,9 @@ struct Hypothesis {
   int64_t object_id = 0;
   double score = 0;      // similarity 1 - ||q - d||_1 / 2, in [0, 1], higher is better
   int word_matches = 0;  // photo descriptors matched to it inside their visual words (-1: unknown)
+  // Those matches as (photo feature, template feature) pairs, by photo feature: the first
+  // correspondences detect-warp verifies (empty in files of earlier recognize versions).
+  std::vector<std::pair<int, int>> word_match_pairs;
 };
 
 struct HypothesesFile {

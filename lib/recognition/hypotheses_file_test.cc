@@ -17,7 +17,7 @@ HypothesesFile Example() {
   f.camera = DefaultCamera(640, 480);
   f.camera.distortion = {0.1, -0.02, 0, 0, 0};
   f.num_features = 1234;
-  f.hypotheses = {{1, "graffiti", 3, 0.73}, {2, "box", 1, 0.12}};
+  f.hypotheses = {{1, "graffiti", 3, 0.73, 2, {{5, 7}, {9, 1}}}, {2, "box", 1, 0.12, 0, {}}};
   f.timings_ms = {{"features", 120.5}, {"quantize", 3.25}, {"score", 0.5}};
   return f;
 }
@@ -39,6 +39,8 @@ TEST(HypothesesFile, RoundTrips) {
   EXPECT_EQ(g.hypotheses[0].object_id, 3);
   EXPECT_DOUBLE_EQ(g.hypotheses[0].score, 0.73);
   EXPECT_EQ(g.hypotheses[1].rank, 2);
+  EXPECT_EQ(g.hypotheses[0].word_match_pairs, f.hypotheses[0].word_match_pairs);
+  EXPECT_TRUE(g.hypotheses[1].word_match_pairs.empty());
   EXPECT_DOUBLE_EQ(g.timings_ms.at("quantize"), 3.25);
   EXPECT_EQ(FeaturesPath(dir / "hypotheses.json", g), dir / "features.feat");
 }
@@ -57,6 +59,27 @@ TEST(HypothesesFile, BadFieldsNameFileAndField) {
   }
   WriteFileAtomic(dir / "v.json", R"({"format_version": 2})");
   EXPECT_THROW(ReadHypothesesFile(dir / "v.json"), Error);
+}
+
+// An object name becomes a file name downstream (warps/<name>.json): a path is refused where
+// the file is read, naming the field.
+TEST(HypothesesFile, ObjectNamesThatArePathsAreRefused) {
+  testing::TempDir dir;
+  for (const char* name : {"/tmp/x", "../../x", "a/b", "", "X"}) {
+    HypothesesFile f = Example();
+    f.hypotheses[1].name = name;
+    WriteHypothesesFile(dir / "h.json", f);
+    try {
+      ReadHypothesesFile(dir / "h.json");
+      FAIL() << "accepted the name " << name;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("hypotheses[1].name"), std::string::npos) << e.what();
+    }
+  }
+  HypothesesFile f = Example();
+  f.hypotheses[0].word_match_pairs = {{-1, 3}};
+  WriteHypothesesFile(dir / "p.json", f);
+  EXPECT_THROW(ReadHypothesesFile(dir / "p.json"), Error);
 }
 
 }  // namespace

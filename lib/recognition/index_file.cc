@@ -29,6 +29,7 @@ enum Section {
   kEntries,
   kLeafStart,
   kItemObjects,
+  kItemRows,
   kItemData,
   kNumSections
 };
@@ -110,8 +111,8 @@ void WriteSections(const std::filesystem::path& path, const RecognitionIndex& in
 }
 
 void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index,
-                    const Span& leaf_start, const Span& item_objects, std::vector<Span> item_data,
-                    uint64_t matcher_objects) {
+                    const Span& leaf_start, const Span& item_objects, const Span& item_rows,
+                    std::vector<Span> item_data, uint64_t matcher_objects) {
   const std::vector<unsigned char> tree = index.tree.Serialize();
   const std::string params = index.params.dump();
   std::vector<int64_t> ids;
@@ -129,7 +130,7 @@ void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& i
       {SpanOf(tree)},           {SpanOf(params)},      {SpanOf(ids)},
       {SpanOf(name_offsets)},   {SpanOf(names)},       {SpanOf(inv.weights)},
       {SpanOf(inv.list_start)}, {SpanOf(inv.entries)}, {leaf_start},
-      {item_objects},           std::move(item_data)};
+      {item_objects},           {item_rows},           std::move(item_data)};
   WriteSections(path, index, sections, ids.size());
 }
 
@@ -137,16 +138,16 @@ void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& i
 
 void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index) {
   const WordMatcher::Arrays& words = index.matcher.arrays();
-  WriteIndexFile(path, index, SpanOf(words.leaf_start), SpanOf(words.object), {SpanOf(words.data)},
-                 words.num_objects);
+  WriteIndexFile(path, index, SpanOf(words.leaf_start), SpanOf(words.object), SpanOf(words.row),
+                 {SpanOf(words.data)}, words.num_objects);
 }
 
 void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index,
                     const WordMatcher::Layout& matcher) {
   std::vector<Span> data;
   for (const auto& [bytes, size] : matcher.data) data.push_back({bytes, size});
-  WriteIndexFile(path, index, SpanOf(matcher.leaf_start), SpanOf(matcher.object), std::move(data),
-                 matcher.num_objects);
+  WriteIndexFile(path, index, SpanOf(matcher.leaf_start), SpanOf(matcher.object),
+                 SpanOf(matcher.row), std::move(data), matcher.num_objects);
 }
 
 std::string ReadIndexFileStamp(const std::filesystem::path& path) {
@@ -227,6 +228,7 @@ RecognitionIndex ReadIndexFile(const std::filesystem::path& path) {
   WordMatcher::Arrays words;
   words.leaf_start = view(uint32_t{}, kLeafStart, num_nodes + 1);
   words.object = view(int32_t{}, kItemObjects, SIZE_MAX);
+  words.row = view(uint32_t{}, kItemRows, words.object.size());
   words.data = view(uint8_t{}, kItemData, words.object.size() * kDescriptorDim);
   words.num_objects = num_objects;
   words.mapping = file;

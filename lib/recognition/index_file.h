@@ -39,12 +39,14 @@ struct RecognitionIndex {
 //   sections, in this order: tree (the VocabTree blob) | params (JSON text) | object ids
 //     (int64) | name offsets (uint32, objects + 1) | names (chars) | weights (float64 per
 //     node) | list starts (uint32, nodes + 1) | entries ((int32 object, float32 d_i)) | leaf
-//     starts (uint32, nodes + 1) | item objects (int32) | item descriptors (uint8[128])
+//     starts (uint32, nodes + 1) | item objects (int32) | item rows (uint32: the descriptor's
+//     row in its object's features) | item descriptors (uint8[128])
 // A file of another version, a truncated or inconsistent one, fails naming the file.
-// Version 2: the same layout as 1, written only for databases that never reuse an object id
-// (schema version 2), so that an object of a file on the current tree still has the
-// descriptors the file holds for it (index-vocab --add starts from the file).
-inline constexpr uint32_t kIndexFileVersion = 2;
+// Version 2: written only for databases that never reuse an object id (schema version 2), so
+// that an object of a file on the current tree still has the descriptors the file holds for
+// it (index-vocab --add starts from the file). Version 3: item rows, so that recognize can
+// hand its word matches to detect-warp as correspondences.
+inline constexpr uint32_t kIndexFileVersion = 3;
 
 // Writes atomically (temporary sibling, then rename): a reader sees the old file or the new.
 void WriteIndexFile(const std::filesystem::path& path, const RecognitionIndex& index);

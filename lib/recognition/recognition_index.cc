@@ -450,8 +450,13 @@ std::vector<Hypothesis> RankObjects(const RecognitionIndex& index,
     if (static_cast<int>(out.size()) >= options.max_hypotheses) break;
     if (matches(i) == 0 && (scores[i] <= 0 || scores[i] < options.min_relative_score * best_score))
       continue;
-    out.push_back({static_cast<int>(out.size()) + 1, index.objects[i].name, index.objects[i].id,
-                   scores[i], static_cast<int>(matches(i))});
+    Hypothesis h;
+    h.rank = static_cast<int>(out.size()) + 1;
+    h.name = index.objects[i].name;
+    h.object_id = index.objects[i].id;
+    h.score = scores[i];
+    h.word_matches = static_cast<int>(matches(i));
+    out.push_back(std::move(h));
   }
   return out;
 }
@@ -473,10 +478,23 @@ std::vector<Hypothesis> RecognizeDescriptors(const RecognitionIndex& index,
   };
   const auto leaves = timed("quantize", [&] { return index.tree.Quantize(descriptors); });
   const auto scores = timed("score", [&] { return index.index.Score(CountWords(leaves)); });
+  std::vector<WordMatcher::Match> pairs;
   const auto matches = timed("word_matches", [&] {
-    return index.matcher.Votes(descriptors, leaves, options.word_match_ratio);
+    return index.matcher.Votes(descriptors, leaves, options.word_match_ratio, &pairs);
   });
-  return RankObjects(index, scores, matches, options);
+  std::vector<Hypothesis> hypotheses = RankObjects(index, scores, matches, options);
+  // Each hypothesis's word matches, by photo feature.
+  std::map<int32_t, Hypothesis*> by_object;
+  for (Hypothesis& h : hypotheses)
+    for (size_t o = 0; o < index.objects.size(); ++o)
+      if (index.objects[o].id == h.object_id) by_object[static_cast<int32_t>(o)] = &h;
+  std::sort(
+      pairs.begin(), pairs.end(),
+      [](const WordMatcher::Match& a, const WordMatcher::Match& b) { return a.query < b.query; });
+  for (const WordMatcher::Match& m : pairs)
+    if (const auto h = by_object.find(m.object); h != by_object.end())
+      h->second->word_match_pairs.emplace_back(static_cast<int>(m.query), static_cast<int>(m.row));
+  return hypotheses;
 }
 
 }  // namespace defrecon

@@ -35,18 +35,21 @@ WordMatcher::WordMatcher(int num_nodes, const std::vector<Descriptors>& descript
   std::vector<uint32_t> leaf_start(count.size(), 0);
   for (size_t i = 1; i < count.size(); ++i) leaf_start[i] = leaf_start[i - 1] + count[i];
   std::vector<int32_t> object(leaf_start.back());
+  std::vector<uint32_t> row(object.size());
   std::vector<uint8_t> data(object.size() * kDescriptorDim);
   std::vector<uint32_t> fill(leaf_start.begin(), leaf_start.end() - 1);
   for (size_t o = 0; o < leaves.size(); ++o)
     for (size_t r = 0; r < leaves[o].size(); ++r) {
       const uint32_t item = fill[leaves[o][r]]++;
       object[item] = static_cast<int32_t>(o);
-      const uint8_t* row = descriptors[o].data() + r * kDescriptorDim;
-      std::copy(row, row + kDescriptorDim,
+      row[item] = static_cast<uint32_t>(r);
+      const uint8_t* bytes = descriptors[o].data() + r * kDescriptorDim;
+      std::copy(bytes, bytes + kDescriptorDim,
                 data.data() + static_cast<size_t>(item) * kDescriptorDim);
     }
   a_.leaf_start = SharedArray<uint32_t>(std::move(leaf_start));
   a_.object = SharedArray<int32_t>(std::move(object));
+  a_.row = SharedArray<uint32_t>(std::move(row));
   a_.data = SharedArray<uint8_t>(std::move(data));
   a_.num_objects = descriptors.size();
   SetStopWords();
@@ -78,16 +81,23 @@ WordMatcher::Layout WordMatcher::MergedLayout(const WordMatcher& previous,
   out.leaf_start.assign(count.size(), 0);
   for (size_t i = 1; i < count.size(); ++i) out.leaf_start[i] = out.leaf_start[i - 1] + count[i];
   out.object.resize(out.leaf_start.back());
+  out.row.resize(out.object.size());
   // The new objects' descriptors by leaf (by object, then descriptor, within a leaf).
   std::vector<uint32_t> new_start(count.size(), 0);
   for (const auto& l : leaves)
     for (int leaf : l) ++new_start[leaf + 1];
   for (size_t i = 1; i < new_start.size(); ++i) new_start[i] += new_start[i - 1];
-  std::vector<std::pair<int32_t, const uint8_t*>> added(new_start.back());
+  struct Added {
+    int32_t object;
+    uint32_t row;
+    const uint8_t* bytes;
+  };
+  std::vector<Added> added(new_start.back());
   std::vector<uint32_t> fill(new_start.begin(), new_start.end() - 1);
   for (size_t o = 0; o < leaves.size(); ++o)
     for (size_t r = 0; r < leaves[o].size(); ++r)
       added[fill[leaves[o][r]]++] = {kept_objects + static_cast<int32_t>(o),
+                                     static_cast<uint32_t>(r),
                                      descriptors[o].data() + r * kDescriptorDim};
   // Per leaf the kept items first, in their order, then the new ones: the order the first
   // constructor gives, since new objects come last. Adjacent bytes join into one piece.
@@ -103,12 +113,14 @@ WordMatcher::Layout WordMatcher::MergedLayout(const WordMatcher& previous,
     for (uint32_t item = p.leaf_start[leaf]; item < p.leaf_start[leaf + 1]; ++item) {
       const int32_t o = kept_object(item);
       if (o < 0) continue;
+      out.row[to] = p.row[item];
       out.object[to++] = o;
       append(p.data.data() + static_cast<size_t>(item) * kDescriptorDim);
     }
     for (uint32_t a = new_start[leaf]; a < new_start[leaf + 1]; ++a) {
-      out.object[to++] = added[a].first;
-      append(added[a].second);
+      out.row[to] = added[a].row;
+      out.object[to++] = added[a].object;
+      append(added[a].bytes);
     }
   }
   return out;
@@ -121,7 +133,10 @@ WordMatcher::WordMatcher(Layout layout) {
   if (data.size() != layout.object.size() * kDescriptorDim)
     Fail("WordMatcher", "layout", "descriptor pieces do not match the item count");
   a_.leaf_start = SharedArray<uint32_t>(std::move(layout.leaf_start));
+  if (layout.row.size() != layout.object.size())
+    Fail("WordMatcher", "layout", "row count does not match the item count");
   a_.object = SharedArray<int32_t>(std::move(layout.object));
+  a_.row = SharedArray<uint32_t>(std::move(layout.row));
   a_.data = SharedArray<uint8_t>(std::move(data));
   a_.num_objects = layout.num_objects;
   SetStopWords();
@@ -154,6 +169,7 @@ WordMatcher::WordMatcher(Arrays arrays, const std::string& where) : a_(std::move
     malformed("leaf table does not match the item count");
   if (a_.data.size() != a_.object.size() * kDescriptorDim)
     malformed("descriptor block does not match the item count");
+  if (a_.row.size() != a_.object.size()) malformed("row table does not match the item count");
   SetStopWords();
 }
 
@@ -166,8 +182,10 @@ void WordMatcher::SetStopWords() {
 }
 
 std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
-                                         const std::vector<int>& query_leaves, double ratio) const {
+                                         const std::vector<int>& query_leaves, double ratio,
+                                         std::vector<Match>* matches) const {
   std::vector<uint32_t> votes(a_.num_objects, 0);
+  if (matches) matches->clear();
   if (a_.leaf_start.empty()) return votes;
   const double ratio2 = ratio * ratio;
   // Queries in leaf order: the database side is then read front to back, once per leaf (the
@@ -188,6 +206,7 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
     a_.mapping->Release(a_.data.data() + static_cast<size_t>(released) * kDescriptorDim,
                         static_cast<size_t>(up_to - released) * kDescriptorDim);
     a_.mapping->Release(a_.object.data() + released, (up_to - released) * sizeof(int32_t));
+    a_.mapping->Release(a_.row.data() + released, (up_to - released) * sizeof(uint32_t));
     released = up_to;
   };
   for (const uint32_t q : order) {
@@ -199,6 +218,7 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
     const uint8_t* a = query.data() + static_cast<size_t>(q) * kDescriptorDim;
     uint32_t d1 = std::numeric_limits<uint32_t>::max(), d2 = d1;
     int best = -1;
+    uint32_t best_item = 0;
     for (uint32_t item = begin; item < end; ++item) {
       const uint32_t d =
           SquaredDistance(a, a_.data.data() + static_cast<size_t>(item) * kDescriptorDim);
@@ -206,12 +226,15 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
         d2 = d1;
         d1 = d;
         best = a_.object[item];
+        best_item = item;
       } else if (d < d2) {
         d2 = d;
       }
     }
-    if (best >= 0 && static_cast<uint64_t>(best) < a_.num_objects && d1 < ratio2 * d2)
+    if (best >= 0 && static_cast<uint64_t>(best) < a_.num_objects && d1 < ratio2 * d2) {
       ++votes[best];
+      if (matches) matches->push_back({q, best, a_.row[best_item]});
+    }
     release(begin);
   }
   return votes;

@@ -21,10 +21,11 @@ namespace defrecon {
 class WordMatcher {
  public:
   // Everything the matcher holds, as the recognition index file stores it: the database
-  // descriptors grouped by leaf ("items"), with the object of each.
+  // descriptors grouped by leaf ("items"), with the object and descriptor row of each.
   struct Arrays {
     SharedArray<uint32_t> leaf_start;  // leaf i's items: [leaf_start[i], leaf_start[i + 1])
     SharedArray<int32_t> object;       // per item
+    SharedArray<uint32_t> row;         // per item: its row in the object's features
     SharedArray<uint8_t> data;         // per item, kDescriptorDim bytes
     uint64_t num_objects = 0;
     // The file `object` and `data` are mapped from, if any: Votes releases the pages it has
@@ -44,6 +45,7 @@ class WordMatcher {
   struct Layout {
     std::vector<uint32_t> leaf_start;
     std::vector<int32_t> object;
+    std::vector<uint32_t> row;
     std::vector<std::pair<const uint8_t*, size_t>> data;  // pieces of the item descriptors
     uint64_t num_objects = 0;
   };
@@ -62,8 +64,15 @@ class WordMatcher {
 
   // Per object (index order): how many of the query descriptors match it. A leaf holding a
   // single database descriptor has no second nearest to test against: it never counts.
+  // With `matches`, also every match counted: which query descriptor matched which object's
+  // descriptor (a cheap first set of correspondences for detect-warp to verify).
+  struct Match {
+    uint32_t query;
+    int32_t object;
+    uint32_t row;
+  };
   std::vector<uint32_t> Votes(const Descriptors& query, const std::vector<int>& query_leaves,
-                              double ratio) const;
+                              double ratio, std::vector<Match>* matches = nullptr) const;
   size_t num_objects() const { return a_.num_objects; }
   size_t num_descriptors() const { return a_.object.size(); }
 

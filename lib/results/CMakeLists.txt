@@ -1,3 +1,3 @@
 defrecon_module(results
   SOURCES camera_json.cc surface.cc ground_truth.cc result_file.cc evaluation.cc
-  DEPS defrecon_geometry opencv_imgcodecs)
+  DEPS defrecon_geometry defrecon_imageio)

@@ -1,8 +1,8 @@
 #include "results/ground_truth.h"
 
 #include <Eigen/LU>
-#include <opencv2/imgcodecs.hpp>
 
+#include "imageio/image_io.h"
 #include "results/camera_json.h"
 #include "util/error.h"
 #include "util/json_io.h"
@@ -55,8 +55,7 @@ SurfaceModel SurfaceFromJson(const Json& j, const std::string& where, const std:
 cv::Mat ReadMask(const fs::path& file, int width, int height, const std::string& where,
                  const std::string& field) {
   if (!fs::exists(file)) Fail(where, field, "no such file: " + file.string());
-  cv::Mat m = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-  if (m.empty()) Fail(file.string(), "", "cannot decode as a PNG mask");
+  const cv::Mat m = ReadImage(file, true);
   if (width > 0 && (m.cols != width || m.rows != height))
     Fail(file.string(), "",
          "expected " + std::to_string(width) + "x" + std::to_string(height) + " pixels, got " +
@@ -64,13 +63,7 @@ cv::Mat ReadMask(const fs::path& file, int width, int height, const std::string&
   return m;
 }
 
-void WritePng(const fs::path& path, const cv::Mat& image) {
-  WriteAtomic(path, [&](const fs::path& tmp) {
-    std::vector<unsigned char> bytes;
-    if (!cv::imencode(".png", image, bytes)) Fail(path.string(), "", "cannot encode PNG");
-    WriteFileAtomic(tmp, std::string(bytes.begin(), bytes.end()));
-  });
-}
+void WritePng(const fs::path& path, const cv::Mat& image) { WriteImage(path, image); }
 
 int VisibilityCols(const GtObject& o) {
   return static_cast<int>(std::ceil(o.surface.size_mm().x() / o.visibility_mm_per_px - 1e-9));

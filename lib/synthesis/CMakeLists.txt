@@ -1,4 +1,4 @@
 defrecon_module(synthesis
   SOURCES renderer.cc scene.cc random_scene.cc
-  DEPS defrecon_results defrecon_geometry TBB::tbb opencv_imgproc opencv_imgcodecs
+  DEPS defrecon_results defrecon_geometry TBB::tbb opencv_imgproc
   TEST_DEPS defrecon_objects)

@@ -3,11 +3,11 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <map>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <regex>
 
 #include "geometry/mesh.h"
+#include "imageio/image_io.h"
 #include "results/camera_json.h"
 #include "results/evaluation.h"
 #include "results/ground_truth.h"
@@ -183,9 +183,7 @@ ScenePhoto ParsePhoto(const Json& j, const std::string& where, const std::string
 
 cv::Mat LoadTexture(const fs::path& path, const std::string& where, const std::string& field) {
   if (!fs::exists(path)) Fail(where, field, "no such file: " + path.string());
-  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (image.empty()) Fail(path.string(), "", "cannot decode as an image");
-  return ToFloatBgr(image);
+  return ToFloatBgr(ReadImage(path, false));
 }
 
 // The background photo scaled to cover the frame and centre-cropped, or plain grey.
@@ -201,12 +199,10 @@ cv::Mat LoadBackground(const SceneSpec& spec, const std::string& file, int width
   return scaled(cv::Rect(std::max(0, x0), std::max(0, y0), width, height)).clone();
 }
 
-void WriteImage(const fs::path& path, const cv::Mat& image, int jpeg_quality) {
-  std::vector<unsigned char> bytes;
-  const bool ok = jpeg_quality > 0
-                      ? cv::imencode(".jpg", image, bytes, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality})
-                      : cv::imencode(".png", image, bytes);
-  if (!ok) Fail(path.string(), "", "cannot encode the image");
+// JPEG at `jpeg_quality`, or PNG when it is 0.
+void WriteRendered(const fs::path& path, const cv::Mat& image, int jpeg_quality) {
+  const std::vector<unsigned char> bytes =
+      EncodeImage(image, jpeg_quality > 0 ? ImageFormat::kJpeg : ImageFormat::kPng, jpeg_quality);
   WriteFileAtomic(path, std::string(bytes.begin(), bytes.end()));
 }
 
@@ -393,7 +389,7 @@ void WriteObjectFolder(const SceneSpec& spec, const SceneObject& object,
         manifest["corners_px"] = corners;
       }
       const Rendering r = Render(camera, {item}, background, ro);
-      WriteImage(tmp / file, ApplySensor(r.image, 1.0, 0.0, 1.0, seed), 95);
+      WriteRendered(tmp / file, ApplySensor(r.image, 1.0, 0.0, 1.0, seed), 95);
       manifest["images"] = {file};
       manifest["size_mm"] = {object.size_mm.x(), object.size_mm.y()};
       manifest["notes"] = "rendered by synth-scene from " + object.texture.filename().string();
@@ -422,7 +418,7 @@ void WriteObjectFolder(const SceneSpec& spec, const SceneObject& object,
         const Rendering r = Render(camera, {item}, background, ro);
         char name[32];
         std::snprintf(name, sizeof(name), "view_%02d.jpg", i);
-        WriteImage(tmp / name, ApplySensor(r.image, 1.0, 0.0, 1.0, seed + i), 90);
+        WriteRendered(tmp / name, ApplySensor(r.image, 1.0, 0.0, 1.0, seed + i), 90);
         images.push_back(name);
       }
       manifest["images"] = images;
@@ -490,7 +486,7 @@ GroundTruth WritePhoto(const SceneSpec& spec, size_t photo_index, const fs::path
   const cv::Mat photo =
       ApplySensor(r.image, p.gain, p.bias, p.noise_sigma, spec.seed * 7919 + photo_index);
   fs::create_directories(images_dir);
-  WriteImage(images_dir / gt.image, photo, p.jpeg_quality);
+  WriteRendered(images_dir / gt.image, photo, p.jpeg_quality);
   WriteGroundTruth(gt_dir / p.stem, gt);
   return gt;
 }

@@ -140,6 +140,37 @@ WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query, 
     return r;
   }
 
+  const TpsGrid grid = MakeTpsGrid(object.box_min, object.box_max, options.grid_long_side);
+  if (options.verify_word_matches && !h.word_match_pairs.empty()) {
+    const Stopwatch verify_time;
+    std::vector<Eigen::Vector2d> uv, px;
+    const size_t n = h.word_match_pairs.size();
+    const size_t step = (n + options.max_verified_word_matches - 1) /
+                        static_cast<size_t>(std::max(1, options.max_verified_word_matches));
+    for (size_t i = 0; i < n; i += std::max<size_t>(step, 1)) {
+      const auto& [q, t] = h.word_match_pairs[i];
+      if (q >= static_cast<int>(query.px_undistorted.size()) ||
+          t >= static_cast<int>(object.features.size())) {
+        r.reason = "word match (" + std::to_string(q) + ", " + std::to_string(t) +
+                   ") names a feature the photo or the template does not have (rerun recognize)";
+        return r;
+      }
+      const Keypoint& k = object.features.keypoints[t];
+      uv.emplace_back(k.x, k.y);
+      px.push_back(query.px_undistorted[q]);
+    }
+    const RejectionResult check = RejectOutliers(uv, px, grid, options.fit, options.rejection);
+    r.timings_ms["verify_word_matches"] = verify_time.Ms();
+    if (!check.has_fit) {
+      const auto consistent = std::count(check.inlier.begin(), check.inlier.end(), true);
+      r.reason = "only " + std::to_string(consistent) + " of its " + std::to_string(uv.size()) +
+                 " matches inside visual words are geometrically consistent (need " +
+                 std::to_string(options.rejection.min_points) + "); not matched";
+      r.timings_ms["total"] = total.Ms();
+      return r;
+    }
+  }
+
   const Stopwatch match_time;
   const std::vector<FeatureMatch> matches = object.index->Match(query.features.descriptors);
   r.timings_ms["match"] = match_time.Ms();
@@ -166,7 +197,6 @@ WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query, 
   }
 
   const Stopwatch reject_time;
-  const TpsGrid grid = MakeTpsGrid(object.box_min, object.box_max, options.grid_long_side);
   const RejectionResult rejection = RejectOutliers(uv, px, grid, options.fit, options.rejection);
   r.timings_ms["reject_and_fit"] = reject_time.Ms();
   for (size_t i = 0; i < all.size(); ++i) {

@@ -27,6 +27,12 @@ struct DetectOptions {
   // inliers as word matches, so below 10 they cannot reach min_inliers, and matching is
   // detect-warp's main cost per hypothesis.
   int min_word_matches = 10;
+  // The word matches recognize found (Hypothesis::word_match_pairs) go through the outlier
+  // rejection first; when fewer than RejectionOptions::min_points of them are consistent the
+  // hypothesis is rejected unmatched. On sample_data/eval the false hypotheses kept 0 and the
+  // true ones dozens, and matching a false one cost as much as a true one.
+  bool verify_word_matches = true;
+  int max_verified_word_matches = 256;  // evenly spaced among more: a yes needs only a few
   int fold_samples = 24;  // det J is checked on this many points per side of the region
   // A developable sheet never folds in the image where it is matched; a non-developable
   // surface seen obliquely does, just before its occluding contour, and LSCM may leave a few
