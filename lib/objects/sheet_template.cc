@@ -12,10 +12,9 @@ Eigen::Matrix3d SheetHomography(const std::array<Eigen::Vector2d, 4>& corners,
                                 const Eigen::Vector2d& size_mm, double px_per_mm) {
   const double w = size_mm.x() * px_per_mm, h = size_mm.y() * px_per_mm;
   // Sheet corners sit on the outer edges of the corner pixels.
-  const std::array<Eigen::Vector2d, 4> dst = {Eigen::Vector2d(-0.5, -0.5),
-                                               Eigen::Vector2d(w - 0.5, -0.5),
-                                               Eigen::Vector2d(w - 0.5, h - 0.5),
-                                               Eigen::Vector2d(-0.5, h - 0.5)};
+  const std::array<Eigen::Vector2d, 4> dst = {
+      Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(w - 0.5, -0.5),
+      Eigen::Vector2d(w - 0.5, h - 0.5), Eigen::Vector2d(-0.5, h - 0.5)};
   // Exact four-point homography (h33 = 1) in double precision.
   Eigen::Matrix<double, 8, 8> A;
   Eigen::Matrix<double, 8, 1> b;
@@ -60,21 +59,33 @@ SheetTemplate BuildSheetTemplate(const cv::Mat& photo, const ObjectManifest& man
   const int rw = static_cast<int>(std::lround(size.x() * t.px_per_mm));
   const int rh = static_cast<int>(std::lround(size.y() * t.px_per_mm));
   if (rw < 32 || rh < 32)
-    Fail(where, "size_mm", "rectified sheet of " + std::to_string(rw) + "x" + std::to_string(rh) +
-                               " px is too small; raise --px-per-mm");
+    Fail(where, "size_mm",
+         "rectified sheet of " + std::to_string(rw) + "x" + std::to_string(rh) +
+             " px is too small; raise --px-per-mm");
   // Round the scale so the rectified image covers the sheet exactly.
   t.px_per_mm = 0.5 * (rw / size.x() + rh / size.y());
   t.photo_to_rectified = SheetHomography(corners, size, t.px_per_mm);
   cv::Mat H(3, 3, CV_64F);
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) H.at<double>(r, c) = t.photo_to_rectified(r, c);
-  cv::warpPerspective(photo, t.rectified, H, cv::Size(rw, rh), cv::INTER_LINEAR,
-                      cv::BORDER_CONSTANT, cv::Scalar::all(0));
-  // Where the sheet leaves the photo there is no texture: drop features near that border.
-  cv::Mat valid(photo.size(), CV_8U, cv::Scalar(255)), valid_rect;
-  cv::warpPerspective(valid, valid_rect, H, cv::Size(rw, rh), cv::INTER_NEAREST,
-                      cv::BORDER_CONSTANT, cv::Scalar(0));
-  cv::erode(valid_rect, valid_rect, cv::Mat(), cv::Point(-1, -1), 4);
+  // A photo that is the sheet itself (a scan, a crop: no corners, its own resolution) needs
+  // no warp, which would copy it pixel for pixel (a sixth of such an ingest's time).
+  const bool identity =
+      rw == photo.cols && rh == photo.rows &&
+      (t.photo_to_rectified - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-9;
+  cv::Mat valid_rect;
+  if (identity) {
+    t.rectified = photo.clone();
+    valid_rect = cv::Mat(rh, rw, CV_8U, cv::Scalar(255));
+  } else {
+    cv::warpPerspective(photo, t.rectified, H, cv::Size(rw, rh), cv::INTER_LINEAR,
+                        cv::BORDER_CONSTANT, cv::Scalar::all(0));
+    // Where the sheet leaves the photo there is no texture: drop features near that border.
+    const cv::Mat valid(photo.size(), CV_8U, cv::Scalar(255));
+    cv::warpPerspective(valid, valid_rect, H, cv::Size(rw, rh), cv::INTER_NEAREST,
+                        cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::erode(valid_rect, valid_rect, cv::Mat(), cv::Point(-1, -1), 4);
+  }
   const Features all = ExtractFeatures(t.rectified, options.sift);
   std::vector<int> keep;
   for (size_t i = 0; i < all.size(); ++i) {
@@ -92,9 +103,8 @@ SheetTemplate BuildSheetTemplate(const cv::Mat& photo, const ObjectManifest& man
 }
 
 ObjectEntry MakeSheetEntry(const ObjectRecord& record, const Eigen::Vector2d& size_mm,
-                           const Features& rectified_features, double px_per_mm,
-                           double spacing_mm, int target_vertices,
-                           std::optional<ObjectTexture> texture) {
+                           const Features& rectified_features, double px_per_mm, double spacing_mm,
+                           int target_vertices, std::optional<ObjectTexture> texture) {
   ObjectEntry e;
   e.record = record;
   const double spacing =

@@ -89,7 +89,7 @@ void WriteSections(const std::filesystem::path& path, const RecognitionIndex& in
     Put(header.data() + kSectionsOffset + 16 * s + 8, static_cast<uint64_t>(bytes));
     offset = Aligned(offset + bytes);
   }
-  WriteAtomic(path, [&](const std::filesystem::path& tmp) {
+  WriteAtomicUnsynced(path, [&](const std::filesystem::path& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     if (!out) Fail(tmp.string(), "", "cannot open for writing");
     out.write(reinterpret_cast<const char*>(header.data()), kHeaderBytes);

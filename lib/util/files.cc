@@ -1,5 +1,7 @@
 #include "util/files.h"
 
+#include <fcntl.h>
+#include <stdio.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -39,6 +41,27 @@ void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& 
   try {
     write(tmp);
     fs::rename(tmp, path);
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw;
+  }
+}
+
+void WriteAtomicUnsynced(const fs::path& path,
+                         const std::function<void(const fs::path& tmp)>& write) {
+  if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  fs::path tmp = TemporarySibling(path);
+  tmp += path.extension();
+  try {
+    write(tmp);
+    std::error_code ec;
+    if (fs::exists(path, ec) &&
+        ::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, path.c_str(), RENAME_EXCHANGE) == 0) {
+      fs::remove(tmp, ec);  // now the old file
+      return;
+    }
+    fs::rename(tmp, path);  // no file yet, or a filesystem without exchange (NFS)
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);

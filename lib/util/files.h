@@ -20,6 +20,13 @@ void WriteFileAtomic(const fs::path& path, const std::string& contents);
 // The same for writers that need a path (OpenCV, PLY writers): `write` gets the temporary path.
 void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& tmp)>& write);
 
+// The same for large derived files that validate themselves (the recognition index): the new
+// file is swapped in with the old (renameat2 RENAME_EXCHANGE where the filesystem has it), which
+// spares ext4 the forced write-back a rename over an existing file costs (120 ms for 300 MB).
+// After a power cut the new file may come back truncated; its reader refuses it then.
+void WriteAtomicUnsynced(const fs::path& path,
+                         const std::function<void(const fs::path& tmp)>& write);
+
 // "<dir>/.<name>.tmp-<pid>-<n>": unique within the process, hidden, same filesystem.
 fs::path TemporarySibling(const fs::path& path);
 

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "testing.h"
 #include "util/error.h"
 #include "util/files.h"
@@ -34,6 +36,26 @@ TEST(Files, FailedWriteKeepsTheOldFile) {
   WriteFileAtomic(file, "old");
   EXPECT_THROW(WriteAtomic(file, [](const fs::path&) { throw Error("boom"); }), Error);
   EXPECT_EQ(ReadFile(file), "old");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
+}
+
+// The exchanging variant replaces the file, leaves no temporary behind, and a reader that
+// opened the old file keeps reading the old contents.
+TEST(Files, UnsyncedAtomicWriteReplacesAndKeepsOpenReadersOnTheOldFile) {
+  testing::TempDir dir;
+  const auto file = dir / "index.bin";
+  const auto write = [&](const std::string& text) {
+    WriteAtomicUnsynced(file, [&](const fs::path& tmp) { WriteFileAtomic(tmp, text); });
+  };
+  write("first");
+  std::ifstream reader(file);
+  write("second");
+  EXPECT_EQ(ReadFile(file), "second");
+  std::string old;
+  reader >> old;
+  EXPECT_EQ(old, "first");
+  EXPECT_THROW(WriteAtomicUnsynced(file, [](const fs::path&) { throw Error("boom"); }), Error);
+  EXPECT_EQ(ReadFile(file), "second");
   EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
 }
 
