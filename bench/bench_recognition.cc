@@ -16,6 +16,7 @@
 
 #include "features/sift_extractor.h"
 #include "objectdb/object_database.h"
+#include "objectdb/sqlite.h"
 #include "recognition/recognition_index.h"
 #include "source_photos.h"
 #include "util/files.h"
@@ -231,7 +232,7 @@ int main() {
     const IndexReport r = UpdateRecognitionIndex(db, IndexOptions());
     const double index_s = index_clock.Ms() / 1000;
     RecognitionIndex index = LoadRecognitionIndex(db);
-    db.connection().Exec("PRAGMA wal_checkpoint(TRUNCATE)");
+    db.connection_for_tests().Exec("PRAGMA wal_checkpoint(TRUNCATE)");
     const double mb = fs::file_size(path) / 1e6;
     size_t count = 0;
     const auto [r1, r5] = Recall(index, queries, names, n, &count);

@@ -15,6 +15,7 @@ add_subdirectory(util)
 add_subdirectory(imageio)
 add_subdirectory(geometry)
 add_subdirectory(features)
+add_subdirectory(model)
 add_subdirectory(objectdb)
 add_subdirectory(objects)
 # Modules of later issues, in dependency order.

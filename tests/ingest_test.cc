@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "objectdb/object_database.h"
+#include "objectdb/sqlite.h"
 #include "testing.h"
 #include "util/files.h"
 
@@ -228,7 +229,7 @@ TEST_F(Ingest, NameDiffersFromFolder) {
 TEST_F(Ingest, DatabaseOfANewerSchemaVersion) {
   ASSERT_EQ(Pipeline(objects_).exit_code, 0);
   ObjectDatabase(db_, ObjectDatabase::Mode::kReadWrite)
-      .connection()
+      .connection_for_tests()
       .Exec("PRAGMA user_version = 7");
   const std::string before = testing::FileBytes(db_);
   fs::remove_all(tmp_ / "work");

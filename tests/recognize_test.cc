@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "objectdb/object_database.h"
+#include "objectdb/sqlite.h"
 #include "testing.h"
 #include "util/files.h"
 #include "util/json_io.h"
@@ -170,7 +171,7 @@ TEST_F(Recognition, DatabaseWithoutCurrentIndexSaysToRunIndexVocab) {
   EXPECT_EQ(Recognize(photo, copy).exit_code, 0);
   {
     ObjectDatabase db(copy, ObjectDatabase::Mode::kReadWrite);
-    db.connection().Exec("UPDATE vocab_tree SET format_version = 0");
+    db.connection_for_tests().Exec("UPDATE vocab_tree SET format_version = 0");
   }
   const std::string before = testing::FileBytes(copy);
   r = Recognize(photo, copy);

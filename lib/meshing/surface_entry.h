@@ -6,7 +6,7 @@
 
 #include "meshing/flattening.h"
 #include "meshing/surface_meshing.h"
-#include "objectdb/object_database.h"
+#include "model/object_model.h"
 #include "objects/template_files.h"
 
 namespace defrecon {

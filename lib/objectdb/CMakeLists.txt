@@ -18,5 +18,5 @@ configure_file(schema_sql.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/objectdb/sc
 
 defrecon_module(objectdb
   SOURCES sqlite.cc object_database.cc
-  DEPS defrecon_features defrecon_geometry SQLite::SQLite3)
+  DEPS defrecon_model PRIVATE SQLite::SQLite3)
 target_include_directories(defrecon_objectdb PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "objectdb/schema_sql.h"
+#include "objectdb/sqlite.h"
 #include "util/error.h"
 
 namespace defrecon {
@@ -70,31 +71,16 @@ ObjectRecord RecordFromRow(const SqliteStatement& s, const std::string& where) {
 
 }  // namespace
 
-std::string ToString(ObjectKind kind) {
-  return kind == ObjectKind::kDevelopable ? "developable" : "non-developable";
-}
-
-ObjectKind ParseObjectKind(const std::string& text, const std::string& where) {
-  if (text == "developable") return ObjectKind::kDevelopable;
-  if (text == "non-developable") return ObjectKind::kNonDevelopable;
-  Fail(where, "kind", "expected \"developable\" or \"non-developable\", got \"" + text + "\"");
-}
-
-std::string UtcTimestamp() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buffer[32];
-  std::strftime(buffer, sizeof(buffer), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buffer;
-}
-
 ObjectDatabase::ObjectDatabase(const std::filesystem::path& path, Mode mode) : path_(path) {
   std::vector<Migration> migrations;
   for (const EmbeddedMigration& m : kObjectDbMigrations)
     migrations.push_back({m.from_version, m.sql});
   Open(mode, migrations, kObjectDbSchemaVersion);
 }
+
+ObjectDatabase::~ObjectDatabase() = default;
+ObjectDatabase::ObjectDatabase(ObjectDatabase&&) noexcept = default;
+ObjectDatabase& ObjectDatabase::operator=(ObjectDatabase&&) noexcept = default;
 
 ObjectDatabase::ObjectDatabase(const std::filesystem::path& path, Mode mode,
                                const std::vector<Migration>& migrations, int target_version)
@@ -171,6 +157,102 @@ void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations, i
     }
   }
   db_->Exec("PRAGMA foreign_keys=ON");
+}
+
+std::optional<StoredVocabTree> ObjectDatabase::LoadVocabTree() const {
+  SqliteStatement s(*db_, "SELECT format_version, params, data FROM vocab_tree WHERE id = 1");
+  if (!s.Step()) return std::nullopt;
+  return StoredVocabTree{static_cast<int>(s.Int(0)), s.Text(1), s.Blob(2)};
+}
+
+std::optional<StoredVocabTree> ObjectDatabase::LoadVocabTreeParams() const {
+  SqliteStatement s(*db_, "SELECT format_version, params FROM vocab_tree WHERE id = 1");
+  if (!s.Step()) return std::nullopt;
+  return StoredVocabTree{static_cast<int>(s.Int(0)), s.Text(1), {}};
+}
+
+std::vector<std::pair<int64_t, size_t>> ObjectDatabase::DescriptorCounts() const {
+  std::vector<std::pair<int64_t, size_t>> out;
+  SqliteStatement s(*db_,
+                    "SELECT o.id, coalesce(f.count, 0) FROM objects o LEFT JOIN features f ON "
+                    "f.object_id = o.id ORDER BY o.id");
+  while (s.Step()) out.emplace_back(s.Int(0), static_cast<size_t>(s.Int(1)));
+  return out;
+}
+
+namespace {
+
+constexpr const char* kWithoutWords =
+    "FROM objects o LEFT JOIN object_words w ON w.object_id = o.id AND w.format_version = ? "
+    "WHERE w.object_id IS NULL";
+constexpr const char* kStaleWords =
+    "FROM object_words WHERE object_id NOT IN (SELECT id FROM objects) OR format_version != ?";
+
+}  // namespace
+
+std::vector<int64_t> ObjectDatabase::ObjectsWithoutWords(int format_version) const {
+  std::vector<int64_t> out;
+  SqliteStatement s(*db_, std::string("SELECT o.id ") + kWithoutWords + " ORDER BY o.id");
+  s.Bind(1, static_cast<int64_t>(format_version));
+  while (s.Step()) out.push_back(s.Int(0));
+  return out;
+}
+
+size_t ObjectDatabase::CountObjectsWithoutWords(int format_version) const {
+  SqliteStatement s(*db_, std::string("SELECT count(*) ") + kWithoutWords);
+  s.Bind(1, static_cast<int64_t>(format_version));
+  return s.Step() ? static_cast<size_t>(s.Int(0)) : 0;
+}
+
+size_t ObjectDatabase::CountStaleWords(int format_version) const {
+  SqliteStatement s(*db_, std::string("SELECT count(*) ") + kStaleWords);
+  s.Bind(1, static_cast<int64_t>(format_version));
+  return s.Step() ? static_cast<size_t>(s.Int(0)) : 0;
+}
+
+std::vector<std::pair<int64_t, std::string>> ObjectDatabase::IndexedObjects(
+    int format_version) const {
+  std::vector<std::pair<int64_t, std::string>> out;
+  SqliteStatement s(*db_,
+                    "SELECT o.id, o.name FROM objects o JOIN object_words w ON w.object_id = o.id "
+                    "WHERE w.format_version = ? ORDER BY o.id");
+  s.Bind(1, static_cast<int64_t>(format_version));
+  while (s.Step()) out.emplace_back(s.Int(0), s.Text(1));
+  return out;
+}
+
+std::vector<unsigned char> ObjectDatabase::LoadObjectWords(int64_t object_id) const {
+  SqliteStatement s(*db_, "SELECT data FROM object_words WHERE object_id = ?");
+  s.Bind(1, object_id);
+  if (!s.Step())
+    Fail(path_.string(), "object_words", "no words for object " + std::to_string(object_id));
+  return s.Blob(0);
+}
+
+void ObjectDatabase::PutRecognitionIndex(const StoredVocabTree* tree, int format_version,
+                                         const std::vector<StoredObjectWords>& words) {
+  WriteTransaction([&] {
+    if (tree) {
+      db_->Exec("DELETE FROM object_words");
+      db_->Exec("DELETE FROM vocab_tree");
+      SqliteStatement s(*db_,
+                        "INSERT INTO vocab_tree (id, format_version, params, created_at, data) "
+                        "VALUES (1, ?, ?, ?, ?)");
+      s.Bind(1, static_cast<int64_t>(tree->format_version)).Bind(2, tree->params);
+      s.Bind(3, UtcTimestamp()).BindBlob(4, tree->data.data(), tree->data.size()).Run();
+    } else {
+      SqliteStatement del(*db_, std::string("DELETE ") + kStaleWords);
+      del.Bind(1, static_cast<int64_t>(format_version)).Run();
+    }
+    SqliteStatement ins(*db_,
+                        "INSERT OR REPLACE INTO object_words (object_id, format_version, data) "
+                        "VALUES (?, ?, ?)");
+    for (const StoredObjectWords& w : words) {
+      ins.Reset();
+      ins.Bind(1, w.object_id).Bind(2, static_cast<int64_t>(format_version));
+      ins.BindBlob(3, w.data.data(), w.data.size()).Run();
+    }
+  });
 }
 
 int ObjectDatabase::SchemaVersion() const { return QueryInt(*db_, "PRAGMA user_version"); }

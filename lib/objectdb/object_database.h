@@ -8,63 +8,24 @@
 #include <string>
 #include <vector>
 
-#include "features/features.h"
-#include "geometry/mesh.h"
-#include "objectdb/sqlite.h"
+#include "model/object_model.h"
 
 namespace defrecon {
 
+class SqliteConnection;  // objectdb/sqlite.h: SQLite stays inside this module
+
 inline constexpr int kObjectDbSchemaVersion = 2;
 
-enum class ObjectKind { kDevelopable, kNonDevelopable };
-std::string ToString(ObjectKind kind);
-// Fails naming `where` for anything but "developable" / "non-developable".
-ObjectKind ParseObjectKind(const std::string& text, const std::string& where);
-
-struct SourceFile {
-  std::string path;  // as given in the manifest, relative to the object folder
-  std::string sha256;
+// The recognition index's tables (vocab_tree, object_words), whose blobs this module stores
+// and lib/recognition gives their meaning.
+struct StoredVocabTree {
+  int format_version = 0;
+  std::string params;  // JSON
+  std::vector<unsigned char> data;
 };
-
-// The descriptive row of an object.
-struct ObjectRecord {
-  int64_t id = 0;
-  std::string name;
-  ObjectKind kind = ObjectKind::kDevelopable;
-  std::string material;
-  std::string deformation = "isometric";
-  std::optional<double> stiffness;
-  std::optional<double> width_mm, height_mm;  // developable
-  std::optional<double> extent_mm;            // non-developable
-  std::string notes;
-  std::string manifest;    // object.json text
-  std::string created_at;  // ISO 8601 UTC, set by PutObject when empty
-  std::vector<SourceFile> sources;
-};
-
-// Features in template terms: keypoint x, y are parameterization (P) coordinates.
-struct ObjectFeatures {
-  std::vector<Keypoint> keypoints;
-  Descriptors descriptors;
-  std::vector<Eigen::Vector3f> points;  // on the template T
-  std::vector<SurfacePoint> locations;  // face + barycentric on the mesh
-  size_t size() const { return keypoints.size(); }
-};
-
-struct ObjectTexture {
-  std::string format;  // "png" | "jpg"
-  int width = 0, height = 0;
-  double px_per_mm = 1.0;
-  std::vector<unsigned char> data;  // encoded image file
-};
-
-// Everything the database holds about one object.
-struct ObjectEntry {
-  ObjectRecord record;
-  ObjectFeatures features;
-  TriMesh mesh;                              // T (vertices) and P (uv)
-  std::vector<Eigen::Vector3f> face_metric;  // per face g11 g12 g22; empty: G = I
-  std::optional<ObjectTexture> texture;
+struct StoredObjectWords {
+  int64_t object_id = 0;
+  std::vector<unsigned char> data;
 };
 
 struct Migration {
@@ -83,6 +44,9 @@ class ObjectDatabase {
   };
 
   ObjectDatabase(const std::filesystem::path& path, Mode mode);
+  ~ObjectDatabase();
+  ObjectDatabase(ObjectDatabase&&) noexcept;
+  ObjectDatabase& operator=(ObjectDatabase&&) noexcept;
   // For tests of the migration path: the migrations to apply instead of the built-in ones.
   ObjectDatabase(const std::filesystem::path& path, Mode mode,
                  const std::vector<Migration>& migrations, int target_version);
@@ -122,9 +86,28 @@ class ObjectDatabase {
   // Returns the problems found (empty when all is well).
   std::vector<std::string> Check() const;
 
-  // For modules above this one that keep their own tables here (recognition index).
-  SqliteConnection& connection() { return *db_; }
-  const SqliteConnection& connection() const { return *db_; }
+  // The recognition index's tables. Words are of one format version: rows of another, or of
+  // objects no longer there, are stale.
+  std::optional<StoredVocabTree> LoadVocabTree() const;
+  // The same without the tree itself (tens of MB at 10 000 objects): version and params.
+  std::optional<StoredVocabTree> LoadVocabTreeParams() const;
+  // (object id, descriptor count) of every object, by id.
+  std::vector<std::pair<int64_t, size_t>> DescriptorCounts() const;
+  // Objects with no current words, by id.
+  std::vector<int64_t> ObjectsWithoutWords(int format_version) const;
+  size_t CountObjectsWithoutWords(int format_version) const;
+  size_t CountStaleWords(int format_version) const;
+  // The objects with current words, by id.
+  std::vector<std::pair<int64_t, std::string>> IndexedObjects(int format_version) const;
+  // Fails naming the object when it has no words.
+  std::vector<unsigned char> LoadObjectWords(int64_t object_id) const;
+  // One transaction: with `tree`, replaces the tree and every object's words; without,
+  // deletes the stale words. Then stores `words` (replacing an object's earlier row).
+  void PutRecognitionIndex(const StoredVocabTree* tree, int format_version,
+                           const std::vector<StoredObjectWords>& words);
+
+  // Raw access for tests that damage a database on purpose.
+  SqliteConnection& connection_for_tests() { return *db_; }
 
  private:
   void Open(Mode mode, const std::vector<Migration>& migrations, int target_version);
@@ -134,8 +117,5 @@ class ObjectDatabase {
   std::filesystem::path path_;
   std::unique_ptr<SqliteConnection> db_;
 };
-
-// The current UTC time as ISO 8601 ("2026-12-14T00:22:32Z").
-std::string UtcTimestamp();
 
 }  // namespace defrecon

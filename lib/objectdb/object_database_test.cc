@@ -5,6 +5,7 @@
 #include <atomic>
 #include <thread>
 
+#include "objectdb/sqlite.h"
 #include "testing.h"
 #include "util/error.h"
 #include "util/files.h"
@@ -57,10 +58,10 @@ TEST(ObjectDatabase, RoundTripOfEveryTable) {
   const ObjectEntry in = MakeEntry("poster", 37, true);
   const int64_t id = db.PutObject(in);
   db.WriteTransaction([&] {
-    SqliteStatement s(db.connection(),
+    SqliteStatement s(db.connection_for_tests(),
                       "INSERT INTO vocab_tree VALUES (1, 1, '{}', 'now', x'0102')");
     s.Run();
-    SqliteStatement w(db.connection(), "INSERT INTO object_words VALUES (?, 1, x'03')");
+    SqliteStatement w(db.connection_for_tests(), "INSERT INTO object_words VALUES (?, 1, x'03')");
     w.Bind(1, id).Run();
   });
 
@@ -102,7 +103,7 @@ TEST(ObjectDatabase, RoundTripOfEveryTable) {
   EXPECT_TRUE(db.RemoveObject("poster"));
   EXPECT_FALSE(db.RemoveObject("poster"));
   for (const char* table : {"source_files", "features", "meshes", "textures", "object_words"}) {
-    SqliteStatement s(db.connection(), std::string("SELECT count(*) FROM ") + table);
+    SqliteStatement s(db.connection_for_tests(), std::string("SELECT count(*) FROM ") + table);
     ASSERT_TRUE(s.Step());
     EXPECT_EQ(s.Int(0), 0) << table;
   }
@@ -128,7 +129,7 @@ TEST(ObjectDatabase, PutReplacesAnObjectOfTheSameName) {
   const auto list = db.ListObjects();
   ASSERT_EQ(list.size(), 2u);
   EXPECT_EQ(db.LoadFeatures(db.GetObject("a").id).size(), 20u);
-  SqliteStatement s(db.connection(), "SELECT count(*) FROM features");
+  SqliteStatement s(db.connection_for_tests(), "SELECT count(*) FROM features");
   ASSERT_TRUE(s.Step());
   EXPECT_EQ(s.Int(0), 2);
 }
@@ -141,7 +142,7 @@ TEST(ObjectDatabase, FailureInsideAWriteRollsBack) {
     db.PutObject(MakeEntry("a", 10, false));
     // A failure after some statements of the transaction have run.
     EXPECT_THROW(db.WriteTransaction([&] {
-      SqliteStatement del(db.connection(), "DELETE FROM objects");
+      SqliteStatement del(db.connection_for_tests(), "DELETE FROM objects");
       del.Run();
       throw Error("failed half way");
     }),
@@ -163,9 +164,9 @@ TEST(ObjectDatabase, SqlErrorMidWayRollsBackEverything) {
   ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
   db.PutObject(MakeEntry("a", 10, false));
   EXPECT_THROW(db.WriteTransaction([&] {
-    SqliteStatement del(db.connection(), "DELETE FROM features");
+    SqliteStatement del(db.connection_for_tests(), "DELETE FROM features");
     del.Run();
-    SqliteStatement bad(db.connection(),
+    SqliteStatement bad(db.connection_for_tests(),
                         "INSERT INTO objects (name, kind, manifest, created_at) "
                         "VALUES ('x', 'liquid', '{}', 'now')");
     bad.Run();  // CHECK constraint on kind
@@ -186,7 +187,7 @@ TEST(ObjectDatabase, NewerSchemaIsRefusedAndLeftUnchanged) {
   const auto path = dir / "o.db";
   {
     ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
-    db.connection().Exec("PRAGMA user_version = 99");
+    db.connection_for_tests().Exec("PRAGMA user_version = 99");
   }
   const std::string before = testing::FileBytes(path);
   for (auto mode : {ObjectDatabase::Mode::kReadOnly, ObjectDatabase::Mode::kReadWrite,
@@ -287,7 +288,7 @@ TEST(ObjectDatabase, VersionOneDatabaseIsMigratedAndIdsAreNeverReused) {
     ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
     db.PutObject(MakeEntry("a", 4, false));
     b_id = db.PutObject(MakeEntry("b", 4, false));
-    db.connection().Exec("DROP TABLE object_id_sequence; PRAGMA user_version = 1;");
+    db.connection_for_tests().Exec("DROP TABLE object_id_sequence; PRAGMA user_version = 1;");
   }
   EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadOnly), Error);
   ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite);
@@ -307,7 +308,7 @@ TEST(ObjectDatabase, CheckFindsCorruptBlobs) {
   testing::TempDir dir;
   ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
   db.PutObject(MakeEntry("a", 4, false));
-  db.connection().Exec("UPDATE features SET descriptors = x'00'");
+  db.connection_for_tests().Exec("UPDATE features SET descriptors = x'00'");
   const auto problems = db.Check();
   ASSERT_EQ(problems.size(), 1u);
   EXPECT_NE(problems[0].find("features.descriptors"), std::string::npos) << problems[0];

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "objectdb/object_database.h"
+#include "model/object_model.h"
 
 namespace defrecon {
 

@@ -4,7 +4,7 @@
 #include <opencv2/core.hpp>
 
 #include "features/sift_extractor.h"
-#include "objectdb/object_database.h"
+#include "model/object_model.h"
 #include "objects/manifest.h"
 
 namespace defrecon {
@@ -20,9 +20,9 @@ struct SheetTemplate {
 };
 
 struct SheetOptions {
-  double px_per_mm = 0;       // 0: keep about the photo's own resolution
+  double px_per_mm = 0;  // 0: keep about the photo's own resolution
   int max_rectified_size = 4000;
-  int min_features = 50;      // fewer is an error: the object could not be recognised
+  int min_features = 50;  // fewer is an error: the object could not be recognised
   SiftOptions sift;
 };
 
@@ -43,8 +43,7 @@ inline Eigen::Vector2d RectifiedPixelToMm(double x, double y, double px_per_mm) 
 // The database entry of a developable object: a regular grid mesh of the sheet with about
 // `target_vertices` vertices (or `spacing_mm` when > 0), P = T, features located on faces.
 ObjectEntry MakeSheetEntry(const ObjectRecord& record, const Eigen::Vector2d& size_mm,
-                           const Features& rectified_features, double px_per_mm,
-                           double spacing_mm, int target_vertices,
-                           std::optional<ObjectTexture> texture);
+                           const Features& rectified_features, double px_per_mm, double spacing_mm,
+                           int target_vertices, std::optional<ObjectTexture> texture);
 
 }  // namespace defrecon

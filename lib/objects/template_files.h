@@ -3,7 +3,7 @@
 #include <filesystem>
 #include <string>
 
-#include "objectdb/object_database.h"
+#include "model/object_model.h"
 #include "util/json_io.h"
 
 namespace defrecon {
@@ -27,7 +27,7 @@ struct TemplateDescription {
   std::string features_file = "features.feat";
   std::string texture_file = "rectified.jpg";
   std::string points_file;  // non-developable: "points.ply"
-  Json extra;  // stage-specific figures (homography, counts, timings)
+  Json extra;               // stage-specific figures (homography, counts, timings)
 };
 
 void WriteTemplateDescription(const TemplateDescription& t);

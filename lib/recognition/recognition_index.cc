@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <numeric>
 #include <random>
+#include <tuple>
 
 #include "util/error.h"
 #include "util/progress.h"
@@ -16,28 +17,6 @@ namespace {
 
 std::string RunIndexVocab(const ObjectDatabase& db, const std::string& flags = "") {
   return "run 'index-vocab --db " + db.path().string() + flags + "'";
-}
-
-struct StoredTree {
-  int format_version = 0;
-  std::string params;
-  std::vector<unsigned char> data;
-};
-
-std::optional<StoredTree> ReadStoredTree(const SqliteConnection& c) {
-  SqliteStatement s(c, "SELECT format_version, params, data FROM vocab_tree WHERE id = 1");
-  if (!s.Step()) return std::nullopt;
-  return StoredTree{static_cast<int>(s.Int(0)), s.Text(1), s.Blob(2)};
-}
-
-// (object id, descriptor count) of every object, by id.
-std::vector<std::pair<int64_t, size_t>> DescriptorCounts(const SqliteConnection& c) {
-  std::vector<std::pair<int64_t, size_t>> out;
-  SqliteStatement s(c,
-                    "SELECT o.id, coalesce(f.count, 0) FROM objects o LEFT JOIN features f ON "
-                    "f.object_id = o.id ORDER BY o.id");
-  while (s.Step()) out.emplace_back(s.Int(0), static_cast<size_t>(s.Int(1)));
-  return out;
 }
 
 // A seeded sample of at most `max` of the `total` descriptors, as sorted global indices.
@@ -83,20 +62,6 @@ std::vector<std::vector<int>> QuantizeAll(const VocabTree& tree,
   return leaves;
 }
 
-// Word rows of objects no longer there, or of another format version: counted to decide
-// whether to write, then deleted.
-constexpr const char* kStaleWords =
-    "FROM object_words WHERE object_id NOT IN (SELECT id FROM objects) OR format_version != ?";
-
-// Objects without current words (new since the last index-vocab).
-size_t CountUnindexed(const SqliteConnection& c) {
-  SqliteStatement s(c,
-                    "SELECT count(*) FROM objects o LEFT JOIN object_words w ON w.object_id = o.id "
-                    "AND w.format_version = ? WHERE w.object_id IS NULL");
-  s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
-  return s.Step() ? static_cast<size_t>(s.Int(0)) : 0;
-}
-
 }  // namespace
 
 std::filesystem::path DefaultIndexPath(const std::filesystem::path& database) {
@@ -111,21 +76,15 @@ std::filesystem::path IndexPath(const std::filesystem::path& database,
 }
 
 std::string IndexStamp(const ObjectDatabase& db) {
-  const SqliteConnection& c = db.connection();
-  std::string tree_id;
-  {
-    SqliteStatement s(c, "SELECT format_version, params FROM vocab_tree WHERE id = 1");
-    if (!s.Step() || s.Int(0) != kVocabFormatVersion) return "";
-    tree_id = Json::parse(s.Text(1), nullptr, false).value("tree_id", std::string());
-  }
+  const std::optional<StoredVocabTree> tree = db.LoadVocabTreeParams();
+  if (!tree || tree->format_version != kVocabFormatVersion) return "";
+  const std::string tree_id =
+      Json::parse(tree->params, nullptr, false).value("tree_id", std::string());
   // FNV-1a over the ids of the objects with current words, in id order.
   uint64_t hash = 0xcbf29ce484222325ULL;
   size_t count = 0;
-  SqliteStatement s(
-      c, "SELECT object_id FROM object_words WHERE format_version = ? ORDER BY object_id");
-  s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
-  while (s.Step()) {
-    uint64_t id = static_cast<uint64_t>(s.Int(0));
+  for (const auto& [object_id, name] : db.IndexedObjects(kVocabFormatVersion)) {
+    uint64_t id = static_cast<uint64_t>(object_id);
     for (int b = 0; b < 8; ++b, id >>= 8) hash = (hash ^ (id & 0xff)) * 0x100000001b3ULL;
     ++count;
   }
@@ -157,12 +116,11 @@ struct Snapshot {
 
 Snapshot ReadSnapshot(const ObjectDatabase& db, const RecognitionIndex* previous) {
   const std::string where = db.path().string();
-  const SqliteConnection& c = db.connection();
   Snapshot snap;
   RecognitionIndex& r = snap.index;
   std::vector<IndexedObject> added;
   db.ReadTransaction([&] {
-    const std::optional<StoredTree> stored = ReadStoredTree(c);
+    const std::optional<StoredVocabTree> stored = db.LoadVocabTree();
     if (!stored || stored->format_version != kVocabFormatVersion)
       Fail(where, "vocab_tree", "no current recognition index; " + RunIndexVocab(db));
     r.tree = VocabTree::Deserialize(stored->data, where);
@@ -178,13 +136,8 @@ Snapshot ReadSnapshot(const ObjectDatabase& db, const RecognitionIndex* previous
       for (size_t o = 0; o < previous->objects.size(); ++o)
         previous_index[previous->objects[o].id] = o;
     }
-    SqliteStatement s(c,
-                      "SELECT o.id, o.name FROM objects o JOIN object_words w ON w.object_id = "
-                      "o.id WHERE w.format_version = ? ORDER BY o.id");
-    s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
-    SqliteStatement words(c, "SELECT data FROM object_words WHERE object_id = ?");
-    while (s.Step()) {
-      const IndexedObject o{s.Int(0), s.Text(1)};
+    for (const auto& [id, name] : db.IndexedObjects(kVocabFormatVersion)) {
+      const IndexedObject o{id, name};
       r.objects.push_back(o);
       const auto p = previous_index.find(o.id);
       if (p != previous_index.end() && previous->objects[p->second].name == o.name) {
@@ -193,15 +146,12 @@ Snapshot ReadSnapshot(const ObjectDatabase& db, const RecognitionIndex* previous
       }
       added.push_back(o);
       snap.descriptors.push_back(db.LoadDescriptors(o.id));
-      words.Reset();
-      words.Bind(1, o.id);
-      if (!words.Step()) Fail(where, "object_words", "words of object " + o.name + " vanished");
-      const std::vector<unsigned char> blob = words.Blob(0);
+      const std::vector<unsigned char> blob = db.LoadObjectWords(o.id);
       snap.leaves.push_back(DeserializeLeaves(blob.data(), blob.size(), r.tree,
                                               static_cast<size_t>(snap.descriptors.back().rows()),
                                               where + ": object " + o.name));
     }
-    r.unindexed = CountUnindexed(c);
+    r.unindexed = db.CountObjectsWithoutWords(kVocabFormatVersion);
   });
   if (r.objects.empty())
     Fail(where, "object_words", "no object is indexed; " + RunIndexVocab(db, " --add"));
@@ -228,133 +178,76 @@ Snapshot ReadSnapshot(const ObjectDatabase& db, const RecognitionIndex* previous
 
 }  // namespace
 
-IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options) {
-  const std::string where = db.path().string();
-  SqliteConnection& c = db.connection();
-  IndexReport report;
-  report.index_file = IndexPath(db.path(), options.index_file);
-  const auto counts = DescriptorCounts(c);
-  report.objects_total = counts.size();
-  for (const auto& [id, n] : counts) report.total_descriptors += n;
+namespace {
 
-  const std::optional<StoredTree> stored = ReadStoredTree(c);
-  report.trained = options.rebuild || !stored || stored->format_version != kVocabFormatVersion;
-  VocabTree tree;
-  Json params;
-  if (report.trained) {
-    if (report.total_descriptors == 0)
-      Fail(where, "", "no object descriptors to train a vocabulary tree on (ingest objects first)");
-    Stopwatch clock;
-    VocabTreeParams tree_params = options.tree;
-    size_t sample_size = options.max_training;
-    if (tree_params.depth <= 0) {
-      tree_params.depth = DefaultDepth(std::min(report.total_descriptors, options.max_training),
-                                       report.total_descriptors, tree_params.branching);
-      const double ten_per_leaf = 10 * std::pow(tree_params.branching, tree_params.depth);
-      if (ten_per_leaf > static_cast<double>(sample_size))
-        sample_size = static_cast<size_t>(ten_per_leaf);
-    }
-    const std::vector<size_t> sample =
-        SampleIndices(report.total_descriptors, sample_size, options.tree.seed);
-    const Descriptors training = TrainingSample(db, counts, sample);
-    tree = VocabTree::Train(training, tree_params);
-    report.training_descriptors = sample.size();
-    report.train_ms = clock.Ms();
-    // The tree's identity for index files: random, so two databases never share one (the
-    // tree itself is a function of the seed and the descriptors).
-    std::random_device entropy;
-    char tree_id[32];
-    std::snprintf(tree_id, sizeof(tree_id), "%08x%08x", entropy(), entropy());
-    params = {{"tree_id", tree_id},
-              {"branching", tree.branching()},
-              {"depth", tree.depth()},
-              {"seed", options.tree.seed},
-              {"iterations", options.tree.iterations},
-              {"training_descriptors", sample.size()},
-              {"total_descriptors", report.total_descriptors},
-              {"num_objects", counts.size()},
-              {"num_nodes", tree.num_nodes()},
-              {"num_leaves", tree.NumLeaves()}};
-  } else {
-    tree = VocabTree::Deserialize(stored->data, where);
-    params = Json::parse(stored->params, nullptr, false);
-    report.training_descriptors = params.value("training_descriptors", size_t{0});
+// A new tree over a seeded sample of all descriptors, and its params (with a random identity).
+std::pair<VocabTree, Json> TrainTree(const ObjectDatabase& db,
+                                     const std::vector<std::pair<int64_t, size_t>>& counts,
+                                     const IndexOptions& options, IndexReport& report) {
+  if (report.total_descriptors == 0)
+    Fail(db.path().string(), "",
+         "no object descriptors to train a vocabulary tree on (ingest objects first)");
+  const Stopwatch clock;
+  VocabTreeParams tree_params = options.tree;
+  size_t sample_size = options.max_training;
+  if (tree_params.depth <= 0) {
+    tree_params.depth = DefaultDepth(std::min(report.total_descriptors, options.max_training),
+                                     report.total_descriptors, tree_params.branching);
+    const double ten_per_leaf = 10 * std::pow(tree_params.branching, tree_params.depth);
+    if (ten_per_leaf > static_cast<double>(sample_size))
+      sample_size = static_cast<size_t>(ten_per_leaf);
   }
-  report.num_nodes = tree.num_nodes();
-  report.num_leaves = tree.NumLeaves();
-  report.depth = tree.depth();
+  const std::vector<size_t> sample =
+      SampleIndices(report.total_descriptors, sample_size, options.tree.seed);
+  VocabTree tree = VocabTree::Train(TrainingSample(db, counts, sample), tree_params);
+  report.training_descriptors = sample.size();
+  report.train_ms = clock.Ms();
+  // The tree's identity for index files: random, so two databases never share one (the tree
+  // itself is a function of the seed and the descriptors).
+  std::random_device entropy;
+  char tree_id[32];
+  std::snprintf(tree_id, sizeof(tree_id), "%08x%08x", entropy(), entropy());
+  Json params = {{"tree_id", tree_id},
+                 {"branching", tree.branching()},
+                 {"depth", tree.depth()},
+                 {"seed", options.tree.seed},
+                 {"iterations", options.tree.iterations},
+                 {"training_descriptors", sample.size()},
+                 {"total_descriptors", report.total_descriptors},
+                 {"num_objects", counts.size()},
+                 {"num_nodes", tree.num_nodes()},
+                 {"num_leaves", tree.NumLeaves()}};
+  return {std::move(tree), std::move(params)};
+}
 
-  // Objects to quantize: all after training, else those without current words.
-  std::vector<int64_t> todo;
-  if (report.trained) {
-    for (const auto& [id, n] : counts) todo.push_back(id);
-  } else {
-    SqliteStatement s(c,
-                      "SELECT o.id FROM objects o LEFT JOIN object_words w ON w.object_id = o.id "
-                      "AND w.format_version = ? WHERE w.object_id IS NULL ORDER BY o.id");
-    s.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
-    while (s.Step()) todo.push_back(s.Int(0));
-  }
-  size_t stale = 0;
-  if (!report.trained) {
-    SqliteStatement count(c, std::string("SELECT count(*) ") + kStaleWords);
-    count.Bind(1, static_cast<int64_t>(kVocabFormatVersion));
-    if (count.Step()) stale = static_cast<size_t>(count.Int(0));
-  }
-  Stopwatch clock;
-  std::vector<std::vector<unsigned char>> blobs(todo.size());
-  Progress progress("index-vocab: quantizing", todo.size());
-  // SQLite reads stay on this thread; quantizing runs in parallel, in batches.
+// The objects' leaves as object_words rows. SQLite reads stay on this thread; quantizing runs
+// in parallel, in batches.
+std::vector<StoredObjectWords> Quantize(const ObjectDatabase& db, const VocabTree& tree,
+                                        const std::vector<int64_t>& objects) {
+  std::vector<StoredObjectWords> words(objects.size());
+  Progress progress("index-vocab: quantizing", objects.size());
   const size_t batch = 64;
-  for (size_t start = 0; start < todo.size(); start += batch) {
-    const size_t end = std::min(todo.size(), start + batch);
+  for (size_t start = 0; start < objects.size(); start += batch) {
+    const size_t end = std::min(objects.size(), start + batch);
     std::vector<Descriptors> descriptors(end - start);
-    for (size_t i = start; i < end; ++i) descriptors[i - start] = db.LoadDescriptors(todo[i]);
+    for (size_t i = start; i < end; ++i) descriptors[i - start] = db.LoadDescriptors(objects[i]);
     tbb::parallel_for(start, end, [&](size_t i) {
-      blobs[i] = SerializeLeaves(tree.Quantize(descriptors[i - start]));
+      words[i] = {objects[i], SerializeLeaves(tree.Quantize(descriptors[i - start]))};
       progress.Step();
     });
   }
   progress.Done();
-  report.quantize_ms = clock.Ms();
-  report.objects_indexed = todo.size();
+  return words;
+}
 
-  // Nothing changed: no write at all (the database's modification time is what pipelines
-  // compare photos' results with).
-  if (report.trained || !todo.empty() || stale) {
-    db.WriteTransaction([&] {
-      if (report.trained) {
-        c.Exec("DELETE FROM object_words");
-        c.Exec("DELETE FROM vocab_tree");
-        const std::vector<unsigned char> data = tree.Serialize();
-        SqliteStatement s(c,
-                          "INSERT INTO vocab_tree (id, format_version, params, created_at, data) "
-                          "VALUES (1, ?, ?, ?, ?)");
-        s.Bind(1, static_cast<int64_t>(kVocabFormatVersion)).Bind(2, params.dump());
-        s.Bind(3, UtcTimestamp()).BindBlob(4, data.data(), data.size()).Run();
-      } else {
-        SqliteStatement del(c, std::string("DELETE ") + kStaleWords);
-        del.Bind(1, static_cast<int64_t>(kVocabFormatVersion)).Run();
-        report.stale_removed = stale;
-      }
-      SqliteStatement ins(c,
-                          "INSERT OR REPLACE INTO object_words (object_id, format_version, data) "
-                          "VALUES (?, ?, ?)");
-      for (size_t i = 0; i < todo.size(); ++i) {
-        ins.Reset();
-        ins.Bind(1, todo[i]).Bind(2, static_cast<int64_t>(kVocabFormatVersion));
-        ins.BindBlob(3, blobs[i].data(), blobs[i].size()).Run();
-      }
-    });
-  }
-
-  // The index file follows the tables; a kill before its rename leaves the old file, which
-  // the stamp then shows to be stale. A previous file on the same tree is the start of the
-  // new one (ids are never reused, so its objects still have its descriptors): an --add
-  // reads only the new objects from the database.
+// The index file follows the tables; a kill before its rename leaves the old file, which the
+// stamp then shows to be stale. A previous file on the same tree is the start of the new one
+// (ids are never reused, so its objects still have its descriptors): an --add reads only the
+// new objects from the database.
+void WriteIndexFileIfStale(const ObjectDatabase& db, IndexReport& report) {
   const std::string file_stamp = ReadIndexFileStamp(report.index_file);
   if (file_stamp != IndexStamp(db)) {
-    Stopwatch file_clock;
+    const Stopwatch clock;
     std::optional<RecognitionIndex> previous;
     if (!report.trained && !file_stamp.empty()) {
       try {
@@ -372,10 +265,54 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
     }
     report.file_reused_objects = snap.reused;
     report.file_written = true;
-    report.file_ms = file_clock.Ms();
+    report.file_ms = clock.Ms();
   }
   std::error_code ec;
   report.file_bytes = static_cast<size_t>(std::filesystem::file_size(report.index_file, ec));
+}
+
+}  // namespace
+
+IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options) {
+  IndexReport report;
+  report.index_file = IndexPath(db.path(), options.index_file);
+  const auto counts = db.DescriptorCounts();
+  report.objects_total = counts.size();
+  for (const auto& [id, n] : counts) report.total_descriptors += n;
+
+  const std::optional<StoredVocabTree> stored = db.LoadVocabTree();
+  report.trained = options.rebuild || !stored || stored->format_version != kVocabFormatVersion;
+  VocabTree tree;
+  Json params;
+  std::vector<int64_t> todo;  // objects to quantize: all after training, else the new ones
+  if (report.trained) {
+    std::tie(tree, params) = TrainTree(db, counts, options, report);
+    for (const auto& [id, n] : counts) todo.push_back(id);
+  } else {
+    tree = VocabTree::Deserialize(stored->data, db.path().string());
+    params = Json::parse(stored->params, nullptr, false);
+    report.training_descriptors = params.value("training_descriptors", size_t{0});
+    todo = db.ObjectsWithoutWords(kVocabFormatVersion);
+  }
+  report.num_nodes = tree.num_nodes();
+  report.num_leaves = tree.NumLeaves();
+  report.depth = tree.depth();
+  const size_t stale = report.trained ? 0 : db.CountStaleWords(kVocabFormatVersion);
+
+  const Stopwatch clock;
+  const std::vector<StoredObjectWords> words = Quantize(db, tree, todo);
+  report.quantize_ms = clock.Ms();
+  report.objects_indexed = todo.size();
+
+  // Nothing changed: no write at all (the database's modification time is what pipelines
+  // compare photos' results with).
+  if (report.trained || !todo.empty() || stale) {
+    StoredVocabTree new_tree{kVocabFormatVersion, params.dump(), {}};
+    if (report.trained) new_tree.data = tree.Serialize();
+    db.PutRecognitionIndex(report.trained ? &new_tree : nullptr, kVocabFormatVersion, words);
+    report.stale_removed = stale;
+  }
+  WriteIndexFileIfStale(db, report);
   return report;
 }
 
@@ -395,10 +332,10 @@ RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db,
   size_t unindexed = 0;
   db.ReadTransaction([&] {
     stamp = IndexStamp(db);
-    unindexed = CountUnindexed(db.connection());
+    unindexed = db.CountObjectsWithoutWords(kVocabFormatVersion);
   });
   if (stamp.empty()) {
-    const std::optional<StoredTree> stored = ReadStoredTree(db.connection());
+    const std::optional<StoredVocabTree> stored = db.LoadVocabTreeParams();
     if (!stored) Fail(where, "vocab_tree", "no recognition index; " + RunIndexVocab(db));
     Fail(where, "vocab_tree",
          "recognition index of format version " + std::to_string(stored->format_version) +

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "objectdb/sqlite.h"
 #include "testing.h"
 #include "util/error.h"
 #include "util/files.h"
@@ -79,8 +80,8 @@ TEST(RecognitionIndex, NoIndexTellsToRunIndexVocab) {
   }
   UpdateRecognitionIndex(db, SmallTree());
   EXPECT_EQ(LoadRecognitionIndex(db).objects.size(), 1u);
-  db.connection().Exec("UPDATE vocab_tree SET format_version = 0");
-  db.connection().Exec("UPDATE object_words SET format_version = 0");
+  db.connection_for_tests().Exec("UPDATE vocab_tree SET format_version = 0");
+  db.connection_for_tests().Exec("UPDATE object_words SET format_version = 0");
   try {
     LoadRecognitionIndex(db);
     FAIL() << "loaded an index of an older format";

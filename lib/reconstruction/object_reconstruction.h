@@ -5,7 +5,7 @@
 
 #include "geometry/camera.h"
 #include "geometry/mesh.h"
-#include "objectdb/object_database.h"
+#include "model/object_model.h"
 #include "sft/refinement.h"
 #include "warp/warp_file.h"
 

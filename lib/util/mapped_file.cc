@@ -34,9 +34,6 @@ std::shared_ptr<const MappedFile> MappedFile::Open(const std::filesystem::path& 
       Fail(path.string(), "", std::string("cannot map: ") + std::strerror(err));
     }
     file->data_ = static_cast<const unsigned char*>(p);
-    // Readers jump from block to block (a photo's visual words): no read-ahead, which would
-    // make a photo's pages, and its resident memory, several times what it reads.
-    ::madvise(p, file->size_, MADV_RANDOM);
   }
   ::close(fd);  // the mapping keeps the file
   return file;

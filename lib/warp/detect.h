@@ -24,9 +24,11 @@ struct DetectOptions {
   int min_inliers = 25;    // the seed's range is about 20-30
   // Hypotheses with fewer matches inside visual words (recognize) are rejected unmatched: on
   // sample_data/eval (three fresh ingests) no accepted object had more than 1.8 times as many
-  // inliers as word matches, so below 10 they cannot reach min_inliers, and matching is
-  // detect-warp's main cost per hypothesis.
-  int min_word_matches = 10;
+  // inliers as word matches. Word matches halve at 1000 objects (more descriptors compete in
+  // each leaf): p09's magazine had 44 at 4 objects and 9 at 1004, and 60 inliers at both. The
+  // check below needs RejectionOptions::min_points consistent ones anyway, so that is the
+  // bound here too.
+  int min_word_matches = 8;
   // The word matches recognize found (Hypothesis::word_match_pairs) go through the outlier
   // rejection first; when fewer than RejectionOptions::min_points of them are consistent the
   // hypothesis is rejected unmatched. On sample_data/eval the false hypotheses kept 0 and the
