@@ -23,4 +23,4 @@ foreach(source ${bench_sources})
 endforeach()
 
 # Helpers of bench_scale.sh (not a benchmark by themselves).
-defrecon_bench(scale_tools SOURCES scale_tools.cc DEPS defrecon_objects)
+defrecon_bench(scale_tools SOURCES scale_tools.cc DEPS defrecon_objects defrecon_objectdb)
