@@ -4,12 +4,14 @@
 #     the sample or evaluation objects, ingested with ingest.mk -j2, against plain OpenCV SIFT
 #     on their photos with two cores, measured in the same run;
 #  2. for databases of 10, 100 and 1000 distractors plus the evaluation objects: the 12
-#     evaluation photos reconstructed with reconstruct.mk on one core and on two, per-photo cost
-#     against plain SIFT on the same photos and core, precision / recall, peak memory;
+#     evaluation photos reconstructed with reconstruct.mk on one core and on two (medians of
+#     REPS=3 alternating runs), per-photo cost against plain SIFT on the same photos and core,
+#     precision / recall, peak memory;
 #  3. index-vocab --add of one object against --rebuild at 1000 objects;
 #  4. a 10 000-object index (descriptors drawn from the 1000 objects): open and query time and
 #     peak memory of recognize on a 2048 x 1536 photo, fresh processes.
-# Usage: bench/bench_scale.sh [BUILD_DIR]   (SIZES="10 100 1000", SCALE_WORK=dir to keep files)
+# Usage: bench/bench_scale.sh [BUILD_DIR]   (SIZES="10 100 1000", REPS=3, SCALE_WORK=dir to keep
+# files)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${1:-build}
@@ -29,6 +31,10 @@ timed() {  # timed LABEL command...: appends "LABEL wall user sys maxrss_kb" to 
     { echo "bench_scale: $label failed, see $WORK/$label.log" >&2; tail -5 "$WORK/$label.log" >&2; return 1; }
 }
 field() { awk -v l="$1" -v f="$2" '$1 == l {v = $f} END {print v}' "$WORK/times"; }
+# The median over the repetitions of a label (this VM's times vary by tens of percent).
+median() { awk -v l="$1" -v f="$2" '$1 == l {print $f}' "$WORK/times" | sort -g |
+  awk '{v[NR] = $1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
+REPS=${REPS:-3}
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN {printf "%.2f", a / b}'; }
 : > "$WORK/times"
 
@@ -54,7 +60,9 @@ timed index_rebuild "$BIN/index-vocab" -q --db "$WORK/rebuild.db" --rebuild
 timed index_add_one "$BIN/index-vocab" -q --db "$WORK/rebuild.db" --add
 
 # 2. Databases of each size with the evaluation objects; the evaluation photos on 1 and 2 cores.
-timed sift_eval_1core taskset -c 0 "$TOOLS" sift-floor "$EVAL"/images/*.jpg
+for rep in $(seq "$REPS"); do
+  timed sift_eval_1core taskset -c 0 "$TOOLS" sift-floor "$EVAL"/images/*.jpg
+done
 for n in 0 $SIZES; do
   objects="$WORK/objects-eval-$n"
   rm -rf "$objects" && mkdir -p "$objects"
@@ -64,13 +72,15 @@ for n in 0 $SIZES; do
   rm -rf "$(dirname "$db")" && mkdir -p "$(dirname "$db")"
   timed "ingest_eval_$n" make --no-print-directory -k -f pipelines/ingest.mk BIN="$BIN" \
     OBJECTS="$objects" DB="$db" WORK="$WORK/templates" -j2 || true
-  for cores in 1 2; do  # one core: the whole run pinned to core 0
-    out="$WORK/out-$n-$cores"
-    rm -rf "$out"
-    pin=()
-    [ "$cores" = 1 ] && pin=(taskset -c 0)
-    timed "reconstruct_${n}_${cores}core" "${pin[@]}" make --no-print-directory \
-      -f pipelines/reconstruct.mk BIN="$BIN" IMAGES="$EVAL/images" DB="$db" OUT="$out" -j"$cores"
+  for rep in $(seq "$REPS"); do  # one and two cores alternately, REPS times each
+    for cores in 1 2; do  # one core: the whole run pinned to core 0
+      out="$WORK/out-$n-$cores"
+      rm -rf "$out"
+      pin=()
+      [ "$cores" = 1 ] && pin=(taskset -c 0)
+      timed "reconstruct_${n}_${cores}core" "${pin[@]}" make --no-print-directory \
+        -f pipelines/reconstruct.mk BIN="$BIN" IMAGES="$EVAL/images" DB="$db" OUT="$out" -j"$cores"
+    done
   done
   "$BIN/evaluate" "$WORK/out-$n-1" "$EVAL/gt" --json > "$WORK/eval-$n.json" 2>/dev/null || true
 done
@@ -95,19 +105,19 @@ echo "ingest wall ${w} s, user ${u} s, system ${s} s (system/user $(ratio "$s" "
   "plain SIFT on their photos, 2 cores: ${f} s; ratio $(ratio "$w" "$f") (target <= 1.5)"
 echo "index-vocab --rebuild ${LARGEST}: $(field index_rebuild 2) s; --add of one object: $(field index_add_one 2) s;" \
   "ratio $(ratio "$(field index_add_one 2)" "$(field index_rebuild 2)") (target <= 0.05)"
-floor=$(field sift_eval_1core 2)
+floor=$(median sift_eval_1core 2)
 echo
-echo "== reconstruct.mk on the 12 evaluation photos (plain SIFT on them, 1 core: ${floor} s)"
+echo "== reconstruct.mk on the 12 evaluation photos, medians of $REPS alternating runs (plain SIFT on them, 1 core: ${floor} s)"
 printf "%-10s %9s %9s %9s %9s %9s %9s %10s %10s\n" objects 1core_s x_sift per_photo_s 2cores_s speedup peak_MB precision recall
-base=$(field reconstruct_0_1core 2)
+base=$(median reconstruct_0_1core 2)
 for n in 0 $SIZES; do
-  one=$(field "reconstruct_${n}_1core" 2); two=$(field "reconstruct_${n}_2core" 2)
+  one=$(median "reconstruct_${n}_1core" 2); two=$(median "reconstruct_${n}_2core" 2)
   rss=$(( $(field "reconstruct_${n}_1core" 5) / 1024 ))
   pr=$(python3 -c "import json,sys; d=json.load(open(sys.argv[1]))['detection']; print(f\"{d['precision']:.3f} {d['recall']:.3f}\")" "$WORK/eval-$n.json" 2>/dev/null || echo "? ?")
   printf "%-10s %9s %9s %9s %9s %9s %9s %10s %10s\n" "$((n + 4))" "$one" "$(ratio "$one" "$floor")" \
     "$(ratio "$one" 12)" "$two" "$(ratio "$one" "$two")" "$rss" $pr
 done
-echo "per-photo cost at $((LARGEST + 4)) objects / at 4: $(ratio "$(field "reconstruct_${LARGEST}_1core" 2)" "$base") (target <= 1.2)"
+echo "per-photo cost at $((LARGEST + 4)) objects / at 4: $(ratio "$(median "reconstruct_${LARGEST}_1core" 2)" "$base") (target <= 1.2)"
 echo "recognize opens the $((LARGEST + 4))-object index in" \
   "$(grep -o "opened in [0-9.]* ms" "$WORK/recognize_open_$LARGEST.log" | head -1 | cut -d' ' -f3) ms (target <= 50)"
 echo

@@ -35,6 +35,16 @@ finish_chunk = cat $(1).err >&2; \
   if [ $$rc = 0 ]; then rm -f $(1).err; touch $(1).done; \
   else grep -h 'error:' $(1).err > $(1).failed || echo "$(1): failed" > $(1).failed; fi
 
+# Names make can hold, and tools take as stems: letters, digits, '.', '_', '+', '-'. Files of
+# folder $(1) matching the shell patterns $(2): those with such names ('names_of', at parse
+# time), and a shell command printing the others exactly ('unnameable', for recipes).
+safe_name_re := ^[A-Za-z0-9._+-]+$$
+names_in = cd '$(1)' 2>/dev/null && for f in $(2); do [ -e "$$f" ] && printf '%s\n' "$$f"; done
+names_of = $(shell $(call names_in,$(1),$(2)) | LC_ALL=C grep -E '$(safe_name_re)')
+unnameable = ($(call names_in,$(1),$(2))) | LC_ALL=C grep -vE '$(safe_name_re)'
+# Words of $(1) whose stems (basenames) occur more than once.
+same_stems = $(foreach s,$(shell printf '%s\n' $(basename $(1)) | sort | uniq -d),$(filter $(s).%,$(1)))
+
 # The failures of the chunks $(1) (their <chunk>.failed files), then exit 1; nothing when none.
 report_failures = failed=$$(cat $(1) 2>/dev/null); \
   if [ -n "$$failed" ]; then \

@@ -25,7 +25,12 @@ MESH_FLAGS ?=
 INDEX_FLAGS ?=
 include $(PIPELINES)chunks.mk
 
-NAMES := $(sort $(patsubst $(OBJECTS)/%/object.json,%,$(wildcard $(OBJECTS)/*/object.json)))
+# Object folders (those with an object.json) whose names are not object names ([a-z0-9_-]+,
+# which make can hold) are refused, named at the end of every run; the others go on.
+object_name_re := ^[a-z0-9_-]+$$
+object_folders = cd '$(OBJECTS)' 2>/dev/null && \
+  for f in */object.json; do [ -e "$$f" ] && printf '%s\n' "$${f%/object.json}"; done
+NAMES := $(sort $(shell $(object_folders) | LC_ALL=C grep -E '$(object_name_re)'))
 CHUNK ?= $(call auto_chunk,$(words $(NAMES)))
 STATE := $(WORK)/.chunks
 INDEXED := $(WORK)/.indexed
@@ -36,8 +41,16 @@ ifeq ($(wildcard $(DB)),)
 $(shell rm -rf $(STATE) $(INDEXED) $(PRUNED) $(NAMES:%=$(WORK)/%/.ingested))
 endif
 
-.PHONY: all
-all: $(if $(NAMES),$(INDEXED))
+REFUSED := $(filter-out 0,$(shell ($(object_folders)) | LC_ALL=C grep -cvE '$(object_name_re)'))
+
+.PHONY: all refused
+all: $(if $(NAMES),$(INDEXED)) $(if $(REFUSED),refused)
+
+# Named on every run (a second run has nothing else to say), after the others went in.
+refused: $(if $(NAMES),$(INDEXED))
+	@($(object_folders)) | LC_ALL=C grep -vE '$(object_name_re)' | while IFS= read -r f; do \
+	  echo "ingest.mk: error: $(OBJECTS)/$$f: not an object name (expected [a-z0-9_-]+, the name of its object); rename the folder" >&2; done; \
+	echo "ingest.mk: $(REFUSED) object folder(s) refused, listed above; the others are in" >&2; exit 1
 
 # Every file of an object folder is an input of its chunk.
 object_inputs = $(OBJECTS)/$(1)/object.json $(wildcard $(OBJECTS)/$(1)/*)

@@ -27,15 +27,29 @@ DETECT_FLAGS ?=
 RECONSTRUCT_FLAGS ?=
 include $(PIPELINES)chunks.mk
 
-EXTENSIONS := jpg jpeg png JPG JPEG PNG tif tiff
-PHOTOS := $(sort $(foreach e,$(EXTENSIONS),$(wildcard $(IMAGES)/*.$(e))))
+PHOTO_PATTERNS := *.jpg *.jpeg *.png *.JPG *.JPEG *.PNG *.tif *.tiff *.TIF *.TIFF
+# Photos whose names make cannot hold (a space, ':', '$'...) and photos sharing a stem
+# (p.jpg, p.png: one OUT/p/) are refused, named at the end; the others go on.
+NAMED := $(sort $(call names_of,$(IMAGES),$(PHOTO_PATTERNS)))
+SAME_STEM := $(call same_stems,$(NAMED))
+PHOTOS := $(addprefix $(IMAGES)/,$(filter-out $(SAME_STEM),$(NAMED)))
 STEMS := $(sort $(basename $(notdir $(PHOTOS))))
 $(foreach p,$(PHOTOS),$(eval PHOTO_$(basename $(notdir $(p))) := $(p)))
 CHUNK ?= $(call auto_chunk,$(words $(STEMS)))
 STATE := $(OUT)/.chunks
 
-.PHONY: all
-all: $(OUT)/summary.json
+UNNAMEABLE := $(filter-out 0,$(shell $(call unnameable,$(IMAGES),$(PHOTO_PATTERNS)) | wc -l))
+
+.PHONY: all refused
+all: $(OUT)/summary.json $(if $(SAME_STEM)$(UNNAMEABLE),refused)
+
+# Named on every run (a second run has nothing else to say), after the others are done.
+refused: $(OUT)/summary.json
+	@for f in $(SAME_STEM); do \
+	  echo "reconstruct.mk: error: $(IMAGES)/$$f: another photo has the stem '$${f%.*}' (their results would share $(OUT)/$${f%.*}/); rename one" >&2; done; \
+	$(call unnameable,$(IMAGES),$(PHOTO_PATTERNS)) | while IFS= read -r f; do \
+	  echo "reconstruct.mk: error: $(IMAGES)/$$f: a name make cannot hold (use letters, digits, '.', '_', '+', '-'); rename it" >&2; done; \
+	echo "reconstruct.mk: photos refused, listed above; the others are done" >&2; exit 1
 
 # The camera files that apply to a photo (<stem>.camera.yml, camera.yml) are inputs too; a
 # photo without a result forces its chunk (a deleted result is redone).

@@ -61,6 +61,28 @@ std::string Photo(const std::string& sample) {
   return testing::FileBytes(testing::SampleData(sample));
 }
 
+// Object folders whose names are not object names (a space, '$', capitals: make cannot hold
+// some, the object-name rule refuses all) are named at the end of every run; the good
+// objects go in.
+TEST_F(Ingest, FoldersThatAreNotObjectNamesAreRefusedByNameAndBlockNothing) {
+  for (const char* bad : {"a b", "c$d", "Upper"}) {
+    fs::create_directories(objects_ / bad);
+    fs::copy_file(testing::SampleData("objects/box/box.png"), objects_ / bad / "box.png");
+    fs::copy_file(testing::SampleData("objects/box/object.json"), objects_ / bad / "object.json");
+  }
+  for (int run = 0; run < 2; ++run) {
+    const CommandResult r = Pipeline(objects_);
+    EXPECT_NE(r.exit_code, 0) << run;
+    for (const char* bad : {"a b", "c$d", "Upper"})
+      EXPECT_NE(r.err.find((objects_ / bad).string() + ": not an object name"), std::string::npos)
+          << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("3 object folder(s) refused"), std::string::npos) << r.err;
+  }
+  const CommandResult list = testing::RunTool("objectdb", "--db " + db_.string() + " list");
+  EXPECT_NE(list.out.find("box"), std::string::npos) << list.out;
+  EXPECT_EQ(list.out.find("Upper"), std::string::npos) << list.out;
+}
+
 TEST_F(Ingest, BuildsTheDatabaseAndIsIncremental) {
   fs::create_directories(objects_ / "graffiti");
   fs::copy_file(testing::SampleData("objects/graffiti/graf1.png"),

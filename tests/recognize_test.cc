@@ -135,6 +135,44 @@ TEST_F(Recognition, CameraFileBesideThePhotoIsRecorded) {
   EXPECT_EQ(r.err.find("default camera"), std::string::npos) << r.err;
 }
 
+// Non-finite or absurd numbers in a camera file are refused where the file is read, naming
+// the file and the field; the photo fails alone and nothing is written for it.
+TEST_F(Recognition, CameraFilesWithNonFiniteOrAbsurdNumbersAreRefused) {
+  const auto camera = [](const std::string& k, const std::string& d, const std::string& w) {
+    return "%YAML:1.0\nimage_width: " + w +
+           "\nimage_height: 640\ncamera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
+           "  data: [ " +
+           k +
+           " ]\ndistortion_coefficients: !!opencv-matrix\n  rows: 5\n"
+           "  cols: 1\n  dt: d\n  data: [ " +
+           d + " ]\n";
+  };
+  const std::string good_k = "700., 0., 401., 0., 710., 322., 0., 0., 1.";
+  const std::string good_d = "0.01, 0., 0., 0., 0.";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {camera(".nan, 0., 401., 0., 710., 322., 0., 0., 1.", good_d, "800"), "camera_matrix"},
+      {camera(".inf, 0., 401., 0., 710., 322., 0., 0., 1.", good_d, "800"), "camera_matrix"},
+      {camera("700., 0., 401., 0., 710., 322., 0.5, 0., 1.", good_d, "800"), "camera_matrix"},
+      {camera("-700., 0., 401., 0., 710., 322., 0., 0., 1.", good_d, "800"), "camera_matrix"},
+      {camera(good_k, "0.01, .nan, 0., 0., 0.", "800"), "distortion_coefficients[1]"},
+      {camera(good_k, "1e300, 0., 0., 0., 0.", "800"), "distortion_coefficients[0]"},
+      {camera(good_k, good_d, "1e9"), "image_width/image_height"}};
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const fs::path dir = out_.path() / ("cam" + std::to_string(i));
+    fs::create_directories(dir);
+    fs::copy_file(testing::SampleData("real/graf3.png"), dir / "g.png");
+    WriteFileAtomic(dir / "g.camera.yml", cases[i].first);
+    const fs::path out = out_.path() / ("cam_out" + std::to_string(i));
+    const CommandResult r =
+        testing::RunTool("recognize", "--db " + Db().string() + " -o " + out.string() + " " +
+                                          (dir / "g.png").string());
+    EXPECT_NE(r.exit_code, 0) << i;
+    EXPECT_NE(r.err.find("g.camera.yml: " + cases[i].second), std::string::npos)
+        << i << ": " << r.err;
+    EXPECT_FALSE(fs::exists(out / "g" / "hypotheses.json")) << i;
+  }
+}
+
 TEST_F(Recognition, BadPhotosFailAloneAndBlankPhotosHaveNoHypotheses) {
   fs::create_directories(out_ / "images");
   fs::copy_file(testing::SampleData("real/graf3.png"), out_ / "images" / "good.png");

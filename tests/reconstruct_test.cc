@@ -8,6 +8,7 @@
 #include <map>
 
 #include "geometry/mesh_io.h"
+#include "imageio/image_io.h"
 #include "results/evaluation.h"
 #include "results/result_file.h"
 #include "testing.h"
@@ -203,6 +204,41 @@ TEST_F(Reconstruct, AFailingPhotoOnlyFailsItself) {
   r = testing::RunShell(batch);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_EQ(fs::last_write_time(out / "p00-poster" / "hypotheses.json"), before);
+}
+
+// Photos whose names make cannot hold, and photos sharing a stem, are refused by name at the
+// end of every run; the other photos of the folder go through.
+TEST_F(Reconstruct, AwkwardPhotoNamesAreRefusedByNameAndBlockNothing) {
+  ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
+  const fs::path images = *tmp_ / "images-awkward", out = *tmp_ / "out-awkward";
+  fs::create_directories(images);
+  for (const char* f : {"p00-poster.jpg", "camera.yml"})
+    fs::copy_file(*tmp_ / "images" / f, images / f);
+  const std::vector<std::string> awkward = {"a b.jpg", "c:d.jpg", "e$f.jpg", "g%h.png"};
+  for (const std::string& f : awkward)
+    fs::copy_file(*tmp_ / "images" / "p08-empty.jpg", images / f);
+  fs::copy_file(*tmp_ / "images" / "p08-empty.jpg", images / "twin.jpg");
+  WriteImage(images / "twin.png", ReadImage(*tmp_ / "images" / "p08-empty.jpg", false));
+  const std::string batch = Make("reconstruct.mk") + " IMAGES=" + images.string() + " DB=" + Db() +
+                            " OUT=" + out.string();
+  for (int run = 0; run < 2; ++run) {  // named again on a run with nothing else to do
+    const CommandResult r = testing::RunShell(batch);
+    EXPECT_NE(r.exit_code, 0) << run;
+    for (const std::string& f : awkward)
+      EXPECT_NE(r.err.find(images.string() + "/" + f + ": a name make cannot hold"),
+                std::string::npos)
+          << f << ": " << r.err;
+    for (const char* f : {"twin.jpg", "twin.png"})
+      EXPECT_NE(r.err.find(std::string(f) + ": another photo has the stem 'twin'"),
+                std::string::npos)
+          << f << ": " << r.err;
+  }
+  EXPECT_TRUE(ReadResultFolder(out / "p00-poster").Find("poster"));
+  EXPECT_FALSE(fs::exists(out / "twin"));
+  size_t folders = 0;
+  for (const auto& e : fs::directory_iterator(out))
+    folders += e.is_directory() && e.path().filename().string()[0] != '.';
+  EXPECT_EQ(folders, 1u);  // p00-poster only
 }
 
 // A real photo of a planar poster with unknown intrinsics (default camera).

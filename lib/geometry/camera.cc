@@ -1,5 +1,6 @@
 #include "geometry/camera.h"
 
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
@@ -34,8 +35,18 @@ Camera ReadOpenCvCamera(const std::filesystem::path& path) {
   if (k.rows != 3 || k.cols != 3) Fail(where, "camera_matrix", "expected a 3x3 matrix");
   k.convertTo(k, CV_64F);
   for (int r = 0; r < 3; ++r)
-    for (int col = 0; col < 3; ++col) c.K(r, col) = k.at<double>(r, col);
-  if (c.K(0, 0) <= 0 || c.K(1, 1) <= 0) Fail(where, "camera_matrix", "expected fx, fy > 0");
+    for (int col = 0; col < 3; ++col) {
+      c.K(r, col) = k.at<double>(r, col);
+      if (!std::isfinite(c.K(r, col)))
+        Fail(where, "camera_matrix",
+             "entry (" + std::to_string(r) + ", " + std::to_string(col) + ") is " +
+                 std::to_string(c.K(r, col)) + ", expected a finite number");
+    }
+  // A pinhole camera matrix: [fx s cx; 0 fy cy; 0 0 1], focal lengths in pixels.
+  if (c.K(1, 0) != 0 || c.K(2, 0) != 0 || c.K(2, 1) != 0 || c.K(2, 2) != 1)
+    Fail(where, "camera_matrix", "expected the form [fx s cx; 0 fy cy; 0 0 1]");
+  if (!(c.K(0, 0) > 0 && c.K(1, 1) > 0 && c.K(0, 0) < 1e6 && c.K(1, 1) < 1e6))
+    Fail(where, "camera_matrix", "expected 0 < fx, fy < 1e6 pixels");
   fsr["distortion_coefficients"] >> d;
   if (!d.empty()) {
     d.convertTo(d, CV_64F);
@@ -43,12 +54,20 @@ Camera ReadOpenCvCamera(const std::filesystem::path& path) {
     if (d.cols != 4 && d.cols != 5 && d.cols != 8 && d.cols != 12 && d.cols != 14)
       Fail(where, "distortion_coefficients", "expected 4, 5, 8, 12 or 14 values");
     c.distortion.assign(d.begin<double>(), d.end<double>());
+    for (size_t i = 0; i < c.distortion.size(); ++i)
+      if (!std::isfinite(c.distortion[i]) || std::abs(c.distortion[i]) > 1e4)
+        Fail(where, "distortion_coefficients[" + std::to_string(i) + "]",
+             "is " + std::to_string(c.distortion[i]) +
+                 ", expected a finite number of magnitude "
+                 "below 1e4");
   }
   const cv::FileNode w = fsr["image_width"], h = fsr["image_height"];
   if (w.empty() || h.empty()) Fail(where, "image_width/image_height", "missing");
+  if (!w.isInt() || !h.isInt()) Fail(where, "image_width/image_height", "expected integers");
   c.width = static_cast<int>(w);
   c.height = static_cast<int>(h);
-  if (c.width <= 0 || c.height <= 0) Fail(where, "image_width/image_height", "expected > 0");
+  if (c.width <= 0 || c.height <= 0 || c.width > 65535 || c.height > 65535)
+    Fail(where, "image_width/image_height", "expected 1 to 65535 pixels");
   c.source = where;
   return c;
 }

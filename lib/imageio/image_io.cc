@@ -3,6 +3,7 @@
 // clang-format off
 #include <cstdio>  // jpeglib.h needs FILE
 #include <jpeglib.h>
+#include <jerror.h>
 // clang-format on
 #include <png.h>
 #include <tiffio.h>
@@ -25,6 +26,7 @@ struct JpegError {
   jpeg_error_mgr manager;
   std::jmp_buf jump;
   char message[JMSG_LENGTH_MAX] = {};
+  bool truncated = false;  // libjpeg fills the rest of a cut file with grey and only warns
 };
 
 void OnJpegError(j_common_ptr info) {
@@ -34,6 +36,12 @@ void OnJpegError(j_common_ptr info) {
 }
 
 void IgnoreJpegMessage(j_common_ptr) {}
+
+// Warnings (level -1) are not fatal, except the end of the file before the end of the image.
+void OnJpegMessage(j_common_ptr info, int level) {
+  if (level < 0 && info->err->msg_code == JWRN_JPEG_EOF)
+    reinterpret_cast<JpegError*>(info->err)->truncated = true;
+}
 
 uint16_t Get16(const unsigned char* p, bool little) {
   return little ? static_cast<uint16_t>(p[0] | p[1] << 8) : static_cast<uint16_t>(p[0] << 8 | p[1]);
@@ -124,7 +132,7 @@ cv::Mat DecodeJpeg(const unsigned char* data, size_t size, bool grey, const std:
   JpegError error;
   info.err = jpeg_std_error(&error.manager);
   error.manager.error_exit = OnJpegError;
-  error.manager.output_message = IgnoreJpegMessage;  // warnings (a truncated file) are not fatal
+  error.manager.emit_message = OnJpegMessage;
   cv::Mat image;
   int orientation = 1;
   bool cmyk = false;
@@ -149,6 +157,7 @@ cv::Mat DecodeJpeg(const unsigned char* data, size_t size, bool grey, const std:
   }
   jpeg_finish_decompress(&info);
   jpeg_destroy_decompress(&info);
+  if (error.truncated) Fail(where, "", "truncated JPEG (the file ends before the image does)");
   if (cmyk) image = FromCmyk(image, grey);
   return Oriented(image, orientation);
 }

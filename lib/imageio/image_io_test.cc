@@ -109,6 +109,12 @@ TEST(ImageIo, BadFilesFailNamingTheFile) {
   std::string broken(jpeg.begin(), jpeg.end());
   for (size_t i = 20; i < 200 && i < broken.size(); ++i) broken[i] = static_cast<char>(0xff);
   expect_error("broken.jpg", broken, "corrupt JPEG");
+  // A cut JPEG decodes (libjpeg pads it with grey) but is refused: it is not the photo.
+  cv::Mat textured(120, 160, CV_8UC3);
+  cv::randu(textured, 0, 256);
+  const std::vector<unsigned char> full = EncodeImage(textured, ImageFormat::kJpeg);
+  expect_error("cut.jpg", std::string(full.begin(), full.begin() + full.size() / 2),
+               "truncated JPEG");
   EXPECT_THROW(ReadImage(dir / "missing.jpg", true), Error);
   EXPECT_THROW(WriteImage(dir / "x.bmp", m), Error);
   EXPECT_FALSE(fs::exists(dir / "x.bmp"));
