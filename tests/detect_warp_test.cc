@@ -146,5 +146,22 @@ TEST_F(DetectWarpTool, MissingInputsAreErrorsNamingTheFile) {
             1);
 }
 
+// An object name read from hypotheses.json becomes a file name (warps/<name>.json): a name
+// that is a path is refused where the file is read, and nothing is written anywhere.
+TEST_F(DetectWarpTool, ObjectNamesThatArePathsWriteNothing) {
+  const fs::path outside = dir_->path() / "outside";
+  for (const std::string& name :
+       {(outside / "x").string(), std::string("../../x"), std::string("../x")}) {
+    const fs::path stem = MakeStem("paths", {"graffiti", name});
+    const auto r = testing::RunTool("detect-warp", "--db " + Db().string() + " " + stem.string());
+    EXPECT_EQ(r.exit_code, 1) << name;
+    EXPECT_NE(r.err.find("hypotheses.json: hypotheses[1].name"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(stem / "warps")) << name;
+    EXPECT_FALSE(fs::exists(outside)) << name;
+    EXPECT_FALSE(fs::exists(dir_->path() / "x.json"));
+    EXPECT_FALSE(fs::exists(dir_->path() / "out" / "x.json"));
+  }
+}
+
 }  // namespace
 }  // namespace defrecon

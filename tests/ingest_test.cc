@@ -211,6 +211,18 @@ TEST_F(Ingest, UnreadablePhoto) {
                 "bad/bad.png: not a JPEG, PNG or TIFF image");
 }
 
+// Images must lie inside the object folder: a manifest naming another folder's photo, or an
+// absolute path, is refused naming the field.
+TEST_F(Ingest, ImagesOutsideTheObjectFolderAreRefused) {
+  for (const char* image : {"../box/box.png", "/etc/hostname", "sub/../../x.png"})
+    ExpectRefused(
+        BadObject(
+            std::string(
+                R"({"name": "bad", "kind": "developable", "material": "paper", "images": [")") +
+            image + R"("], "size_mm": [100, 100]})"),
+        "bad/object.json: images[0]");
+}
+
 TEST_F(Ingest, EmptyPhoto) {
   const fs::path dir = BadObject(R"({"name": "bad", "kind": "developable", "material": "paper",
                                      "images": ["bad.png"], "size_mm": [100, 100]})");

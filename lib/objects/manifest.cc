@@ -83,7 +83,8 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
   if (!images.is_array() || images.empty())
     Fail(where, "images", "expected a non-empty array of file names");
   for (size_t i = 0; i < images.size(); ++i)
-    m.images.push_back(RequireString(images[i], where, "images[" + std::to_string(i) + "]"));
+    m.images.push_back(
+        RequireRelativePathInside(images[i], where, "images[" + std::to_string(i) + "]"));
 
   if (m.kind == ObjectKind::kDevelopable) {
     if (m.images.size() != 1)

@@ -126,15 +126,14 @@ TEST(Manifest, MissingPhotoIsNamed) {
     ReadManifest(dir / "x");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("images[0]: no such file"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("images[0]: no such file"), std::string::npos) << e.what();
   }
 }
 
 TEST(Manifest, ConvexityCheck) {
   using Q = std::array<Eigen::Vector2d, 4>;
   EXPECT_TRUE(IsConvexClockwiseQuad(Q{{{0, 0}, {10, 1}, {11, 9}, {-1, 10}}}));
-  EXPECT_FALSE(IsConvexClockwiseQuad(Q{{{0, 0}, {10, 0}, {2, 2}, {0, 10}}}));  // reflex
+  EXPECT_FALSE(IsConvexClockwiseQuad(Q{{{0, 0}, {10, 0}, {2, 2}, {0, 10}}}));    // reflex
   EXPECT_FALSE(IsConvexClockwiseQuad(Q{{{0, 0}, {0, 10}, {10, 10}, {10, 0}}}));  // mirrored
 }
 
@@ -147,8 +146,8 @@ TEST(SheetTemplate, RectifiedFeaturesAreWithinHalfAMillimetreOfTheTruth) {
   // Sheet pixels -> photo pixels: a perspective view from the upper left.
   cv::Mat H = (cv::Mat_<double>(3, 3) << 0.80, -0.12, 150, 0.05, 0.72, 90, 2.0e-4, -1.0e-4, 1.0);
   cv::Mat photo;
-  cv::warpPerspective(sheet, photo, H, cv::Size(1100, 800), cv::INTER_LINEAR,
-                      cv::BORDER_CONSTANT, cv::Scalar(40, 60, 80));
+  cv::warpPerspective(sheet, photo, H, cv::Size(1100, 800), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                      cv::Scalar(40, 60, 80));
   std::array<Eigen::Vector2d, 4> corners;
   const double w = sheet.cols, h = sheet.rows;
   const std::vector<cv::Point2d> sheet_corners = {

@@ -6,7 +6,8 @@ namespace defrecon {
 
 void WriteTemplateDescription(const TemplateDescription& t) {
   Json sources = Json::array();
-  for (const SourceFile& s : t.record.sources) sources.push_back({{"path", s.path}, {"sha256", s.sha256}});
+  for (const SourceFile& s : t.record.sources)
+    sources.push_back({{"path", s.path}, {"sha256", s.sha256}});
   Json j = {{"format_version", kTemplateFormatVersion},
             {"name", t.name},
             {"kind", ToString(t.kind)},
@@ -36,18 +37,21 @@ TemplateDescription ReadTemplateDescription(const std::filesystem::path& dir) {
   if (!std::filesystem::exists(file))
     Fail(where, "", "no such file (run sfm-template for this object first)");
   const Json j = ReadJsonFile(file);
-  const int version =
-      static_cast<int>(RequireNumber(RequireField(j, "format_version", where), where, "format_version"));
+  const int version = static_cast<int>(
+      RequireNumber(RequireField(j, "format_version", where), where, "format_version"));
   if (version != kTemplateFormatVersion)
-    Fail(where, "format_version", "expected " + std::to_string(kTemplateFormatVersion) +
-                                      ", got " + std::to_string(version) + " (rerun sfm-template)");
+    Fail(where, "format_version",
+         "expected " + std::to_string(kTemplateFormatVersion) + ", got " + std::to_string(version) +
+             " (rerun sfm-template)");
   TemplateDescription t;
   t.dir = dir;
-  t.name = RequireString(RequireField(j, "name", where), where, "name");
+  t.name = RequireObjectName(RequireField(j, "name", where), where, "name");
   t.kind = ParseObjectKind(RequireString(RequireField(j, "kind", where), where, "kind"), where);
   t.object_json = RequireString(RequireField(j, "object_json", where), where, "object_json");
-  t.features_file = RequireString(RequireField(j, "features", where), where, "features");
-  t.texture_file = j.value("texture", std::string());
+  t.features_file =
+      RequireRelativePathInside(RequireField(j, "features", where), where, "features");
+  if (j.contains("texture") && j["texture"] != "")
+    t.texture_file = RequireRelativePathInside(j["texture"], where, "texture");
   t.points_file = j.value("points", std::string());
   t.extra = j.value("extra", Json::object());
   ObjectRecord& r = t.record;

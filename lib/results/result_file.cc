@@ -104,7 +104,7 @@ ImageResult ResultFromJson(const Json& j, const std::string& where) {
     const Json& hj = rejected[i];
     if (!hj.is_object()) Fail(where, f, "expected an object");
     RejectedHypothesis h;
-    h.name = RequireString(RequireField(hj, "name", where + ": " + f), where, f + ".name");
+    h.name = RequireObjectName(RequireField(hj, "name", where + ": " + f), where, f + ".name");
     h.reason = RequireString(RequireField(hj, "reason", where + ": " + f), where, f + ".reason");
     h.extra = Extra(hj, {"name", "reason"});
     r.rejected.push_back(std::move(h));

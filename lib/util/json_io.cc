@@ -1,6 +1,7 @@
 #include "util/json_io.h"
 
 #include <algorithm>
+#include <filesystem>
 
 #include "util/error.h"
 
@@ -57,6 +58,21 @@ std::string RequireObjectName(const Json& value, const std::string& where,
   const std::string name = RequireString(value, where, field);
   if (!IsObjectName(name)) Fail(where, field, "expected [a-z0-9_-]+, got \"" + name + "\"");
   return name;
+}
+
+std::string RequireRelativePathInside(const Json& value, const std::string& where,
+                                      const std::string& field) {
+  const std::string text = RequireString(value, where, field);
+  const std::filesystem::path p(text);
+  bool inside = !text.empty() && p.is_relative() && text.find('\0') == std::string::npos;
+  for (const auto& part : p)
+    if (part == "..") inside = false;
+  if (!inside)
+    Fail(where, field,
+         "\"" + text +
+             "\" is not a relative path inside the folder of the file (no absolute path, "
+             "no '..')");
+  return text;
 }
 
 }  // namespace defrecon

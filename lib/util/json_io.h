@@ -23,5 +23,9 @@ std::string RequireString(const Json& value, const std::string& where, const std
 bool IsObjectName(const std::string& name);
 std::string RequireObjectName(const Json& value, const std::string& where,
                               const std::string& field);
+// A path read from a file, relative to that file's folder and inside it: not absolute, no
+// ".." component, not empty (a manifest's images, a template's files). Fails naming the field.
+std::string RequireRelativePathInside(const Json& value, const std::string& where,
+                                      const std::string& field);
 
 }  // namespace defrecon

@@ -161,6 +161,9 @@ WarpResult ReadWarpFile(const std::filesystem::path& path) {
              " (rerun detect-warp)");
   WarpResult r;
   r.name = in.String(j, "name", "");
+  // The name becomes a file name (OUT/<stem>/<name>.ply): never a path.
+  if (!IsObjectName(r.name))
+    Fail(in.where(), "name", "\"" + r.name + "\" is not an object name ([a-z0-9_-]+)");
   r.object_id = in.Integer(j, "object_id", "");
   r.rank = static_cast<int>(in.Integer(j, "rank", ""));
   r.score = in.Number(j, "score", "");
