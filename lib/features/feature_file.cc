@@ -1,5 +1,6 @@
 #include "features/feature_file.h"
 
+#include <cmath>
 #include <cstring>
 
 #include "util/error.h"
@@ -57,6 +58,13 @@ Features ReadFeatureFile(const std::filesystem::path& path) {
   f.image_height = static_cast<int>(GetU32(in, 20));
   f.keypoints.resize(count);
   std::memcpy(f.keypoints.data(), in.data() + kHeaderSize, size_t(count) * 16);
+  for (uint32_t i = 0; i < count; ++i) {
+    const Keypoint& k = f.keypoints[i];
+    if (!(std::isfinite(k.x) && std::isfinite(k.y) && std::abs(k.x) < 1e7 && std::abs(k.y) < 1e7 &&
+          std::isfinite(k.scale) && k.scale >= 0 && k.scale < 1e7 && std::isfinite(k.orientation)))
+      Fail(where, "keypoints[" + std::to_string(i) + "]",
+           "non-finite or absurd position, scale or orientation (re-extract the features)");
+  }
   f.descriptors.resize(count, kDescriptorDim);
   std::memcpy(f.descriptors.data(), in.data() + kHeaderSize + size_t(count) * 16,
               size_t(count) * kDescriptorDim);

@@ -44,12 +44,7 @@ bool IsConvexClockwiseQuad(const std::array<Eigen::Vector2d, 4>& q) {
 ObjectManifest ParseManifest(const std::string& text, const std::filesystem::path& file,
                              bool check_files) {
   const std::string where = file.string();
-  Json j;
-  try {
-    j = Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    Fail(where, "", std::string("invalid JSON: ") + e.what());
-  }
+  const Json j = ParseJson(text, where);
   if (!j.is_object()) Fail(where, "", "expected a JSON object");
   static const std::set<std::string> kKnown = {"name",       "kind",      "material", "deformation",
                                                "stiffness",  "notes",     "images",   "size_mm",
@@ -91,7 +86,8 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
       Fail(where, "images",
            "a developable object takes exactly one photo, got " + std::to_string(m.images.size()));
     const auto size = NumberArray(RequireField(j, "size_mm", where), where, "size_mm", 2);
-    if (size[0] <= 0 || size[1] <= 0) Fail(where, "size_mm", "expected [W, H] with W, H > 0");
+    if (!(size[0] > 0 && size[1] > 0 && size[0] <= 1e6 && size[1] <= 1e6))
+      Fail(where, "size_mm", "expected [W, H] with 0 < W, H <= 1e6 millimetres");
     m.size_mm = {size[0], size[1]};
     if (j.contains("corners_px")) {
       const Json& c = j["corners_px"];
@@ -118,7 +114,8 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
            "a non-developable object needs three or more views, got " +
                std::to_string(m.images.size()));
     m.extent_mm = RequireNumber(RequireField(j, "extent_mm", where), where, "extent_mm");
-    if (m.extent_mm <= 0) Fail(where, "extent_mm", "expected a length > 0 in millimetres");
+    if (!(m.extent_mm > 0 && m.extent_mm <= 1e6))
+      Fail(where, "extent_mm", "expected a length of 0 to 1e6 millimetres");
     if (j.contains("camera")) {
       const Json& c = j["camera"];
       if (!c.is_object())

@@ -1,16 +1,19 @@
 #include "util/json_io.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "util/error.h"
 
 namespace defrecon {
 
-Json ReadJsonFile(const fs::path& path) {
-  const std::string text = ReadFile(path);
+Json ParseJson(const std::string& text, const std::string& where) {
   try {
     return Json::parse(text);
+  } catch (const Json::out_of_range& e) {
+    // A number too large for a double (1e999).
+    Fail(where, "", std::string("invalid JSON: ") + e.what());
   } catch (const Json::parse_error& e) {
     // Turn the byte offset into a line and column people can jump to.
     size_t line = 1, col = 1;
@@ -22,10 +25,11 @@ Json ReadJsonFile(const fs::path& path) {
         ++col;
       }
     }
-    Fail(path.string(), "line " + std::to_string(line) + ", column " + std::to_string(col),
-         "invalid JSON");
+    Fail(where, "line " + std::to_string(line) + ", column " + std::to_string(col), "invalid JSON");
   }
 }
+
+Json ReadJsonFile(const fs::path& path) { return ParseJson(ReadFile(path), path.string()); }
 
 void WriteJsonFile(const fs::path& path, const Json& value) {
   WriteFileAtomic(path, value.dump(2) + "\n");
@@ -39,7 +43,12 @@ const Json& RequireField(const Json& object, const std::string& key, const std::
 
 double RequireNumber(const Json& value, const std::string& where, const std::string& field) {
   if (!value.is_number()) Fail(where, field, "expected a number, got " + value.dump());
-  return value.get<double>();
+  const double v = value.get<double>();
+  // No field of ours is sane beyond this (pixels, millimetres, milliseconds, scores); bigger
+  // ones only turn into infinities and nulls further on.
+  if (!std::isfinite(v) || std::abs(v) > 1e12)
+    Fail(where, field, "is " + value.dump() + ", expected a finite number of magnitude up to 1e12");
+  return v;
 }
 
 std::string RequireString(const Json& value, const std::string& where, const std::string& field) {

@@ -8,7 +8,9 @@ namespace defrecon {
 
 using Json = nlohmann::json;
 
-// Parses a JSON file; syntax errors name the file, line and column.
+// JSON text, or a JSON file; invalid JSON (syntax, numbers beyond a double) fails naming
+// `where` or the file, and the line and column of a syntax error.
+Json ParseJson(const std::string& text, const std::string& where);
 Json ReadJsonFile(const fs::path& path);
 
 // Pretty-printed, written atomically.
@@ -17,6 +19,7 @@ void WriteJsonFile(const fs::path& path, const Json& value);
 // Typed field access for validation: each names the file and the field in its error.
 // `field` is a JSON pointer-like dotted path used in messages ("camera.params").
 const Json& RequireField(const Json& object, const std::string& key, const std::string& where);
+// Numbers must be finite and of magnitude up to 1e12 (nothing of ours is sane beyond).
 double RequireNumber(const Json& value, const std::string& where, const std::string& field);
 std::string RequireString(const Json& value, const std::string& where, const std::string& field);
 // An object name: [a-z0-9_-]+ (names become folder, file and database keys).
