@@ -173,6 +173,33 @@ TEST_F(Recognition, CameraFilesWithNonFiniteOrAbsurdNumbersAreRefused) {
   }
 }
 
+// A database on a read-only mount (how a cluster shares one) is read: in WAL mode SQLite
+// would need to create its -shm file beside it. Writing tools fail clearly there.
+TEST_F(Recognition, ReadsADatabaseOnAReadOnlyMount) {
+  const fs::path src = out_.path() / "src", mnt = out_.path() / "mnt";
+  fs::create_directories(src);
+  fs::create_directories(mnt);
+  fs::copy_file(Db(), src / "objects.db");
+  fs::copy_file(DefaultIndexFile(), src / "objects.db.rindex");
+  const auto mount = testing::RunShell("mount --bind " + src.string() + " " + mnt.string() +
+                                       " && mount -o remount,bind,ro " + mnt.string());
+  if (mount.exit_code != 0) {
+    testing::RunShell("umount " + mnt.string() + " 2>/dev/null");
+    GTEST_SKIP() << "cannot make a read-only bind mount here: " << mount.err;
+  }
+  const CommandResult r =
+      testing::RunTool("recognize", "--db " + (mnt / "objects.db").string() + " -o " +
+                                        (out_.path() / "ro").string() + " " +
+                                        testing::SampleData("real/graf3.png").string());
+  const CommandResult w =
+      testing::RunTool("index-vocab", "--db " + (mnt / "objects.db").string() + " --rebuild");
+  testing::RunShell("umount " + mnt.string());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(Names(ReadJsonFile(out_.path() / "ro" / "graf3" / "hypotheses.json"))[0], "graffiti");
+  EXPECT_NE(w.exit_code, 0);
+  EXPECT_NE(w.err.find("objects.db"), std::string::npos) << w.err;
+}
+
 TEST_F(Recognition, BadPhotosFailAloneAndBlankPhotosHaveNoHypotheses) {
   fs::create_directories(out_ / "images");
   fs::copy_file(testing::SampleData("real/graf3.png"), out_ / "images" / "good.png");

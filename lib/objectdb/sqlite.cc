@@ -1,12 +1,51 @@
 #include "objectdb/sqlite.h"
 
+#include <unistd.h>
+
+#include <cctype>
+#include <cstdio>
+
 #include "util/error.h"
 
 namespace defrecon {
 
+namespace {
+
+// A database in a folder this process cannot write (a read-only mount, a shared copy) cannot
+// be read in WAL mode, which needs the -shm file beside it; nobody can write it there
+// either, so it is opened as immutable: plain reads of the file, no locks.
+bool InUnwritableFolder(const std::string& path) {
+  std::string dir =
+      path.substr(0, path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/'));
+  if (dir.empty()) dir = path.find('/') == 0 ? "/" : ".";
+  return ::access(dir.c_str(), W_OK) != 0;
+}
+
+// "file:" URI of a path, percent-encoding what a URI cannot hold.
+std::string FileUri(const std::string& path) {
+  std::string uri = "file:";
+  for (unsigned char c : path) {
+    if (std::isalnum(c) || c == '/' || c == '.' || c == '-' || c == '_' || c == '~') {
+      uri += static_cast<char>(c);
+    } else {
+      char hex[4];
+      std::snprintf(hex, sizeof(hex), "%%%02X", c);
+      uri += hex;
+    }
+  }
+  return uri;
+}
+
+}  // namespace
+
 SqliteConnection::SqliteConnection(const std::string& path, bool read_only) : path_(path) {
-  const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
-  if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
+  int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  std::string name = path;
+  if (read_only && InUnwritableFolder(path)) {
+    name = FileUri(path) + "?immutable=1";
+    flags |= SQLITE_OPEN_URI;
+  }
+  if (sqlite3_open_v2(name.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
     const std::string message = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
