@@ -1,11 +1,17 @@
 #include "util/files.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <stdio.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
 #include <fstream>
+#include <mutex>
+#include <set>
 #include <sstream>
 
 #include "util/error.h"
@@ -26,12 +32,64 @@ std::vector<unsigned char> ReadBinaryFile(const fs::path& path) {
   return std::vector<unsigned char>(s.begin(), s.end());
 }
 
+namespace {
+
+// This machine's name as it goes into temporary names (letters, digits and '-').
+const std::string& HostTag() {
+  static const std::string tag = [] {
+    char host[256] = {};
+    if (gethostname(host, sizeof(host) - 1) != 0) return std::string("host");
+    std::string t;
+    for (const char* c = host; *c; ++c)
+      if (std::isalnum(static_cast<unsigned char>(*c)) || *c == '-') t += *c;
+    return t.empty() ? std::string("host") : t;
+  }();
+  return tag;
+}
+
+// ".<name>.tmp-<host>-": the prefix of this machine's temporaries for `path`.
+std::string TemporaryPrefix(const fs::path& path) {
+  return "." + path.filename().string() + ".tmp-" + HostTag() + "-";
+}
+
+}  // namespace
+
 fs::path TemporarySibling(const fs::path& path) {
   static std::atomic<int> counter{0};
-  const std::string name = "." + path.filename().string() + ".tmp-" + std::to_string(getpid()) +
-                           "-" + std::to_string(counter++);
-  return path.parent_path() / name;
+  return path.parent_path() /
+         (TemporaryPrefix(path) + std::to_string(getpid()) + "-" + std::to_string(counter++));
 }
+
+namespace {
+
+// Temporaries for `path` left by processes of this machine that are gone (kill -9): removed,
+// scanning each folder once per process. Another machine's (a cluster sharing WORK) are not
+// touched: their pids mean nothing here.
+void RemoveStaleTemporaries(const fs::path& path) {
+  static std::mutex mutex;
+  static std::set<std::string> scanned;
+  const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (!scanned.insert(fs::absolute(parent).string()).second) return;
+  }
+  const std::string prefix = ".";
+  const std::string marker = ".tmp-" + HostTag() + "-";
+  std::error_code ec;
+  for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    const size_t at = name.find(marker);
+    if (name.rfind(prefix, 0) != 0 || at == std::string::npos) continue;
+    const std::string rest = name.substr(at + marker.size());
+    const long pid = std::strtol(rest.c_str(), nullptr, 10);
+    if (pid <= 0 || pid == getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or unsure
+    std::error_code ignored;
+    fs::remove_all(it->path(), ignored);
+  }
+}
+
+}  // namespace
 
 void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
@@ -92,6 +150,7 @@ std::string FolderName(const fs::path& dir) {
 namespace defrecon {
 
 void ReplaceDirectory(const fs::path& dir, const std::function<void(const fs::path& tmp)>& build) {
+  RemoveStaleTemporaries(dir);
   const fs::path tmp = TemporarySibling(dir);
   fs::create_directories(tmp);
   try {

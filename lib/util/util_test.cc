@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
 
+#include <cctype>
+#include <cerrno>
 #include <fstream>
 
 #include "testing.h"
@@ -57,6 +61,32 @@ TEST(Files, UnsyncedAtomicWriteReplacesAndKeepsOpenReadersOnTheOldFile) {
   EXPECT_THROW(WriteAtomicUnsynced(file, [](const fs::path&) { throw Error("boom"); }), Error);
   EXPECT_EQ(ReadFile(file), "second");
   EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
+}
+
+// kill -9 during a ReplaceDirectory leaves its temporary folder; the next one for the same
+// folder removes those of this machine's dead processes, not a live one's, not another
+// machine's (a cluster sharing the folder).
+TEST(Files, ReplaceDirectoryRemovesTemporariesOfDeadProcesses) {
+  testing::TempDir dir;
+  pid_t dead = 4000000;
+  while (dead > 1000 && !(::kill(dead, 0) != 0 && errno == ESRCH)) --dead;
+  char host[256] = {};
+  gethostname(host, sizeof(host) - 1);
+  std::string tag;
+  for (const char* c = host; *c; ++c)
+    if (std::isalnum(static_cast<unsigned char>(*c)) || *c == '-') tag += *c;
+  const fs::path stale = dir / (".obj.tmp-" + tag + "-" + std::to_string(dead) + "-0");
+  const fs::path live = dir / (".obj.tmp-" + tag + "-1-0");  // init is alive
+  const fs::path other = dir / (".obj.tmp-elsewhere-" + std::to_string(dead) + "-0");
+  for (const fs::path& p : {stale, live, other}) {
+    fs::create_directories(p);
+    WriteFileAtomic(p / "x", "partial");
+  }
+  ReplaceDirectory(dir / "obj", [](const fs::path& tmp) { WriteFileAtomic(tmp / "x", "1"); });
+  EXPECT_EQ(ReadFile(dir / "obj" / "x"), "1");
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(other));
 }
 
 TEST(Files, ReplaceDirectoryIsAllOrNothing) {
