@@ -146,6 +146,16 @@ TEST_F(DetectWarpTool, MissingInputsAreErrorsNamingTheFile) {
             1);
 }
 
+// A hypothesis listed twice is refused where hypotheses.json is read (it used to pass here and
+// fail in reconstruct, naming reconstruct's own output).
+TEST_F(DetectWarpTool, DuplicatedHypothesesAreRefused) {
+  const fs::path stem = MakeStem("twice", {"graffiti", "box", "graffiti"});
+  const auto r = testing::RunTool("detect-warp", "--db " + Db().string() + " " + stem.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("hypotheses.json: hypotheses[2].name"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(stem / "warps"));
+}
+
 // An object name read from hypotheses.json becomes a file name (warps/<name>.json): a name
 // that is a path is refused where the file is read, and nothing is written anywhere.
 TEST_F(DetectWarpTool, ObjectNamesThatArePathsWriteNothing) {

@@ -98,6 +98,10 @@ HypothesesFile ReadHypothesesFile(const std::filesystem::path& path) {
         h.word_match_pairs.emplace_back(query, object);
       }
     }
+    for (const Hypothesis& earlier : f.hypotheses)
+      if (earlier.name == h.name)
+        Fail(where, field + ".name",
+             "\"" + h.name + "\" is hypothesised twice (its warp and mesh would be written twice)");
     f.hypotheses.push_back(h);
   }
   if (j.contains("timings_ms")) {

@@ -76,6 +76,17 @@ TEST(HypothesesFile, ObjectNamesThatArePathsAreRefused) {
       EXPECT_NE(std::string(e.what()).find("hypotheses[1].name"), std::string::npos) << e.what();
     }
   }
+  HypothesesFile twice = Example();
+  twice.hypotheses[1].name = twice.hypotheses[0].name;
+  WriteHypothesesFile(dir / "t.json", twice);
+  try {
+    ReadHypothesesFile(dir / "t.json");
+    FAIL() << "accepted a duplicated hypothesis";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("hypotheses[1].name: \"graffiti\" is hypothesised twice"),
+              std::string::npos)
+        << e.what();
+  }
   HypothesesFile f = Example();
   f.hypotheses[0].word_match_pairs = {{-1, 3}};
   WriteHypothesesFile(dir / "p.json", f);
