@@ -10,6 +10,12 @@ endif()
 
 option(DEFRECON_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(DEFRECON_BUILD_TESTS "Build the unit and command-line tests" ON)
+option(DEFRECON_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(DEFRECON_SANITIZE)
+  # Everything of ours, tools included, so the command-line tests run sanitized code too.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d flann)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

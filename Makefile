@@ -19,7 +19,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libjpeg62-turbo-dev libpng-dev libtiff-dev \
   libgtest-dev colmap opencv-doc python3-skimage time
 
-.PHONY: all deps build test demo eval install bench format clean
+.PHONY: all deps build test test-sanitize demo eval install bench format clean
 
 all: build
 
@@ -45,6 +45,14 @@ build: deps $(BUILD_DIR)/CMakeCache.txt
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
+
+# The whole suite built with AddressSanitizer and UndefinedBehaviorSanitizer, in its own folder.
+SANITIZE_DIR ?= build-sanitize
+test-sanitize: deps
+	cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEFRECON_SANITIZE=ON $(CMAKE_FLAGS)
+	cmake --build $(SANITIZE_DIR) -j$(JOBS)
+	cd $(SANITIZE_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j$(JOBS)
 
 demo: build
 	@rm -rf $(DEMO_OUT)
