@@ -14,6 +14,9 @@ option(DEFRECON_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 if(DEFRECON_SANITIZE)
   # Everything of ours, tools included, so the command-line tests run sanitized code too.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # Eigen stops trusting malloc's alignment under ASan and offsets its blocks, while Debian's
+  # Ceres (not sanitized) frees them with plain free: keep one allocation scheme for both.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
