@@ -8,9 +8,8 @@ JOBS = $(or $(patsubst -j%,%,$(filter -j%,$(MAKEFLAGS))),1)
 THREADS ?= $$(( $(CORES) / $(JOBS) > 0 ? $(CORES) / $(JOBS) : 1 ))
 
 # Default chunk size for n items: one chunk per core, and at most 32 items, so a failure or
-# a re-run costs little. Each chunk pays its processes' start-up once; on the 12 evaluation
-# photos one chunk per core was faster than two (bench_scale.sh: 4.0 s against 4.5 s on two
-# cores, 7.4 s against 7.6 s on one).
+# a re-run costs little. Each chunk pays its processes' start-up once, so more chunks than
+# cores cost more than they balance (README, batch throughput).
 auto_chunk = $(shell n=$(1); c=$$(( (n + $(CORES) - 1) / $(CORES) )); \
   [ $$c -lt 1 ] && c=1; [ $$c -gt 32 ] && c=32; echo $$c)
 # Chunks as "first-last" item positions (1-based), from one shell call.

@@ -118,8 +118,8 @@ std::string ProcessObject(const fs::path& folder, const Options& o) {
   ReplaceDirectory(out, [&](const fs::path& tmp) {
     t.dir = tmp;
     WriteFeatureFile(tmp / t.features_file, sheet.features);
-    // JPEG: the texture is only looked at (and exported with the mesh); as PNG, encoding it
-    // took a fifth of the ingest of 1000 one-photo sheets.
+    // JPEG: the texture is only looked at (and exported with the mesh), and PNG encoding
+    // was a large part of ingesting one-photo sheets.
     WriteImage(tmp / t.texture_file, sheet.rectified, 95);
     WriteTemplateDescription(t);
   });

@@ -46,7 +46,7 @@ Features ExtractFeatures(const cv::Mat& image, const SiftOptions& options) {
   // The scale space (~250 MB per megapixel) is freed in pieces the allocator keeps for the
   // next image. Past a few megapixels it is the peak of a query: give it back, so that what
   // follows (the mapped index) does not add to it. Not below: faulting the memory in again
-  // for every photo cost an ingest of 1000 photos 40 s of system time.
+  // for every photo of a batch turns into system time.
   const bool large = static_cast<double>(grey.cols) * grey.rows > 2.0e6;
   sift.release();
   grey.release();

@@ -14,8 +14,8 @@ struct SiftOptions {
   // Images whose longer side exceeds this are downscaled before detection; keypoints are
   // reported in the original image's pixels.
   int max_image_size = 3200;
-  // Below OpenCV's 0.04: make eval found the hard photo's magazine (p09) only at 0.02, and
-  // the magazine of p02 was 1.87% off at 0.04 against 0.38%. It costs 1.27x plain SIFT's time.
+  // Below OpenCV's 0.04: at 0.03 and 0.04 make eval lost the hard photo's magazine (p09) and
+  // was less accurate on p02's; it costs more time than plain SIFT (README, measured section).
   double contrast_threshold = 0.02;
   double edge_threshold = 10.0;
 };

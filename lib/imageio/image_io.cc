@@ -256,8 +256,8 @@ std::vector<unsigned char> EncodePng(const cv::Mat& image) {
                static_cast<png_uint_32>(image.rows), 8,
                image.channels() == 1 ? PNG_COLOR_TYPE_GRAY : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  // Level 1 with run-length matching and the "up" filter: as fast as the fastest setting and
-  // smaller than OpenCV's default on our overlays (25 ms and 1.22 MB for 1280 x 720).
+  // Level 1 with run-length matching and the "up" filter: on our overlays as fast as the
+  // fastest setting and smaller than OpenCV's default.
   png_set_filter(png, 0, PNG_FILTER_UP);
   png_set_compression_level(png, 1);
   png_set_compression_strategy(png, 3);  // Z_RLE

@@ -4,6 +4,7 @@
 
 #include <cctype>
 #include <cstdio>
+#include <filesystem>
 
 #include "util/error.h"
 
@@ -15,10 +16,8 @@ namespace {
 // be read in WAL mode, which needs the -shm file beside it; nobody can write it there
 // either, so it is opened as immutable: plain reads of the file, no locks.
 bool InUnwritableFolder(const std::string& path) {
-  std::string dir =
-      path.substr(0, path.find_last_of('/') == std::string::npos ? 0 : path.find_last_of('/'));
-  if (dir.empty()) dir = path.find('/') == 0 ? "/" : ".";
-  return ::access(dir.c_str(), W_OK) != 0;
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  return ::access(dir.empty() ? "." : dir.c_str(), W_OK) != 0;
 }
 
 // "file:" URI of a path, percent-encoding what a URI cannot hold.

@@ -69,7 +69,7 @@ SheetTemplate BuildSheetTemplate(const cv::Mat& photo, const ObjectManifest& man
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) H.at<double>(r, c) = t.photo_to_rectified(r, c);
   // A photo that is the sheet itself (a scan, a crop: no corners, its own resolution) needs
-  // no warp, which would copy it pixel for pixel (a sixth of such an ingest's time).
+  // no warp, which would only copy it pixel for pixel.
   const bool identity =
       rw == photo.cols && rh == photo.rows &&
       (t.photo_to_rectified - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-9;

@@ -421,10 +421,12 @@ std::vector<Hypothesis> RecognizeDescriptors(const RecognitionIndex& index,
   });
   std::vector<Hypothesis> hypotheses = RankObjects(index, scores, matches, options);
   // Each hypothesis's word matches, by photo feature.
-  std::map<int32_t, Hypothesis*> by_object;
-  for (Hypothesis& h : hypotheses)
-    for (size_t o = 0; o < index.objects.size(); ++o)
-      if (index.objects[o].id == h.object_id) by_object[static_cast<int32_t>(o)] = &h;
+  std::map<int64_t, Hypothesis*> by_id;
+  for (Hypothesis& h : hypotheses) by_id[h.object_id] = &h;
+  std::map<int32_t, Hypothesis*> by_object;  // by index position, as the matches name them
+  for (size_t o = 0; o < index.objects.size() && by_object.size() < by_id.size(); ++o)
+    if (const auto h = by_id.find(index.objects[o].id); h != by_id.end())
+      by_object[static_cast<int32_t>(o)] = h->second;
   std::sort(
       pairs.begin(), pairs.end(),
       [](const WordMatcher::Match& a, const WordMatcher::Match& b) { return a.query < b.query; });

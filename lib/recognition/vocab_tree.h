@@ -29,8 +29,8 @@ int DefaultDepth(size_t num_descriptors, int branching);
 // What index-vocab trains when no depth is given: the depth above for the training sample,
 // or deeper when that leaves more than kMaxMeanLeafItems of all `total` descriptors per leaf
 // on average
-// (the word matcher compares each photo descriptor with its whole leaf: at 10 000 objects a
-// depth-4 tree put ~1000 in each, and a photo touched most of the 1.3 GB index).
+// (the word matcher compares each photo descriptor with its whole leaf, so crowded leaves
+// cost time and make a photo touch most of the index).
 inline constexpr size_t kMaxMeanLeafItems = 500;
 int DefaultDepth(size_t training, size_t total, int branching);
 

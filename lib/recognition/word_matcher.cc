@@ -197,7 +197,7 @@ std::vector<uint32_t> WordMatcher::Votes(const Descriptors& query,
   });
   // Mapped pages are let go every kReleaseBytes of progress (queries go by leaf, so through the
   // blocks in file order); the kernel maps pages around each one touched, so a photo's words
-  // would otherwise keep several times what it reads resident (10 000 objects: ~0.6 GB).
+  // would otherwise keep several times what it reads resident.
   constexpr size_t kReleaseBytes = size_t{16} << 20;
   uint32_t released = 0;  // items before this one are released
   const auto release = [&](uint32_t up_to) {

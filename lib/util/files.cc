@@ -91,14 +91,19 @@ void RemoveStaleTemporaries(const fs::path& path) {
 
 }  // namespace
 
-void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
+namespace {
+
+// Writes through a temporary sibling (extension kept last, for writers choosing a format by
+// it), then moves it into place with `place`; the temporary never outlives a failure.
+void WriteThroughTemporary(const fs::path& path,
+                           const std::function<void(const fs::path& tmp)>& write,
+                           const std::function<void(const fs::path& tmp)>& place) {
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
-  // Keep the extension last so that writers choosing a format by extension still work.
   fs::path tmp = TemporarySibling(path);
   tmp += path.extension();
   try {
     write(tmp);
-    fs::rename(tmp, path);
+    place(tmp);
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);
@@ -106,13 +111,15 @@ void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& 
   }
 }
 
+}  // namespace
+
+void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& tmp)>& write) {
+  WriteThroughTemporary(path, write, [&](const fs::path& tmp) { fs::rename(tmp, path); });
+}
+
 void WriteAtomicUnsynced(const fs::path& path,
                          const std::function<void(const fs::path& tmp)>& write) {
-  if (path.has_parent_path()) fs::create_directories(path.parent_path());
-  fs::path tmp = TemporarySibling(path);
-  tmp += path.extension();
-  try {
-    write(tmp);
+  WriteThroughTemporary(path, write, [&](const fs::path& tmp) {
     std::error_code ec;
     if (fs::exists(path, ec) &&
         ::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, path.c_str(), RENAME_EXCHANGE) == 0) {
@@ -120,11 +127,7 @@ void WriteAtomicUnsynced(const fs::path& path,
       return;
     }
     fs::rename(tmp, path);  // no file yet, or a filesystem without exchange (NFS)
-  } catch (...) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw;
-  }
+  });
 }
 
 void WriteFileAtomic(const fs::path& path, const std::string& contents) {

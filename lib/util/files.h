@@ -22,7 +22,7 @@ void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& 
 
 // The same for large derived files that validate themselves (the recognition index): the new
 // file is swapped in with the old (renameat2 RENAME_EXCHANGE where the filesystem has it), which
-// spares ext4 the forced write-back a rename over an existing file costs (120 ms for 300 MB).
+// spares ext4 the forced write-back a rename over an existing file costs (auto_da_alloc).
 // After a power cut the new file may come back truncated; its reader refuses it then.
 void WriteAtomicUnsynced(const fs::path& path,
                          const std::function<void(const fs::path& tmp)>& write);

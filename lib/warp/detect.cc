@@ -145,9 +145,9 @@ WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query, 
     const Stopwatch verify_time;
     std::vector<Eigen::Vector2d> uv, px;
     const size_t n = h.word_match_pairs.size();
-    const size_t step = (n + options.max_verified_word_matches - 1) /
-                        static_cast<size_t>(std::max(1, options.max_verified_word_matches));
-    for (size_t i = 0; i < n; i += std::max<size_t>(step, 1)) {
+    const size_t most = static_cast<size_t>(std::max(1, options.max_verified_word_matches));
+    const size_t step = (n + most - 1) / most;  // >= 1 whenever there are pairs
+    for (size_t i = 0; i < n; i += step) {
       const auto& [q, t] = h.word_match_pairs[i];
       if (q >= static_cast<int>(query.px_undistorted.size()) ||
           t >= static_cast<int>(object.features.size())) {

@@ -22,12 +22,10 @@ struct DetectOptions {
   TpsFitOptions fit;
   int grid_long_side = 8;  // spline centres along the template's longer side
   int min_inliers = 25;    // the seed's range is about 20-30
-  // Hypotheses with fewer matches inside visual words (recognize) are rejected unmatched: on
-  // sample_data/eval (three fresh ingests) no accepted object had more than 1.8 times as many
-  // inliers as word matches. Word matches halve at 1000 objects (more descriptors compete in
-  // each leaf): p09's magazine had 44 at 4 objects and 9 at 1004, and 60 inliers at both. The
-  // check below needs RejectionOptions::min_points consistent ones anyway, so that is the
-  // bound here too.
+  // Hypotheses with fewer matches inside visual words (recognize) are rejected unmatched.
+  // Word matches fall as the database grows (more descriptors compete in each leaf) while
+  // inliers do not, so the bound is the check below's own: RejectionOptions::min_points
+  // consistent ones.
   int min_word_matches = 8;
   // The word matches recognize found (Hypothesis::word_match_pairs) go through the outlier
   // rejection first; when fewer than RejectionOptions::min_points of them are consistent the
