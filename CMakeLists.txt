@@ -50,14 +50,24 @@ function(defrecon_test name)
   if(NOT DEFRECON_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  # SHARED_SETUP: the cases of suites "<Suite>SharedSetup" prepare what the other cases read
+  # (tests/support/testing.h); they run once, first, as a CTest fixture.
+  cmake_parse_arguments(T "SHARED_SETUP" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   # Tests may read and write images with OpenCV itself, as an independent reference.
   target_link_libraries(${name} PRIVATE ${T_DEPS} defrecon_testing GTest::gtest_main opencv_imgcodecs
                                         defrecon_warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "DEFRECON_BIN=${CMAKE_BINARY_DIR}/bin")
+  set(environment "DEFRECON_BIN=${CMAKE_BINARY_DIR}/bin")
+  if(T_SHARED_SETUP)
+    add_test(NAME ${name}.SharedSetup COMMAND ${name} --gtest_filter=*SharedSetup.*)
+    set_tests_properties(${name}.SharedSetup PROPERTIES FIXTURES_SETUP ${name}_shared
+                                                        ENVIRONMENT ${environment})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER -*SharedSetup.*
+                         PROPERTIES ENVIRONMENT ${environment} FIXTURES_REQUIRED ${name}_shared)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT ${environment})
+  endif()
 endfunction()
 
 if(DEFRECON_BUILD_TESTS)

@@ -13,29 +13,38 @@
 namespace defrecon {
 namespace {
 
+// The database of two sample objects and the features of the real photo graf3.
+void PrepareDatabase(const fs::path& dir) {
+  ObjectDatabase db(dir / "objects.db", ObjectDatabase::Mode::kCreate);
+  for (const char* name : {"graffiti", "box"}) {
+    const ObjectManifest m = ReadManifest(testing::SampleData(std::string("objects/") + name));
+    const SheetTemplate s = BuildSheetTemplate(ReadImage(m.ImagePath(0), false), m, {}, name);
+    db.PutObject(MakeSheetEntry(MakeObjectRecord(m), m.size_mm, s.features, s.px_per_mm, 0, 400,
+                                std::nullopt));
+  }
+  WriteFeatureFile(dir / "graf3.feat",
+                   ExtractFeaturesFromFile(testing::SampleData("real/graf3.png"), {}));
+}
+
+TEST(DetectWarpToolSharedSetup, Prepare) {
+  const fs::path dir = testing::SharedSetup::Prepare("detect_warp", PrepareDatabase);
+  EXPECT_GT(ReadFeatureFile(dir / "graf3.feat").size(), 1000u);
+}
+
+// The cases read the shared folder and write photo folders into their own.
 class DetectWarpTool : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new testing::TempDir;
-    ObjectDatabase db(Db(), ObjectDatabase::Mode::kCreate);
-    for (const char* name : {"graffiti", "box"}) {
-      const ObjectManifest m = ReadManifest(testing::SampleData(std::string("objects/") + name));
-      const SheetTemplate s = BuildSheetTemplate(ReadImage(m.ImagePath(0), false), m, {}, name);
-      db.PutObject(MakeSheetEntry(MakeObjectRecord(m), m.size_mm, s.features, s.px_per_mm, 0, 400,
-                                  std::nullopt));
-    }
-    graf3_ = new Features(ExtractFeaturesFromFile(testing::SampleData("real/graf3.png"), {}));
+    shared_ = testing::SharedSetup::Get("detect_warp", PrepareDatabase);
+    graf3_ = new Features(ReadFeatureFile(shared_ / "graf3.feat"));
   }
-  static void TearDownTestSuite() {
-    delete graf3_;
-    delete dir_;
-  }
-  static fs::path Db() { return dir_->path() / "objects.db"; }
+  static void TearDownTestSuite() { delete graf3_; }
+  static fs::path Db() { return shared_ / "objects.db"; }
 
   // OUT/<stem>/ as recognize writes it, hypothesising `names` in that order.
   fs::path MakeStem(const std::string& stem, const std::vector<std::string>& names,
                     const std::vector<double>& distortion = {}) {
-    const fs::path d = dir_->path() / "out" / stem;
+    const fs::path d = tmp_.path() / "out" / stem;
     fs::create_directories(d);
     WriteFeatureFile(d / "features.feat", *graf3_);
     Json hyps = Json::array();
@@ -59,10 +68,11 @@ class DetectWarpTool : public ::testing::Test {
     return d;
   }
 
-  static testing::TempDir* dir_;
+  static fs::path shared_;
   static Features* graf3_;
+  testing::TempDir tmp_;
 };
-testing::TempDir* DetectWarpTool::dir_ = nullptr;
+fs::path DetectWarpTool::shared_;
 Features* DetectWarpTool::graf3_ = nullptr;
 
 TEST_F(DetectWarpTool, AcceptsThePosterAndRejectsTheRestWithReasons) {
@@ -118,7 +128,7 @@ TEST_F(DetectWarpTool, DistortedCameraMatchesInUndistortedPixels) {
 }
 
 TEST_F(DetectWarpTool, MissingInputsAreErrorsNamingTheFile) {
-  const fs::path no_hyp = dir_->path() / "out" / "nohyp";
+  const fs::path no_hyp = tmp_.path() / "out" / "nohyp";
   fs::create_directories(no_hyp);
   auto r = testing::RunTool("detect-warp", "--db " + Db().string() + " " + no_hyp.string());
   EXPECT_EQ(r.exit_code, 1);
@@ -159,7 +169,7 @@ TEST_F(DetectWarpTool, DuplicatedHypothesesAreRefused) {
 // An object name read from hypotheses.json becomes a file name (warps/<name>.json): a name
 // that is a path is refused where the file is read, and nothing is written anywhere.
 TEST_F(DetectWarpTool, ObjectNamesThatArePathsWriteNothing) {
-  const fs::path outside = dir_->path() / "outside";
+  const fs::path outside = tmp_.path() / "outside";
   for (const std::string& name :
        {(outside / "x").string(), std::string("../../x"), std::string("../x")}) {
     const fs::path stem = MakeStem("paths", {"graffiti", name});
@@ -168,8 +178,8 @@ TEST_F(DetectWarpTool, ObjectNamesThatArePathsWriteNothing) {
     EXPECT_NE(r.err.find("hypotheses.json: hypotheses[1].name"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(stem / "warps")) << name;
     EXPECT_FALSE(fs::exists(outside)) << name;
-    EXPECT_FALSE(fs::exists(dir_->path() / "x.json"));
-    EXPECT_FALSE(fs::exists(dir_->path() / "out" / "x.json"));
+    EXPECT_FALSE(fs::exists(tmp_.path() / "x.json"));
+    EXPECT_FALSE(fs::exists(tmp_.path() / "out" / "x.json"));
   }
 }
 

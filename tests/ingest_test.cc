@@ -14,6 +14,26 @@ namespace {
 
 using testing::CommandResult;
 
+std::string IngestCommand(const fs::path& objects, const fs::path& dir) {
+  return "make --no-print-directory -f " + (testing::SourceDir() / "pipelines/ingest.mk").string() +
+         " OBJECTS=" + objects.string() + " DB=" + (dir / "objects.db").string() +
+         " WORK=" + (dir / "work").string() + " BIN=" + testing::BinDir().string();
+}
+
+// The database of the good object "box" that the refusal cases start from.
+void PrepareBoxDatabase(const fs::path& dir) {
+  fs::create_directories(dir / "objects" / "box");
+  for (const char* f : {"box.png", "object.json"})
+    fs::copy_file(testing::SampleData("objects/box") / f, dir / "objects" / "box" / f);
+  testing::SaveResult(dir, "ingest", testing::RunShell(IngestCommand(dir / "objects", dir)));
+}
+
+TEST(IngestSharedSetup, Prepare) {
+  const CommandResult r =
+      testing::LoadResult(testing::SharedSetup::Prepare("ingest", PrepareBoxDatabase), "ingest");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+}
+
 class Ingest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -25,10 +45,7 @@ class Ingest : public ::testing::Test {
   }
 
   CommandResult Pipeline(const fs::path& objects) const {
-    return testing::RunShell(
-        "make --no-print-directory -f " + (testing::SourceDir() / "pipelines/ingest.mk").string() +
-        " OBJECTS=" + objects.string() + " DB=" + db_.string() +
-        " WORK=" + (tmp_ / "work").string() + " BIN=" + testing::BinDir().string());
+    return testing::RunShell(IngestCommand(objects, tmp_.path()));
   }
 
   // A folder holding one object "bad" with this manifest and, optionally, a photo.
@@ -41,9 +58,17 @@ class Ingest : public ::testing::Test {
     return dir;
   }
 
-  // Ingests the good object, runs `bad` through the pipeline and checks the refusal.
+  // Starts from the database of the good object (a copy of the shared one, times kept), runs
+  // `bad` through the pipeline and checks the refusal.
   void ExpectRefused(const fs::path& bad_object_dir, const std::string& expected_message) {
-    ASSERT_EQ(Pipeline(objects_).exit_code, 0);
+    const fs::path shared = testing::SharedSetup::Get("ingest", PrepareBoxDatabase);
+    ASSERT_EQ(testing::LoadResult(shared, "ingest").exit_code, 0);
+    for (const char* stale : {"work", "objects.db-wal", "objects.db-shm"})
+      fs::remove_all(tmp_ / stale);
+    ASSERT_EQ(testing::RunShell("cp -a " + (shared / "objects.db").string() + " " +
+                                (shared / "work").string() + " " + tmp_.path().string())
+                  .exit_code,
+              0);
     const std::string before = testing::FileBytes(db_);
     const CommandResult r = Pipeline(bad_object_dir.parent_path());
     EXPECT_NE(r.exit_code, 0);

@@ -14,30 +14,47 @@ namespace {
 
 using testing::CommandResult;
 
-// One database of the three developable sample objects, built through pipelines/ingest.mk.
+// One database of the three developable sample objects (the others need COLMAP, slow for a
+// shared setup), built through pipelines/ingest.mk.
+void PrepareDatabase(const fs::path& dir) {
+  fs::create_directories(dir / "objects");
+  for (const char* name : {"box", "graffiti", "sudoku"})
+    fs::copy(testing::SampleData("objects") / name, dir / "objects" / name,
+             fs::copy_options::recursive);
+  testing::SaveResult(dir, "ingest",
+                      testing::RunShell("make --no-print-directory -f " +
+                                        (testing::SourceDir() / "pipelines/ingest.mk").string() +
+                                        " OBJECTS=" + (dir / "objects").string() +
+                                        " DB=" + (dir / "objects.db").string() +
+                                        " WORK=" + (dir / "work").string() +
+                                        " BIN=" + testing::BinDir().string() + " -j2"));
+}
+
+TEST(RecognitionSharedSetup, Prepare) {
+  const CommandResult r =
+      testing::LoadResult(testing::SharedSetup::Prepare("recognition", PrepareDatabase), "ingest");
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+}
+
+// The cases read the shared database; those that change a database change a copy.
 class Recognition : public ::testing::Test {
  protected:
-  // The ingest runs once; its failure fails every test (gtest skips a suite whose
-  // SetUpTestSuite asserts, which ctest counts as passed).
+  // A throw here would only skip the tests (and CTest would count them as passed), so it is
+  // caught and every test asserts the setup went through.
   static void SetUpTestSuite() {
-    dir_ = new testing::TempDir();
-    // The developable sample objects (the others need COLMAP, slow for a fixture).
-    fs::create_directories(dir_->path() / "objects");
-    for (const char* name : {"box", "graffiti", "sudoku"})
-      fs::copy(testing::SampleData("objects") / name, dir_->path() / "objects" / name,
-               fs::copy_options::recursive);
-    ingest_ = testing::RunShell(
-        "make --no-print-directory -f " + (testing::SourceDir() / "pipelines/ingest.mk").string() +
-        " OBJECTS=" + (dir_->path() / "objects").string() + " DB=" + Db().string() + " WORK=" +
-        (dir_->path() / "work").string() + " BIN=" + testing::BinDir().string() + " -j2");
+    try {
+      shared_ = testing::SharedSetup::Get("recognition", PrepareDatabase);
+      ingest_ = testing::LoadResult(shared_, "ingest");
+    } catch (const std::exception& e) {
+      ingest_.err = e.what();
+    }
   }
   void SetUp() override {
     ASSERT_EQ(ingest_.exit_code, 0) << ingest_.out << ingest_.err;
     ASSERT_NE(ingest_.out.find("index-vocab"), std::string::npos) << ingest_.out;
   }
-  static void TearDownTestSuite() { delete dir_; }
-  static fs::path Db() { return dir_->path() / "objects.db"; }
-  static fs::path DefaultIndexFile() { return dir_->path() / "objects.db.rindex"; }
+  static fs::path Db() { return shared_ / "objects.db"; }
+  static fs::path DefaultIndexFile() { return shared_ / "objects.db.rindex"; }
 
   CommandResult Recognize(const std::string& args, const fs::path& db = Db()) {
     return testing::RunTool("recognize",
@@ -52,11 +69,11 @@ class Recognition : public ::testing::Test {
     return names;
   }
 
-  static testing::TempDir* dir_;
+  static fs::path shared_;
   static CommandResult ingest_;
   testing::TempDir out_;
 };
-testing::TempDir* Recognition::dir_ = nullptr;
+fs::path Recognition::shared_;
 CommandResult Recognition::ingest_;
 
 TEST_F(Recognition, FindsTheObjectsOfRealPhotos) {
@@ -102,8 +119,7 @@ TEST_F(Recognition, FindsTheObjectsOfRealPhotos) {
 
 TEST_F(Recognition, EachObjectsOwnSheetRanksItFirst) {
   for (const char* name : {"box", "graffiti", "sudoku"})
-    fs::copy_file(dir_->path() / "work" / name / "rectified.jpg",
-                  out_ / (std::string(name) + ".jpg"));
+    fs::copy_file(shared_ / "work" / name / "rectified.jpg", out_ / (std::string(name) + ".jpg"));
   fs::create_directories(out_ / "q");
   for (const char* name : {"box", "graffiti", "sudoku"})
     fs::rename(out_ / (std::string(name) + ".jpg"), out_ / "q" / (std::string(name) + ".jpg"));

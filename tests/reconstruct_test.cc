@@ -21,63 +21,80 @@ namespace {
 
 using testing::CommandResult;
 
-// One database and one batch for the whole suite: ingestion and recognition dominate.
+std::string Make(const std::string& pipeline) {
+  return "make --no-print-directory -j2 -f " +
+         (testing::SourceDir() / "pipelines" / pipeline).string() +
+         " BIN=" + testing::BinDir().string();
+}
+
+// One database and one batch for the whole suite (ingestion and recognition dominate): two
+// developable objects of the evaluation set and the real Graffiti poster, three photos.
+void PrepareBatch(const fs::path& dir) {
+  const fs::path eval = testing::SampleData("eval");
+  fs::create_directories(dir / "objects");
+  for (const char* name : {"poster", "magazine"})
+    fs::copy(eval / "objects" / name, dir / "objects" / name, fs::copy_options::recursive);
+  fs::copy(testing::SampleData("objects/graffiti"), dir / "objects" / "graffiti",
+           fs::copy_options::recursive);
+  fs::create_directories(dir / "images");
+  fs::create_directories(dir / "gt");
+  for (const char* stem : {"p00-poster", "p02-poster-magazine", "p08-empty"}) {
+    fs::copy_file(eval / "images" / (std::string(stem) + ".jpg"),
+                  dir / "images" / (std::string(stem) + ".jpg"));
+    fs::copy(eval / "gt" / stem, dir / "gt" / stem, fs::copy_options::recursive);
+  }
+  fs::copy_file(eval / "images" / "camera.yml", dir / "images" / "camera.yml");
+  const std::string db = (dir / "objects.db").string();
+  testing::SaveResult(dir, "ingest",
+                      testing::RunShell(Make("ingest.mk") +
+                                        " OBJECTS=" + (dir / "objects").string() + " DB=" + db));
+  testing::SaveResult(
+      dir, "batch",
+      testing::RunShell(Make("reconstruct.mk") + " IMAGES=" + (dir / "images").string() +
+                        " DB=" + db + " OUT=" + (dir / "out").string()));
+}
+
+TEST(ReconstructSharedSetup, Prepare) {
+  const fs::path dir = testing::SharedSetup::Prepare("reconstruct", PrepareBatch);
+  for (const char* step : {"ingest", "batch"}) {
+    const CommandResult r = testing::LoadResult(dir, step);
+    EXPECT_EQ(r.exit_code, 0) << step << ": " << r.out << r.err;
+  }
+}
+
+// The cases read the shared folder and write into their own.
 class Reconstruct : public ::testing::Test {
  protected:
   // A throw here would only skip the tests (and CTest would count them as passed), so it is
   // caught and every test asserts the setup went through.
   static void SetUpTestSuite() {
     try {
-      Prepare();
+      shared_ = testing::SharedSetup::Get("reconstruct", PrepareBatch);
+      ingest_ = testing::LoadResult(shared_, "ingest");
+      batch_ = testing::LoadResult(shared_, "batch");
     } catch (const std::exception& e) {
       setup_error_ = e.what();
     }
   }
   void SetUp() override { ASSERT_TRUE(setup_error_.empty()) << setup_error_; }
-  static void Prepare() {
-    tmp_ = new testing::TempDir();
-    const fs::path eval = testing::SampleData("eval");
-    // Two developable objects of the evaluation set, and the real Graffiti poster.
-    fs::create_directories(*tmp_ / "objects");
-    for (const char* name : {"poster", "magazine"})
-      fs::copy(eval / "objects" / name, *tmp_ / "objects" / name, fs::copy_options::recursive);
-    fs::copy(testing::SampleData("objects/graffiti"), *tmp_ / "objects" / "graffiti",
-             fs::copy_options::recursive);
-    fs::create_directories(*tmp_ / "images");
-    fs::create_directories(*tmp_ / "gt");
-    for (const char* stem : {"p00-poster", "p02-poster-magazine", "p08-empty"}) {
-      fs::copy_file(eval / "images" / (std::string(stem) + ".jpg"),
-                    *tmp_ / "images" / (std::string(stem) + ".jpg"));
-      fs::copy(eval / "gt" / stem, *tmp_ / "gt" / stem, fs::copy_options::recursive);
-    }
-    fs::copy_file(eval / "images" / "camera.yml", *tmp_ / "images" / "camera.yml");
-    ingest_ = testing::RunShell(Make("ingest.mk") + " OBJECTS=" + (*tmp_ / "objects").string() +
-                                " DB=" + Db());
-    batch_ = testing::RunShell(Make("reconstruct.mk") + " IMAGES=" + (*tmp_ / "images").string() +
-                               " DB=" + Db() + " OUT=" + Out().string());
-  }
-  static void TearDownTestSuite() { delete tmp_; }
 
-  static std::string Make(const std::string& pipeline) {
-    return "make --no-print-directory -j2 -f " +
-           (testing::SourceDir() / "pipelines" / pipeline).string() +
-           " BIN=" + testing::BinDir().string();
-  }
-  static std::string Db() { return (*tmp_ / "objects.db").string(); }
-  static fs::path Out() { return *tmp_ / "out"; }
+  static std::string Db() { return (shared_ / "objects.db").string(); }
+  static fs::path Out() { return shared_ / "out"; }
+  static fs::path Images() { return shared_ / "images"; }
 
-  static testing::TempDir* tmp_;
+  static fs::path shared_;
   static CommandResult ingest_, batch_;
   static std::string setup_error_;
+  testing::TempDir tmp_;
 };
-testing::TempDir* Reconstruct::tmp_ = nullptr;
+fs::path Reconstruct::shared_;
 std::string Reconstruct::setup_error_;
 CommandResult Reconstruct::ingest_, Reconstruct::batch_;
 
 TEST_F(Reconstruct, SyntheticPhotosAreReconstructedWithinOnePercent) {
   ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
   ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
-  const Evaluation e = EvaluateFolders(Out(), *tmp_ / "gt");
+  const Evaluation e = EvaluateFolders(Out(), shared_ / "gt");
   EXPECT_EQ(e.false_positives, 0);
   EXPECT_EQ(e.false_negatives, 0);
   ASSERT_EQ(e.objects.size(), 3u);  // poster, poster + magazine
@@ -115,11 +132,14 @@ TEST_F(Reconstruct, ResultFolderHoldsWhatTheContractNames) {
   EXPECT_TRUE(summary["failed"].empty());
 }
 
+// A copy of the batch's output (times kept) is up to date too: nothing records its folder.
 TEST_F(Reconstruct, UpToDatePhotosAreSkipped) {
   ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
+  const fs::path out = tmp_ / "out";
+  ASSERT_EQ(testing::RunShell("cp -a " + Out().string() + " " + out.string()).exit_code, 0);
   const CommandResult again =
-      testing::RunShell(Make("reconstruct.mk") + " IMAGES=" + (*tmp_ / "images").string() +
-                        " DB=" + Db() + " OUT=" + Out().string());
+      testing::RunShell(Make("reconstruct.mk") + " IMAGES=" + Images().string() + " DB=" + Db() +
+                        " OUT=" + out.string());
   EXPECT_EQ(again.exit_code, 0) << again.err;
   // No chunk ran: no tool was started.
   EXPECT_EQ(again.out.find("reconstruct.mk: chunk"), std::string::npos) << again.out;
@@ -161,9 +181,8 @@ std::map<std::string, std::string> BatchContents(const fs::path& out) {
 
 TEST_F(Reconstruct, ResultsDoNotDependOnChunkSizeOrThreads) {
   ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
-  const fs::path one = *tmp_ / "out-chunk1", three = *tmp_ / "out-chunk3";
-  const std::string batch =
-      Make("reconstruct.mk") + " IMAGES=" + (*tmp_ / "images").string() + " DB=" + Db();
+  const fs::path one = tmp_ / "out-chunk1", three = tmp_ / "out-chunk3";
+  const std::string batch = Make("reconstruct.mk") + " IMAGES=" + Images().string() + " DB=" + Db();
   CommandResult r = testing::RunShell(batch + " OUT=" + one.string() + " CHUNK=1 THREADS=1 -j1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("3 photo(s) in 3 chunk(s)"), std::string::npos) << r.out;
@@ -183,10 +202,9 @@ TEST_F(Reconstruct, ResultsDoNotDependOnChunkSizeOrThreads) {
 
 TEST_F(Reconstruct, AFailingPhotoOnlyFailsItself) {
   ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
-  const fs::path images = *tmp_ / "images-with-bad", out = *tmp_ / "out-with-bad";
+  const fs::path images = tmp_ / "images-with-bad", out = tmp_ / "out-with-bad";
   fs::create_directories(images);
-  for (const char* f : {"p00-poster.jpg", "camera.yml"})
-    fs::copy_file(*tmp_ / "images" / f, images / f);
+  for (const char* f : {"p00-poster.jpg", "camera.yml"}) fs::copy_file(Images() / f, images / f);
   WriteFileAtomic(images / "broken.jpg", "not a photo");
   const std::string batch = Make("reconstruct.mk") + " IMAGES=" + images.string() + " DB=" + Db() +
                             " OUT=" + out.string() + " CHUNK=2";
@@ -210,15 +228,13 @@ TEST_F(Reconstruct, AFailingPhotoOnlyFailsItself) {
 // end of every run; the other photos of the folder go through.
 TEST_F(Reconstruct, AwkwardPhotoNamesAreRefusedByNameAndBlockNothing) {
   ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
-  const fs::path images = *tmp_ / "images-awkward", out = *tmp_ / "out-awkward";
+  const fs::path images = tmp_ / "images-awkward", out = tmp_ / "out-awkward";
   fs::create_directories(images);
-  for (const char* f : {"p00-poster.jpg", "camera.yml"})
-    fs::copy_file(*tmp_ / "images" / f, images / f);
+  for (const char* f : {"p00-poster.jpg", "camera.yml"}) fs::copy_file(Images() / f, images / f);
   const std::vector<std::string> awkward = {"a b.jpg", "c:d.jpg", "e$f.jpg", "g%h.png"};
-  for (const std::string& f : awkward)
-    fs::copy_file(*tmp_ / "images" / "p08-empty.jpg", images / f);
-  fs::copy_file(*tmp_ / "images" / "p08-empty.jpg", images / "twin.jpg");
-  WriteImage(images / "twin.png", ReadImage(*tmp_ / "images" / "p08-empty.jpg", false));
+  for (const std::string& f : awkward) fs::copy_file(Images() / "p08-empty.jpg", images / f);
+  fs::copy_file(Images() / "p08-empty.jpg", images / "twin.jpg");
+  WriteImage(images / "twin.png", ReadImage(Images() / "p08-empty.jpg", false));
   const std::string batch = Make("reconstruct.mk") + " IMAGES=" + images.string() + " DB=" + Db() +
                             " OUT=" + out.string();
   for (int run = 0; run < 2; ++run) {  // named again on a run with nothing else to do
@@ -244,7 +260,7 @@ TEST_F(Reconstruct, AwkwardPhotoNamesAreRefusedByNameAndBlockNothing) {
 // A real photo of a planar poster with unknown intrinsics (default camera).
 TEST_F(Reconstruct, RealGraffitiPhotoIsPlanar) {
   ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
-  const fs::path out = *tmp_ / "real";
+  const fs::path out = tmp_ / "real";
   const std::string photo = testing::SampleData("real/graf3.png").string();
   CommandResult r =
       testing::RunTool("recognize", "-q --db " + Db() + " -o " + out.string() + " " + photo);
@@ -294,8 +310,8 @@ TEST_F(Reconstruct, RealGraffitiPhotoIsPlanar) {
 
 TEST_F(Reconstruct, MissingWarpsAreAnErrorNamingTheFile) {
   ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
-  const fs::path out = *tmp_ / "ooo";
-  const std::string photo = (*tmp_ / "images" / "p00-poster.jpg").string();
+  const fs::path out = tmp_ / "ooo";
+  const std::string photo = (Images() / "p00-poster.jpg").string();
   ASSERT_EQ(testing::RunTool("recognize", "-q --db " + Db() + " -o " + out.string() + " " + photo)
                 .exit_code,
             0);
@@ -315,7 +331,7 @@ TEST_F(Reconstruct, MissingWarpsAreAnErrorNamingTheFile) {
 
 TEST_F(Reconstruct, DegenerateWarpIsARecordedRejection) {
   ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
-  const fs::path dir = *tmp_ / "degenerate";
+  const fs::path dir = tmp_ / "degenerate";
   fs::copy(Out() / "p00-poster", dir, fs::copy_options::recursive);
   // A warp that maps the whole template to one pixel: no depth is defined anywhere.
   WarpResult w = ReadWarpFile(WarpPath(dir, "poster"));

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 namespace defrecon::testing {
 
@@ -46,6 +47,63 @@ CommandResult RunShell(const std::string& command_line) {
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = FileBytes(dir / "out");
   r.err = FileBytes(dir / "err");
+  return r;
+}
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr char kReady[] = ".ready";
+
+fs::path SharedDir(const std::string& name) { return fs::path(DEFRECON_SHARED_DIR) / name; }
+
+void WriteBytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+  if (!out.flush()) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+// The newest of the tools and this executable: a shared folder older than it is stale.
+fs::file_time_type NewestBinary() {
+  fs::file_time_type newest = fs::last_write_time("/proc/self/exe");
+  for (const auto& e : fs::directory_iterator(BinDir()))
+    if (e.is_regular_file()) newest = std::max(newest, e.last_write_time());
+  return newest;
+}
+
+}  // namespace
+
+fs::path SharedSetup::Prepare(const std::string& name, const PrepareFunction& prepare) {
+  // Prepared in place, not renamed into place: pipelines record absolute paths.
+  const fs::path dir = SharedDir(name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  prepare(dir);
+  WriteBytes(dir / kReady, "");
+  return dir;
+}
+
+fs::path SharedSetup::Get(const std::string& name, const PrepareFunction& prepare) {
+  const fs::path dir = SharedDir(name);
+  std::error_code ec;
+  const auto ready = fs::last_write_time(dir / kReady, ec);
+  if (!ec && ready >= NewestBinary()) return dir;
+  return Prepare(name, prepare);
+}
+
+void SaveResult(const fs::path& dir, const std::string& name, const CommandResult& r) {
+  WriteBytes(dir / (name + ".exit"), std::to_string(r.exit_code));
+  WriteBytes(dir / (name + ".out"), r.out);
+  WriteBytes(dir / (name + ".err"), r.err);
+}
+
+CommandResult LoadResult(const fs::path& dir, const std::string& name) {
+  CommandResult r;
+  const std::string code = FileBytes(dir / (name + ".exit"));
+  r.exit_code = code.empty() ? -1 : std::stoi(code);
+  r.out = FileBytes(dir / (name + ".out"));
+  r.err = FileBytes(dir / (name + ".err"));
   return r;
 }
 

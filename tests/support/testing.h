@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace defrecon::testing {
@@ -36,6 +37,25 @@ std::filesystem::path BinDir();
 // The repository's source folder and a file of sample_data/.
 std::filesystem::path SourceDir();
 std::filesystem::path SampleData(const std::string& relative);
+
+// Setup shared by the cases of one test executable. CTest runs every case as its own
+// process, so a suite's SetUpTestSuite would run once per case; instead the case
+// `<Suite>SharedSetup.Prepare` (a CTest fixture that runs first, see tests/CMakeLists.txt)
+// prepares the folder `name` under the build tree, and the cases read it without writing
+// to it. Run by hand, a case prepares the folder when it is missing or older than the
+// tools or the test executable.
+class SharedSetup {
+ public:
+  using PrepareFunction = std::function<void(const std::filesystem::path& dir)>;
+  // Prepares the folder afresh: `prepare` fills an empty folder, then it is marked ready.
+  static std::filesystem::path Prepare(const std::string& name, const PrepareFunction& prepare);
+  // The ready folder, prepared first when missing or stale.
+  static std::filesystem::path Get(const std::string& name, const PrepareFunction& prepare);
+};
+
+// A command's outcome kept in a folder (for a shared setup) and read back.
+void SaveResult(const std::filesystem::path& dir, const std::string& name, const CommandResult& r);
+CommandResult LoadResult(const std::filesystem::path& dir, const std::string& name);
 
 // Byte-for-byte contents, for "the database is unchanged" checks.
 std::string FileBytes(const std::filesystem::path& path);
