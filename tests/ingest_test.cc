@@ -15,9 +15,8 @@ namespace {
 using testing::CommandResult;
 
 std::string IngestCommand(const fs::path& objects, const fs::path& dir) {
-  return "make --no-print-directory -f " + (testing::SourceDir() / "pipelines/ingest.mk").string() +
-         " OBJECTS=" + objects.string() + " DB=" + (dir / "objects.db").string() +
-         " WORK=" + (dir / "work").string() + " BIN=" + testing::BinDir().string();
+  return testing::PipelineCommand("ingest.mk") + " OBJECTS=" + objects.string() +
+         " DB=" + (dir / "objects.db").string() + " WORK=" + (dir / "work").string();
 }
 
 // The database of the good object "box" that the refusal cases start from.

@@ -22,12 +22,10 @@ void PrepareDatabase(const fs::path& dir) {
     fs::copy(testing::SampleData("objects") / name, dir / "objects" / name,
              fs::copy_options::recursive);
   testing::SaveResult(dir, "ingest",
-                      testing::RunShell("make --no-print-directory -f " +
-                                        (testing::SourceDir() / "pipelines/ingest.mk").string() +
+                      testing::RunShell(testing::PipelineCommand("ingest.mk") +
                                         " OBJECTS=" + (dir / "objects").string() +
                                         " DB=" + (dir / "objects.db").string() +
-                                        " WORK=" + (dir / "work").string() +
-                                        " BIN=" + testing::BinDir().string() + " -j2"));
+                                        " WORK=" + (dir / "work").string() + " -j2"));
 }
 
 TEST(RecognitionSharedSetup, Prepare) {

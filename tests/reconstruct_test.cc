@@ -22,9 +22,7 @@ namespace {
 using testing::CommandResult;
 
 std::string Make(const std::string& pipeline) {
-  return "make --no-print-directory -j2 -f " +
-         (testing::SourceDir() / "pipelines" / pipeline).string() +
-         " BIN=" + testing::BinDir().string();
+  return testing::PipelineCommand(pipeline) + " -j2";
 }
 
 // One database and one batch for the whole suite (ingestion and recognition dominate): two

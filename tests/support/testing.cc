@@ -38,6 +38,11 @@ CommandResult RunTool(const std::string& tool, const std::string& args) {
 
 std::filesystem::path BinDir() { return DEFRECON_BIN_DIR; }
 
+std::string PipelineCommand(const std::string& pipeline) {
+  return "make --no-print-directory -f " + (SourceDir() / "pipelines" / pipeline).string() +
+         " BIN=" + BinDir().string();
+}
+
 CommandResult RunShell(const std::string& command_line) {
   TempDir dir;
   const std::string command = "( " + command_line + " ) >" + (dir / "out").string() + " 2>" +

@@ -31,6 +31,10 @@ CommandResult RunTool(const std::string& tool, const std::string& args);
 // Runs a shell command line (stdout and stderr captured), e.g. a make pipeline.
 CommandResult RunShell(const std::string& command);
 
+// The command line that runs pipelines/<pipeline> (e.g. "ingest.mk") with make on this
+// build's tools; variables and make options follow.
+std::string PipelineCommand(const std::string& pipeline);
+
 // The build's folder of executables (what pipelines take as BIN).
 std::filesystem::path BinDir();
 
