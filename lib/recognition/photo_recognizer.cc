@@ -80,6 +80,7 @@ PhotoRecognition RecognizePhoto(const RecognitionIndex& index, const std::filesy
 bool RecognitionUpToDate(const std::filesystem::path& out_dir, const std::filesystem::path& image,
                          const std::filesystem::path& camera_override,
                          const std::vector<std::filesystem::path>& inputs) {
+  RemoveDeadTemporaries(out_dir.parent_path());  // up to date, nothing else would
   std::error_code ec;
   const auto t = std::filesystem::last_write_time(out_dir / "hypotheses.json", ec);
   if (ec) return false;

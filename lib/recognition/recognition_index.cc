@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "util/error.h"
+#include "util/files.h"
 #include "util/progress.h"
 
 namespace defrecon {
@@ -245,6 +246,7 @@ std::vector<StoredObjectWords> Quantize(const ObjectDatabase& db, const VocabTre
 // (ids are never reused, so its objects still have its descriptors): an --add reads only the
 // new objects from the database.
 void WriteIndexFileIfStale(const ObjectDatabase& db, IndexReport& report) {
+  RemoveDeadTemporaries(report.index_file.parent_path());  // up to date, nothing else would
   const std::string file_stamp = ReadIndexFileStamp(report.index_file);
   if (file_stamp != IndexStamp(db)) {
     const Stopwatch clock;

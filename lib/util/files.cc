@@ -60,36 +60,30 @@ fs::path TemporarySibling(const fs::path& path) {
          (TemporaryPrefix(path) + std::to_string(getpid()) + "-" + std::to_string(counter++));
 }
 
-namespace {
-
-// Temporaries for `path` left by processes of this machine that are gone (kill -9): removed,
-// scanning each folder once per process. Another machine's (a cluster sharing WORK) are not
-// touched: their pids mean nothing here.
-void RemoveStaleTemporaries(const fs::path& path) {
+// Another machine's temporaries (a cluster sharing WORK) are not touched: their pids mean
+// nothing here.
+void RemoveDeadTemporaries(const fs::path& folder) {
   static std::mutex mutex;
   static std::set<std::string> scanned;
-  const fs::path parent = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  const fs::path dir = folder.empty() ? fs::path(".") : folder;
   {
     std::lock_guard<std::mutex> lock(mutex);
-    if (!scanned.insert(fs::absolute(parent).string()).second) return;
+    std::error_code ec;
+    if (!scanned.insert(fs::absolute(dir, ec).string()).second) return;
   }
-  const std::string prefix = ".";
   const std::string marker = ".tmp-" + HostTag() + "-";
   std::error_code ec;
-  for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
     const size_t at = name.find(marker);
-    if (name.rfind(prefix, 0) != 0 || at == std::string::npos) continue;
-    const std::string rest = name.substr(at + marker.size());
-    const long pid = std::strtol(rest.c_str(), nullptr, 10);
+    if (name.rfind('.', 0) != 0 || at == std::string::npos) continue;
+    const long pid = std::strtol(name.c_str() + at + marker.size(), nullptr, 10);
     if (pid <= 0 || pid == getpid()) continue;
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or unsure
     std::error_code ignored;
     fs::remove_all(it->path(), ignored);
   }
 }
-
-}  // namespace
 
 namespace {
 
@@ -99,6 +93,7 @@ void WriteThroughTemporary(const fs::path& path,
                            const std::function<void(const fs::path& tmp)>& write,
                            const std::function<void(const fs::path& tmp)>& place) {
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  RemoveDeadTemporaries(path.parent_path());
   fs::path tmp = TemporarySibling(path);
   tmp += path.extension();
   try {
@@ -153,12 +148,16 @@ std::string FolderName(const fs::path& dir) {
 namespace defrecon {
 
 void ReplaceDirectory(const fs::path& dir, const std::function<void(const fs::path& tmp)>& build) {
-  RemoveStaleTemporaries(dir);
+  RemoveDeadTemporaries(dir.parent_path());
   const fs::path tmp = TemporarySibling(dir);
   fs::create_directories(tmp);
   try {
     build(tmp);
-    if (fs::exists(dir)) {
+    std::error_code ec;
+    if (fs::exists(dir, ec) &&
+        ::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
+      fs::remove_all(tmp);  // now the old folder
+    } else if (fs::exists(dir, ec)) {  // a filesystem without exchange (NFS)
       const fs::path old = TemporarySibling(dir);
       fs::rename(dir, old);
       fs::rename(tmp, dir);

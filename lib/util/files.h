@@ -27,8 +27,14 @@ void WriteAtomic(const fs::path& path, const std::function<void(const fs::path& 
 void WriteAtomicUnsynced(const fs::path& path,
                          const std::function<void(const fs::path& tmp)>& write);
 
-// "<dir>/.<name>.tmp-<pid>-<n>": unique within the process, hidden, same filesystem.
+// "<dir>/.<name>.tmp-<host>-<pid>-<n>": unique within the process, hidden, same filesystem.
 fs::path TemporarySibling(const fs::path& path);
+
+// Removes the temporaries in `folder` of this machine's processes that are gone (kill -9),
+// scanning each folder once per process. The writers here call it for the folder they write
+// in; a tool that may find everything up to date (and write nothing) calls it for its output
+// folders, so a re-run after a kill leaves no temporary behind.
+void RemoveDeadTemporaries(const fs::path& folder);
 
 // The stem used for per-image output folders: "images/a.b.jpg" -> "a.b".
 std::string ImageStem(const fs::path& image);
@@ -40,8 +46,9 @@ std::string FolderName(const fs::path& dir);
 
 namespace defrecon {
 
-// Builds a directory's contents in a temporary sibling, then swaps it in place of `dir`, so
-// readers see either the old complete folder or the new one, never a half-written one.
+// Builds a directory's contents in a temporary sibling, then swaps it in place of `dir`
+// (renameat2 RENAME_EXCHANGE), so readers see either the old complete folder or the new one,
+// never a half-written one nor none.
 void ReplaceDirectory(const fs::path& dir, const std::function<void(const fs::path& tmp)>& build);
 
 }  // namespace defrecon
