@@ -19,6 +19,18 @@ if(DEFRECON_SANITIZE)
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()
+option(DEFRECON_FUZZ "Build the libFuzzer targets of the file readers in fuzz/ (clang only)" OFF)
+if(DEFRECON_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DEFRECON_FUZZ needs clang: CC=clang CXX=clang++ cmake -S . -B build-fuzz ...")
+  endif()
+  # Everything of ours instrumented for libFuzzer's coverage and sanitized; only fuzz/'s
+  # executables link libFuzzer itself (-fsanitize=fuzzer, which brings its main()).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)  # as for DEFRECON_SANITIZE
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d flann)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -78,6 +90,9 @@ add_subdirectory(tools)
 add_subdirectory(bench)
 if(DEFRECON_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(DEFRECON_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 install(DIRECTORY schemas/ DESTINATION share/defrecon/schemas)

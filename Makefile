@@ -17,9 +17,10 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libopenmesh-dev \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
   libjpeg62-turbo-dev libpng-dev libtiff-dev \
-  libgtest-dev colmap opencv-doc python3-skimage time
+  libgtest-dev colmap opencv-doc python3-skimage time \
+  clang libclang-rt-14-dev
 
-.PHONY: all deps build test test-sanitize demo eval install bench format clean
+.PHONY: all deps build test test-sanitize fuzz demo eval install bench format clean
 
 all: build
 
@@ -53,6 +54,34 @@ test-sanitize: deps
 	cmake --build $(SANITIZE_DIR) -j$(JOBS)
 	cd $(SANITIZE_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j$(JOBS)
+
+# Coverage-guided fuzzing of every reader of a file format (fuzz/: libFuzzer with AddressSanitizer
+# and UndefinedBehaviorSanitizer, built by clang in build-fuzz/): the seeds come from
+# sample_data/ and the tools' own outputs (fuzz/make_seeds.sh, with the tools of build/), then
+# each target runs FUZZ_SECONDS on one core under nice, one after the other, its corpus kept in
+# build-fuzz/corpus/<target>/ for the next run. Fails if any finds an exception other than
+# defrecon::Error, a crash, a sanitizer report, a hang over 10 s or 2 GB of memory; the input
+# goes to build-fuzz/findings/<target>/, the log beside it.
+FUZZ_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS := $(patsubst fuzz/fuzz_%.cc,%,$(filter-out fuzz/fuzz_target.cc,$(wildcard fuzz/fuzz_*.cc)))
+fuzz: build
+	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEFRECON_FUZZ=ON
+	cmake --build $(FUZZ_DIR) --target fuzzers -j$(JOBS)
+	JOBS=$(JOBS) fuzz/make_seeds.sh $(BIN) $(FUZZ_DIR)/seeds
+	@failed=; for t in $(FUZZ_TARGETS); do \
+	  mkdir -p $(FUZZ_DIR)/corpus/$$t $(FUZZ_DIR)/findings/$$t; \
+	  dict=$(FUZZ_DIR)/seeds/$$t.dict; log=$(FUZZ_DIR)/findings/$$t.log; \
+	  echo "fuzz: $$t, $(FUZZ_SECONDS) s"; \
+	  nice -n 10 $(FUZZ_DIR)/fuzz/fuzz_$$t $(FUZZ_DIR)/corpus/$$t $(FUZZ_DIR)/seeds/$$t \
+	    $$([ -f $$dict ] && echo -dict=$$dict) -max_len=1048576 -timeout=10 -rss_limit_mb=2048 \
+	    -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	    -artifact_prefix=$(FUZZ_DIR)/findings/$$t/ > $$log 2>&1 || failed="$$failed $$t"; \
+	  grep -E '^#[0-9]+.*DONE|SUMMARY' $$log | tail -n 1; \
+	done; \
+	if [ -n "$$failed" ]; then \
+	  echo "fuzz: findings in:$$failed (inputs in $(FUZZ_DIR)/findings/<target>/, logs beside)"; exit 1; \
+	fi; echo "fuzz: no findings in $(words $(FUZZ_TARGETS)) targets"
 
 demo: build
 	@rm -rf $(DEMO_OUT)

@@ -13,3 +13,17 @@ foreach(source ${tool_tests})
   # The tools must exist before these run.
   add_dependencies(${name} all_tools)
 endforeach()
+
+# kill -9 at 20 random moments of each pipeline, then a re-run (tests/kill_resume.sh); the
+# seed is fixed so a failure replays.
+foreach(what ingest batch)
+  add_test(NAME KillResume.${what}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh ${CMAKE_BINARY_DIR}/bin ${what} 20 1)
+  set_tests_properties(KillResume.${what} PROPERTIES PROCESSORS 2 TIMEOUT 600)
+endforeach()
+
+# Module order, <sqlite3.h> only in objectdb, thin tools (tests/architecture_check.py).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME Architecture.ModuleOrderSqliteAndThinTools
+         COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/architecture_check.py
+                 ${PROJECT_SOURCE_DIR})

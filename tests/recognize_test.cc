@@ -334,5 +334,49 @@ TEST_F(Recognition, KillingAnIndexRebuildLeavesAWorkingDatabaseAndIndex) {
   }
 }
 
+// recognize while the same database is re-ingested (every object changed): each run either
+// finds the object (the index matches the database it reads) or is refused saying the
+// database changed since its index; never an empty result that looks complete.
+TEST_F(Recognition, DuringAReIngestARunFindsTheObjectsOrSaysTheIndexIsBehind) {
+  const fs::path dir = out_.path() / "reingest";
+  fs::create_directories(dir);
+  ASSERT_EQ(testing::RunShell("cp -a " + (shared_ / "objects").string() + " " +
+                              (shared_ / "work").string() + " " + Db().string() + " " +
+                              DefaultIndexFile().string() + " " + dir.string())
+                .exit_code,
+            0);
+  for (const char* name : {"box", "graffiti", "sudoku"}) {
+    const fs::path manifest = dir / "objects" / name / "object.json";
+    Json j = ReadJsonFile(manifest);
+    j["material"] = "plastic";
+    WriteFileAtomic(manifest, j.dump(2));
+  }
+  const fs::path done = dir / "ingest.done";
+  testing::RunShell("(" + testing::PipelineCommand("ingest.mk") +
+                    " OBJECTS=" + (dir / "objects").string() +
+                    " DB=" + (dir / "objects.db").string() + " WORK=" + (dir / "work").string() +
+                    " >/dev/null 2>&1; touch " + done.string() + ") &");
+  const fs::path photo = testing::SampleData("real/graf3.png");
+  int found = 0, refused = 0;
+  while (!fs::exists(done) || found + refused == 0) {
+    const CommandResult r = Recognize("-q --force " + photo.string(), dir / "objects.db");
+    if (r.exit_code == 0) {
+      ++found;
+      EXPECT_EQ(Names(Hypotheses("graf3")).at(0), "graffiti");
+    } else {
+      ++refused;
+      EXPECT_NE(r.err.find("objects changed since (an ingest is running"), std::string::npos)
+          << r.err;
+    }
+  }
+  std::printf("recognize during a re-ingest: %d run(s) found the object, %d refused\n", found,
+              refused);
+  ObjectDatabase db(dir / "objects.db", ObjectDatabase::Mode::kReadOnly);
+  EXPECT_EQ(db.GetObject("graffiti").material, "plastic");
+  const CommandResult after = Recognize("-q --force " + photo.string(), dir / "objects.db");
+  ASSERT_EQ(after.exit_code, 0) << after.err;
+  EXPECT_EQ(Names(Hypotheses("graf3")).at(0), "graffiti");
+}
+
 }  // namespace
 }  // namespace defrecon

@@ -9,6 +9,7 @@
 
 #include "geometry/mesh_io.h"
 #include "imageio/image_io.h"
+#include "reconstruction/batch_summary.h"
 #include "results/evaluation.h"
 #include "results/result_file.h"
 #include "testing.h"
@@ -124,10 +125,10 @@ TEST_F(Reconstruct, ResultFolderHoldsWhatTheContractNames) {
   const ImageResult empty = ReadResultFolder(Out() / "p08-empty");
   EXPECT_TRUE(empty.objects.empty());
   for (const auto& h : empty.rejected) EXPECT_FALSE(h.reason.empty());
-  const Json summary = ReadJsonFile(Out() / "summary.json");
-  EXPECT_EQ(summary["photos"], 3);
-  EXPECT_EQ(summary["objects_accepted"], 3);
-  EXPECT_TRUE(summary["failed"].empty());
+  const BatchSummary summary = ReadBatchSummary(Out());
+  EXPECT_EQ(summary.photos, 3u);
+  EXPECT_EQ(summary.objects_accepted, 3);
+  EXPECT_TRUE(summary.failed.empty());
 }
 
 // A copy of the batch's output (times kept) is up to date too: nothing records its folder.
@@ -212,9 +213,9 @@ TEST_F(Reconstruct, AFailingPhotoOnlyFailsItself) {
   EXPECT_NE(r.err.find("errors in 1 chunk(s)"), std::string::npos) << r.err;
   // The good photo of the same chunk went through, and the summary lists the bad one.
   EXPECT_TRUE(ReadResultFolder(out / "p00-poster").Find("poster"));
-  const Json summary = ReadJsonFile(out / "summary.json");
-  ASSERT_EQ(summary["failed"].size(), 1u) << summary.dump(1);
-  EXPECT_EQ(summary["failed"][0]["photo"], "broken");
+  const BatchSummary summary = ReadBatchSummary(out);
+  ASSERT_EQ(summary.failed.size(), 1u) << SummaryToJson(summary).dump(1);
+  EXPECT_EQ(summary.failed[0].photo, "broken");
   // A re-run retries only the failed photo: the good one is not recognized again.
   const auto before = fs::last_write_time(out / "p00-poster" / "hypotheses.json");
   r = testing::RunShell(batch);

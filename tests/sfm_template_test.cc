@@ -128,6 +128,31 @@ TEST_F(SfmTemplateTool, TooFewRegisteredViewsIsAClearFailure) {
   EXPECT_FALSE(fs::exists(tmp_ / "work" / "cushion"));
 }
 
+// A work folder whose file system fills up during COLMAP: whatever fails first (COLMAP's
+// exit, an empty or truncated model, a feature file), the error says the file system is full,
+// and nothing is left in it. Sizes under what the pillow's work needs (about 2 MiB): COLMAP fails
+// or leaves no model; needs root for the tmpfs mount, skipped otherwise.
+TEST_F(SfmTemplateTool, AFullWorkFileSystemIsNamedAsTheCause) {
+  for (const char* size : {"1200k", "1500k"}) {
+    const fs::path work = tmp_ / (std::string("full-") + size);
+    fs::create_directories(work);
+    if (testing::RunShell("mount -t tmpfs -o size=" + std::string(size) + " tmpfs " + work.string())
+            .exit_code != 0)
+      GTEST_SKIP() << "cannot mount a tmpfs here (not root?)";
+    const CommandResult r =
+        RunTool("sfm-template",
+                "-w " + work.string() + " " + testing::SampleData("objects/pillow").string());
+    std::vector<fs::path> left;
+    for (const auto& e : fs::directory_iterator(work)) left.push_back(e.path());
+    testing::RunShell("umount " + work.string());
+    EXPECT_EQ(r.exit_code, 1) << size;
+    EXPECT_NE(r.err.find("pillow/object.json: the file system of " + work.string() + " is full"),
+              std::string::npos)
+        << size << ": " << r.err;
+    EXPECT_TRUE(left.empty()) << size << ": " << left.front();
+  }
+}
+
 TEST_F(SfmTemplateTool, ScatteredPointsAreRefusedAndTheDatabaseIsUnchanged) {
   IngestBox();
   const std::string before = testing::FileBytes(Db());

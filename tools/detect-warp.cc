@@ -4,17 +4,12 @@
 #include <tbb/parallel_for.h>
 
 #include <map>
-#include <memory>
 
 #include "common/tool_main.h"
-#include "features/feature_file.h"
 #include "objectdb/object_database.h"
-#include "recognition/hypotheses_file.h"
 #include "util/error.h"
-#include "util/files.h"
 #include "util/progress.h"
-#include "warp/detect.h"
-#include "warp/warp_file.h"
+#include "warp/warp_batch.h"
 
 using namespace defrecon;
 
@@ -27,44 +22,6 @@ struct Options {
   bool force = false;
   DetectOptions detect;
 };
-
-struct Photo {
-  fs::path dir;
-  HypothesesFile hypotheses;
-  QueryFeatures query;
-  std::vector<WarpResult> results;
-  std::string error;
-  bool skipped = false;
-};
-
-fs::file_time_type Mtime(const fs::path& p) { return fs::last_write_time(p); }
-
-// The warps are newer than every input: nothing to redo (unless --force).
-bool UpToDate(const fs::path& dir, const fs::path& features, const fs::path& db) {
-  const fs::path warps = dir / "warps";
-  std::error_code ec;
-  if (!fs::is_directory(warps, ec)) return false;
-  const auto t = Mtime(warps);
-  return t >= Mtime(dir / "hypotheses.json") && t >= Mtime(features) && t >= Mtime(db);
-}
-
-void LoadPhoto(Photo& p, const Options& o) {
-  const fs::path hyp = p.dir / "hypotheses.json";
-  if (!fs::exists(hyp)) Fail(hyp.string(), "", "missing; run recognize on the photo first");
-  p.hypotheses = ReadHypothesesFile(hyp);
-  const fs::path feat = FeaturesPath(hyp, p.hypotheses);
-  if (!fs::exists(feat)) Fail(feat.string(), "", "missing; run recognize on the photo first");
-  if (!o.force && UpToDate(p.dir, feat, o.db)) {
-    p.skipped = true;
-    return;
-  }
-  Features f = ReadFeatureFile(feat);
-  if (static_cast<int>(f.size()) != p.hypotheses.num_features)
-    Fail(feat.string(), "",
-         "holds " + std::to_string(f.size()) + " features but " + hyp.string() + " says " +
-             std::to_string(p.hypotheses.num_features) + " (rerun recognize)");
-  p.query = PrepareQuery(std::move(f), p.hypotheses.camera);
-}
 
 }  // namespace
 
@@ -120,98 +77,47 @@ int main(int argc, char** argv) {
       },
       [&]() {
         o.detect.rejection.method = ParseRejectionMethod(o.rejection, "--rejection");
+        o.detect.Check();
         const ObjectDatabase db(o.db, ObjectDatabase::Mode::kReadOnly);
-        std::vector<Photo> photos(o.stems.size());
-        tbb::parallel_for(size_t{0}, photos.size(), [&](size_t i) {
-          photos[i].dir = o.stems[i];
+        const size_t n = o.stems.size();
+        std::vector<WarpPhoto> photos(n);
+        std::vector<std::string> errors(n);
+        tbb::parallel_for(size_t{0}, n, [&](size_t i) {
           try {
-            LoadPhoto(photos[i], o);
+            photos[i] = LoadWarpPhoto(o.stems[i], o.db, o.force);
           } catch (const std::exception& e) {
-            photos[i].error = e.what();
+            errors[i] = e.what();
           }
         });
-
-        // Each object hypothesised anywhere is prepared once (its index built once) and
-        // shared by every photo; an object missing from the database is a rejection.
-        std::map<std::string, std::unique_ptr<PreparedObject>> objects;
-        std::map<std::string, std::string> absent;
-        for (const Photo& p : photos) {
-          if (!p.error.empty() || p.skipped) continue;
-          for (const Hypothesis& h : p.hypotheses.hypotheses) {
-            if (objects.count(h.name) || absent.count(h.name)) continue;
-            if (!ReasonNotToMatch(h, o.detect).empty()) continue;
-            const std::optional<ObjectRecord> record = db.FindObject(h.name);
-            if (!record) {
-              absent[h.name] = "object \"" + h.name + "\" is not in the database " + o.db;
-              continue;
-            }
-            objects[h.name] = PrepareObject(db, *record, o.detect.match);
-          }
+        // One task per hypothesis of the photos to redo.
+        std::vector<const HypothesesFile*> todo;
+        std::vector<std::pair<size_t, size_t>> tasks;
+        std::vector<std::vector<WarpResult>> results(n);
+        for (size_t i = 0; i < n; ++i) {
+          if (!errors[i].empty() || photos[i].up_to_date) continue;
+          todo.push_back(&photos[i].hypotheses);
+          results[i].resize(photos[i].hypotheses.hypotheses.size());
+          for (size_t j = 0; j < results[i].size(); ++j) tasks.emplace_back(i, j);
         }
-
-        struct Task {
-          size_t photo, hypothesis;
-        };
-        std::vector<Task> tasks;
-        for (size_t i = 0; i < photos.size(); ++i) {
-          if (!photos[i].error.empty() || photos[i].skipped) continue;
-          photos[i].results.resize(photos[i].hypotheses.hypotheses.size());
-          for (size_t j = 0; j < photos[i].hypotheses.hypotheses.size(); ++j)
-            tasks.push_back({i, j});
-        }
+        const BatchObjects objects(db, todo, o.detect);
         Progress progress("detect-warp", tasks.size());
         tbb::parallel_for(size_t{0}, tasks.size(), [&](size_t t) {
-          Photo& p = photos[tasks[t].photo];
-          const Hypothesis& h = p.hypotheses.hypotheses[tasks[t].hypothesis];
-          WarpResult& r = p.results[tasks[t].hypothesis];
-          const int n = static_cast<int>(p.query.features.size());
-          if (const std::string why = ReasonNotToMatch(h, o.detect); !why.empty()) {
-            r = RejectedHypothesis(h, n, why);
-          } else if (absent.count(h.name)) {
-            r = RejectedHypothesis(h, n, absent.at(h.name));
-          } else {
-            try {
-              r = DetectWarp(*objects.at(h.name), p.query, h, o.detect);
-            } catch (const Error& e) {
-              r = RejectedHypothesis(h, n, e.what());
-            }
-          }
+          const auto [i, j] = tasks[t];
+          const Hypothesis& h = photos[i].hypotheses.hypotheses[j];
+          results[i][j] = objects.Detect(photos[i].query, h);
           progress.Step(h.name);
         });
         progress.Done();
-
-        int failed = 0;
-        for (Photo& p : photos) {
-          if (p.error.empty() && !p.skipped) {
-            try {
-              ReplaceDirectory(p.dir / "warps", [&](const fs::path& tmp) {
-                for (const WarpResult& r : p.results) WriteWarpFile(tmp / WarpFileName(r.name), r);
-              });
-            } catch (const std::exception& e) {
-              p.error = e.what();
-            }
+        for (size_t i = 0; i < n; ++i) {
+          if (!errors[i].empty()) continue;
+          try {
+            if (!photos[i].up_to_date) WriteWarpFolder(photos[i].dir, results[i]);
+            Info("detect-warp: " + o.stems[i] + ":" +
+                 (photos[i].up_to_date ? " up to date" : DescribeWarps(results[i])));
+          } catch (const std::exception& e) {
+            errors[i] = e.what();
           }
-          if (!p.error.empty()) {
-            std::fprintf(stderr, "detect-warp: error: %s\n", p.error.c_str());
-            ++failed;
-            continue;
-          }
-          if (p.skipped) {
-            Info("detect-warp: " + p.dir.string() + ": up to date");
-            continue;
-          }
-          std::string summary;
-          for (const WarpResult& r : p.results)
-            summary += " " + r.name +
-                       (r.status == WarpStatus::kAccepted ? " accepted (" : " rejected (") +
-                       std::to_string(r.inliers.size()) + " inliers)";
-          Info("detect-warp: " + p.dir.string() + ":" +
-               (summary.empty() ? " no hypotheses" : summary));
         }
-        if (failed) {
-          std::fprintf(stderr, "detect-warp: %d of %zu photo(s) failed\n", failed, photos.size());
-          return 1;
-        }
-        return 0;
+        return ReportBatch("detect-warp", errors, "photo(s)");
       });
 }

@@ -2,14 +2,9 @@
 // features, written into the object database in one transaction per object.
 #include <tbb/parallel_for.h>
 
-#include <algorithm>
-
 #include "common/tool_main.h"
-#include "features/feature_file.h"
 #include "meshing/surface_entry.h"
 #include "objectdb/object_database.h"
-#include "objects/sheet_template.h"
-#include "objects/template_files.h"
 #include "util/error.h"
 #include "util/files.h"
 #include "util/progress.h"
@@ -22,41 +17,13 @@ struct Options {
   std::vector<std::string> templates;
   std::string db;
   std::string stamp;
-  double spacing_mm = 0;
-  int vertices = 400;
-  SurfaceOptions surface;
+  EntryOptions entry;
 };
 
 ObjectEntry BuildEntry(const fs::path& dir, const Options& o) {
-  const TemplateDescription t = ReadTemplateDescription(dir);
-  if (t.kind == ObjectKind::kNonDevelopable) {
-    SurfaceOptions so = o.surface;
-    so.target_vertices = o.vertices;
-    std::string summary;
-    ObjectEntry e = MakeSurfaceEntryFromTemplate(t, so, &summary);
-    Info("mesh-and-flatten: " + t.name + ": " + summary);
-    return e;
-  }
-  const Features features = ReadFeatureFile(dir / t.features_file);
-  std::optional<ObjectTexture> texture;
-  if (!t.texture_file.empty()) {
-    const fs::path file = dir / t.texture_file;
-    ObjectTexture tex;
-    tex.data = ReadBinaryFile(file);
-    const cv::Mat image = DecodeImage(tex.data.data(), tex.data.size(), false, file.string());
-    tex.format =
-        DetectImageFormat(tex.data.data(), tex.data.size(), file.string()) == ImageFormat::kJpeg
-            ? "jpg"
-            : "png";
-    tex.width = image.cols;
-    tex.height = image.rows;
-    tex.px_per_mm = t.px_per_mm;
-    texture = std::move(tex);
-  }
-  ObjectEntry e = MakeSheetEntry(t.record, {t.width_mm, t.height_mm}, features, t.px_per_mm,
-                                 o.spacing_mm, o.vertices, std::move(texture));
-  if (e.features.size() == 0)
-    Fail((dir / t.features_file).string(), "", "no feature lies on the sheet");
+  std::string summary;
+  ObjectEntry e = MakeEntryFromTemplate(dir, o.entry, &summary);
+  if (!summary.empty()) Info("mesh-and-flatten: " + e.record.name + ": " + summary);
   return e;
 }
 
@@ -79,23 +46,24 @@ int main(int argc, char** argv) {
         app.add_option("--stamp", o.stamp,
                        "After the commit, touch WORK/<name>/STAMP for every object written "
                        "(pipelines use it to tell which templates are in the database)");
-        app.add_option("--spacing-mm", o.spacing_mm,
+        app.add_option("--spacing-mm", o.entry.spacing_mm,
                        "Vertex spacing of a developable sheet's grid (0: from --vertices)")
             ->capture_default_str();
-        app.add_option("--vertices", o.vertices, "Target vertex count of the mesh")
+        app.add_option("--vertices", o.entry.target_vertices, "Target vertex count of the mesh")
             ->capture_default_str()
             ->check(CLI::Range(4, 1000000));
-        app.add_option("--sliver-angle", o.surface.min_angle_deg,
+        app.add_option("--sliver-angle", o.entry.surface.min_angle_deg,
                        "Non-developable: raw reconstruction faces with a smaller angle (degrees) "
                        "are dropped before hole filling")
             ->capture_default_str();
-        app.add_option("--spike-factor", o.surface.spike_factor,
+        app.add_option("--spike-factor", o.entry.surface.spike_factor,
                        "Non-developable: interior vertices this many median offsets off their "
                        "neighbours' plane move to their centroid (0: keep them)")
             ->capture_default_str()
             ->check(CLI::NonNegativeNumber);
       },
       [&]() {
+        o.entry.Check();
         Progress progress("mesh-and-flatten", o.templates.size());
         std::vector<std::optional<ObjectEntry>> entries(o.templates.size());
         std::vector<std::string> errors(o.templates.size());

@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
         options.sift.max_features = sift.max_features;
         options.sift.max_image_size = sift.max_image_size;
         options.camera = camera;
+        options.Check();
         const std::vector<fs::path> images = CollectImages(inputs);
         const ObjectDatabase db(db_path, ObjectDatabase::Mode::kReadOnly);
         const Stopwatch open_clock;

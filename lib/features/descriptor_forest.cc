@@ -6,6 +6,7 @@
 
 #include "features/descriptor_distance.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 namespace {
@@ -22,10 +23,14 @@ constexpr int kSplitCandidates = 5;  // FLANN's RAND_DIM
 
 }  // namespace
 
+void ForestOptions::Check() const {
+  CheckAtLeast("ForestOptions", "trees", trees, 1);
+  CheckAtLeast("ForestOptions", "leaf_size", leaf_size, 1);
+}
+
 DescriptorForest::DescriptorForest(const Descriptors& data, const ForestOptions& options)
     : options_(options), size_(static_cast<size_t>(data.rows())) {
-  if (options.trees < 1) Fail("DescriptorForest", "trees", "expected at least 1");
-  if (options.leaf_size < 1) Fail("DescriptorForest", "leaf_size", "expected at least 1");
+  options.Check();
   trees_.resize(static_cast<size_t>(options.trees));
   for (int t = 0; t < options.trees; ++t) {
     Tree& tree = trees_[static_cast<size_t>(t)];
@@ -127,7 +132,7 @@ int32_t DescriptorForest::Build(Tree& tree, const Descriptors& data, int begin, 
 }
 
 // Cloned for AVX2 and the x86-64 baseline, chosen when the program loads: distances are most
-// of a search and AVX2 compares 16 bytes a step with one instruction (1.4x faster).
+// of a search and AVX2 compares 16 bytes a step with one instruction.
 [[gnu::target_clones("avx2", "default")]] std::vector<Nearest2> DescriptorForest::Search(
     const Descriptors& queries, int checks) const {
   std::vector<Nearest2> result(static_cast<size_t>(queries.rows()));

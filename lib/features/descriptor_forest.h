@@ -8,10 +8,16 @@
 
 namespace defrecon {
 
+// Descriptors a forest leaf holds at most: the one default of ForestOptions and of
+// detect-warp's MatchOptions, the size the pipelines and the README's figures were run with.
+inline constexpr int kDefaultLeafSize = 16;
+
 struct ForestOptions {
-  int trees = 4;      // randomized kd-trees searched together
-  int leaf_size = 8;  // descriptors a leaf holds at most (scanned together)
+  int trees = 4;                     // randomized kd-trees searched together
+  int leaf_size = kDefaultLeafSize;  // scanned together
   uint64_t seed = 0x5eed;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // The two nearest descriptors a search found (squared L2 distances; -1 when not found).
@@ -26,8 +32,8 @@ struct Nearest2 {
 // budget of descriptors examined), with median splits, leaves of several descriptors stored
 // contiguously and compared with SIMD, and a branch queue no longer than the leaves the
 // budget can still open. FLANN's one-descriptor leaves spend most of a search walking the
-// trees and its heap; here the budget goes to distances (bench_warp: 4-5x faster at about
-// the same recall). Built deterministically from the seed; searching is const and safe
+// trees and its heap; here the budget goes to distances (bench_warp compares the two, time
+// and recall). Built deterministically from the seed; searching is const and safe
 // concurrently.
 class DescriptorForest {
  public:

@@ -57,7 +57,8 @@ Features ReadFeatureFile(const std::filesystem::path& path) {
   f.image_width = static_cast<int>(GetU32(in, 16));
   f.image_height = static_cast<int>(GetU32(in, 20));
   f.keypoints.resize(count);
-  std::memcpy(f.keypoints.data(), in.data() + kHeaderSize, size_t(count) * 16);
+  // Not for none (an image without features): memcpy to a null pointer is undefined.
+  if (count) std::memcpy(f.keypoints.data(), in.data() + kHeaderSize, size_t(count) * 16);
   for (uint32_t i = 0; i < count; ++i) {
     const Keypoint& k = f.keypoints[i];
     if (!(std::isfinite(k.x) && std::isfinite(k.y) && std::abs(k.x) < 1e7 && std::abs(k.y) < 1e7 &&
@@ -66,8 +67,9 @@ Features ReadFeatureFile(const std::filesystem::path& path) {
            "non-finite or absurd position, scale or orientation (re-extract the features)");
   }
   f.descriptors.resize(count, kDescriptorDim);
-  std::memcpy(f.descriptors.data(), in.data() + kHeaderSize + size_t(count) * 16,
-              size_t(count) * kDescriptorDim);
+  if (count)
+    std::memcpy(f.descriptors.data(), in.data() + kHeaderSize + size_t(count) * 16,
+                size_t(count) * kDescriptorDim);
   return f;
 }
 

@@ -31,6 +31,20 @@ TEST(FeatureFile, RoundTrips) {
   EXPECT_EQ(g.descriptors, Example().descriptors);
 }
 
+// fuzz_features: a file of no features (an image without texture) was read with memcpy to a
+// null pointer (undefined behaviour, UBSan's nonnull-attribute).
+TEST(FeatureFile, NoFeaturesRoundTrip) {
+  testing::TempDir dir;
+  Features none;
+  none.image_width = 64;
+  none.image_height = 48;
+  WriteFeatureFile(dir / "none.feat", none);
+  const Features g = ReadFeatureFile(dir / "none.feat");
+  EXPECT_EQ(g.size(), 0u);
+  EXPECT_EQ(g.descriptors.rows(), 0);
+  EXPECT_EQ(g.image_height, 48);
+}
+
 // NaN, infinite or absurd keypoints used to reach std::vector with a size from them
 // ("cannot create std::vector larger than max_size()"): refused naming the file and keypoint.
 TEST(FeatureFile, NonFiniteOrAbsurdKeypointsAreRefused) {

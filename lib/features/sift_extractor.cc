@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 
@@ -26,7 +27,15 @@ Descriptors RootSiftToBytes(const cv::Mat& sift) {
   return out;
 }
 
+void SiftOptions::Check() const {
+  CheckAtLeast("SiftOptions", "max_features", max_features, 0);
+  CheckAtLeast("SiftOptions", "max_image_size", max_image_size, 0);
+  CheckPositive("SiftOptions", "contrast_threshold", contrast_threshold);
+  CheckPositive("SiftOptions", "edge_threshold", edge_threshold);
+}
+
 Features ExtractFeatures(const cv::Mat& image, const SiftOptions& options) {
+  options.Check();
   if (image.empty()) Fail("", "image", "empty image");
   cv::Mat grey = image;
   if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);

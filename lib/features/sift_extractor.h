@@ -18,6 +18,8 @@ struct SiftOptions {
   // was less accurate on p02's; it costs more time than plain SIFT (README, measured section).
   double contrast_threshold = 0.02;
   double edge_threshold = 10.0;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // One extractor for the database and the queries: OpenCV SIFT -> RootSIFT -> uint8.

@@ -3,11 +3,43 @@
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <sstream>
 
 #include "util/error.h"
 #include "util/files.h"
 
 namespace defrecon {
+namespace {
+
+// OpenCV's YAML parser (4.6) loops forever on a line starting with '-' where a document may
+// begin once a first one has ended: after "...", or after a top-level block that does not
+// start at column 0, which it leaves as if its next line were a "---". The calibration files
+// OpenCV writes are one document whose keys start at column 0; others are refused first.
+void CheckYamlLayout(const std::string& text, const std::string& where) {
+  std::istringstream lines(text);
+  std::string line;
+  bool started = false, keys = false;  // past the "---", past the first key
+  for (int n = 1; std::getline(lines, line); ++n) {
+    const size_t first = line.find_first_not_of(" \r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::string field = "line " + std::to_string(n);
+    if (!started && !keys && line[0] == '%') continue;  // a directive: %YAML:1.0
+    const bool marker = line.compare(0, 3, "---") == 0 || line.compare(0, 3, "...") == 0;
+    if (marker && (started || keys || line[0] == '.'))
+      Fail(where, field, "expected one YAML document (the calibration file as OpenCV writes it)");
+    if (marker) {
+      const size_t rest = line.find_first_not_of(" \r", 3);
+      if (rest != std::string::npos && line[rest] != '#')
+        Fail(where, field, "expected nothing after '---' (the keys start on the next line)");
+      started = true;
+    } else if (!keys) {
+      if (first != 0) Fail(where, field, "expected the first key at column 0");
+      keys = true;
+    }
+  }
+}
+
+}  // namespace
 
 Camera DefaultCamera(int width, int height) {
   Camera c;
@@ -22,17 +54,44 @@ Camera DefaultCamera(int width, int height) {
 Camera ReadOpenCvCamera(const std::filesystem::path& path) {
   const std::string where = path.string();
   if (!fs::exists(path)) Fail(where, "", "no such file");
+  const std::string text = ReadFile(path);
+  if (text.compare(0, 1, "<") != 0 && text.compare(0, 1, "{") != 0) CheckYamlLayout(text, where);
   cv::FileStorage fsr;
   try {
     fsr.open(path.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception&) {  // cv::Exception, or std::length_error from its parser
     Fail(where, "", "not an OpenCV YAML/XML file");
   }
   if (!fsr.isOpened()) Fail(where, "", "cannot open as an OpenCV YAML/XML file");
+  // OpenCV throws on a node that is no matrix (no dt, data of another size...), and allocates
+  // the rows x cols (or n-d sizes) a file gives before it compares them with the data: the
+  // matrices of a calibration file are small (3x3, at most 14 coefficients).
+  const auto read_matrix = [&](const char* field) {
+    cv::Mat m;
+    bool small = true, readable = true;
+    try {
+      const cv::FileNode node = fsr[field];
+      if (node.isMap()) {
+        std::vector<cv::FileNode> sizes = {node["rows"], node["cols"]};
+        for (const cv::FileNode& size : node["sizes"]) sizes.push_back(size);
+        small = sizes.size() <= 4;
+        for (const cv::FileNode& n : sizes)
+          small = small && (n.empty() ||
+                            (n.isInt() && static_cast<int>(n) >= 0 && static_cast<int>(n) <= 16));
+      }
+      if (small) node >> m;
+    } catch (const std::exception&) {
+      readable = false;
+    }
+    if (!small) Fail(where, field, "expected a matrix of at most 16 x 16");
+    if (!readable)
+      Fail(where, field, "expected an OpenCV matrix (!!opencv-matrix with rows, cols, dt, data)");
+    return m;
+  };
   Camera c;
-  cv::Mat k, d;
-  fsr["camera_matrix"] >> k;
-  if (k.rows != 3 || k.cols != 3) Fail(where, "camera_matrix", "expected a 3x3 matrix");
+  cv::Mat k = read_matrix("camera_matrix"), d;
+  if (k.rows != 3 || k.cols != 3 || k.channels() != 1)
+    Fail(where, "camera_matrix", "expected a 3x3 matrix");
   k.convertTo(k, CV_64F);
   for (int r = 0; r < 3; ++r)
     for (int col = 0; col < 3; ++col) {
@@ -47,7 +106,7 @@ Camera ReadOpenCvCamera(const std::filesystem::path& path) {
     Fail(where, "camera_matrix", "expected the form [fx s cx; 0 fy cy; 0 0 1]");
   if (!(c.K(0, 0) > 0 && c.K(1, 1) > 0 && c.K(0, 0) < 1e6 && c.K(1, 1) < 1e6))
     Fail(where, "camera_matrix", "expected 0 < fx, fy < 1e6 pixels");
-  fsr["distortion_coefficients"] >> d;
+  d = read_matrix("distortion_coefficients");
   if (!d.empty()) {
     d.convertTo(d, CV_64F);
     d = d.reshape(1, 1);

@@ -23,7 +23,8 @@ struct Camera {
   bool IsDefault() const { return source == "default"; }
 };
 
-// fx = fy = 1.2 max(w, h), principal point at the image centre (BRIEF §3).
+// fx = fy = 1.2 max(w, h), principal point at the image centre: the guess for photos without
+// camera.yml (a 43 mm lens in 35 mm-film terms, as on phones and compact cameras).
 Camera DefaultCamera(int width, int height);
 
 // OpenCV calibration file (YAML or XML) with camera_matrix, distortion_coefficients,

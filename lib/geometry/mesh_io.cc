@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "util/error.h"
@@ -91,6 +92,12 @@ TriMesh ReadPly(const std::filesystem::path& path) {
     } else if (word == "element") {
       PlyElement e;
       ls >> e.name >> e.count;
+      // Each item takes a byte at least: a larger count is a corrupt header (and "-1" reads
+      // as 2^64 - 1).
+      if (e.count > data.size())
+        Fail(where, "element " + e.name,
+             "count " + std::to_string(e.count) + " exceeds the file's " +
+                 std::to_string(data.size()) + " bytes");
       elements.push_back(e);
     } else if (word == "property") {
       if (elements.empty()) Fail(where, "header", "property before any element");
@@ -126,12 +133,23 @@ TriMesh ReadPly(const std::filesystem::path& path) {
       Eigen::Vector2f uv = Eigen::Vector2f::Zero();
       for (const PlyProperty& prop : e.properties) {
         if (!prop.list_type.empty()) {
-          const int n = static_cast<int>(next(prop.list_type));
-          std::vector<int> idx(n);
-          for (int k = 0; k < n; ++k) idx[k] = static_cast<int>(next(prop.type));
-          if (e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index")) {
-            for (int k = 1; k + 1 < n; ++k) mesh.faces.emplace_back(idx[0], idx[k], idx[k + 1]);
+          // Counts and indices are checked before they become sizes and ints.
+          const double count = next(prop.list_type);
+          if (!(count >= 0 && count <= static_cast<double>(data.size())))
+            Fail(where, e.name + "." + prop.name,
+                 "list of " + std::to_string(count) + " items, more than the file holds");
+          const bool face =
+              e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index");
+          std::vector<int> idx;
+          for (size_t k = 0; k < static_cast<size_t>(count); ++k) {
+            const double index = next(prop.type);
+            if (!face) continue;
+            if (!(index >= 0 && index < static_cast<double>(std::numeric_limits<int>::max())))
+              Fail(where, "face", "vertex index out of range");
+            idx.push_back(static_cast<int>(index));
           }
+          for (size_t k = 1; k + 1 < idx.size(); ++k)
+            mesh.faces.emplace_back(idx[0], idx[k], idx[k + 1]);
           continue;
         }
         const double v = next(prop.type);

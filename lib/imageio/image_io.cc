@@ -19,6 +19,19 @@
 namespace defrecon {
 namespace {
 
+// Up to 200 megapixels, the largest phone photos (16320 x 12240): a larger size in a header
+// is rather a corrupt file, and decoding it would take gigabytes.
+constexpr uint64_t kMaxImagePixels = 200'000'000;
+
+bool TooLarge(uint64_t width, uint64_t height) { return width * height > kMaxImagePixels; }
+
+[[noreturn]] void FailTooLarge(const std::string& where, const char* format, uint64_t width,
+                               uint64_t height) {
+  Fail(where, "size",
+       std::string(format) + " of " + std::to_string(width) + "x" + std::to_string(height) +
+           " pixels, expected at most 200 megapixels");
+}
+
 // libjpeg and libpng report errors by calling back; both jump back to the caller, which then
 // fails with the library's message. Nothing with a destructor lives between the setjmp and
 // the library calls that may jump.
@@ -37,9 +50,10 @@ void OnJpegError(j_common_ptr info) {
 
 void IgnoreJpegMessage(j_common_ptr) {}
 
-// Warnings (level -1) are not fatal, except the end of the file before the end of the image.
+// Warnings (level -1) are not fatal, except the data ending before the image: at the end of
+// the file, or at a marker (the end of the image's, cut short).
 void OnJpegMessage(j_common_ptr info, int level) {
-  if (level < 0 && info->err->msg_code == JWRN_JPEG_EOF)
+  if (level < 0 && (info->err->msg_code == JWRN_JPEG_EOF || info->err->msg_code == JWRN_HIT_MARKER))
     reinterpret_cast<JpegError*>(info->err)->truncated = true;
 }
 
@@ -60,7 +74,7 @@ uint32_t Get32(const unsigned char* p, bool little) {
   const bool little = tiff[0] == 'I' && tiff[1] == 'I';
   if (!little && !(tiff[0] == 'M' && tiff[1] == 'M')) return 1;
   const uint32_t ifd = Get32(tiff + 4, little);
-  if (ifd + 2 > n) return 1;
+  if (size_t{ifd} + 2 > n) return 1;  // in size_t: ifd + 2 wraps around in 32 bits
   const uint16_t entries = Get16(tiff + ifd, little);
   for (uint32_t e = 0; e < entries; ++e) {
     const size_t at = ifd + 2 + 12 * static_cast<size_t>(e);
@@ -144,6 +158,11 @@ cv::Mat DecodeJpeg(const unsigned char* data, size_t size, bool grey, const std:
   jpeg_mem_src(&info, data, static_cast<unsigned long>(size));
   jpeg_save_markers(&info, JPEG_APP0 + 1, 0xffff);
   jpeg_read_header(&info, TRUE);
+  if (TooLarge(info.image_width, info.image_height)) {
+    const uint64_t width = info.image_width, height = info.image_height;
+    jpeg_destroy_decompress(&info);
+    FailTooLarge(where, "JPEG", width, height);
+  }
   for (jpeg_saved_marker_ptr m = info.marker_list; m; m = m->next)
     if (m->marker == JPEG_APP0 + 1) orientation = ExifOrientation(m->data, m->data_length);
   cmyk = info.jpeg_color_space == JCS_CMYK || info.jpeg_color_space == JCS_YCCK;
@@ -151,13 +170,15 @@ cv::Mat DecodeJpeg(const unsigned char* data, size_t size, bool grey, const std:
   jpeg_start_decompress(&info);
   image.create(static_cast<int>(info.output_height), static_cast<int>(info.output_width),
                CV_8UC(info.output_components));
-  while (info.output_scanline < info.output_height) {
+  // Decoding stops where the data does: the padding of a cut file (up to 200 megapixels of
+  // grey from a few hundred bytes) is not decoded and converted for nothing.
+  while (info.output_scanline < info.output_height && !error.truncated) {
     JSAMPROW row = image.ptr<unsigned char>(static_cast<int>(info.output_scanline));
     jpeg_read_scanlines(&info, &row, 1);
   }
-  jpeg_finish_decompress(&info);
+  if (!error.truncated) jpeg_finish_decompress(&info);
   jpeg_destroy_decompress(&info);
-  if (error.truncated) Fail(where, "", "truncated JPEG (the file ends before the image does)");
+  if (error.truncated) Fail(where, "", "truncated JPEG (its data ends before the image does)");
   if (cmyk) image = FromCmyk(image, grey);
   return Oriented(image, orientation);
 }
@@ -199,6 +220,12 @@ cv::Mat DecodePng(const unsigned char* data, size_t size, bool grey, const std::
   }
   png_set_read_fn(png, &reader, ReadPngBytes);
   png_read_info(png, info);
+  if (TooLarge(png_get_image_width(png, info), png_get_image_height(png, info))) {
+    const uint64_t width = png_get_image_width(png, info);
+    const uint64_t height = png_get_image_height(png, info);
+    png_destroy_read_struct(&png, &info, nullptr);
+    FailTooLarge(where, "PNG", width, height);
+  }
   const int color_type = png_get_color_type(png, info);
   const int bit_depth = png_get_bit_depth(png, info);
   // The transforms cv::imread applies for 8-bit grey or colour.
@@ -321,6 +348,10 @@ cv::Mat ReadTiff(const std::filesystem::path& path, bool grey) {
     Fail(path.string(), "",
          "TIFF of " + std::to_string(width) + "x" + std::to_string(height) +
              " pixels, expected 1 to 65535 per side");
+  }
+  if (TooLarge(width, height)) {
+    TIFFClose(tif);
+    FailTooLarge(path.string(), "TIFF", width, height);
   }
   cv::Mat rgba(static_cast<int>(height), static_cast<int>(width), CV_8UC4);
   const int ok =

@@ -1,6 +1,7 @@
 #include "imageio/image_io.h"
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -115,9 +116,70 @@ TEST(ImageIo, BadFilesFailNamingTheFile) {
   const std::vector<unsigned char> full = EncodeImage(textured, ImageFormat::kJpeg);
   expect_error("cut.jpg", std::string(full.begin(), full.begin() + full.size() / 2),
                "truncated JPEG");
+  // fuzz_image: the same with its end-of-image marker (libjpeg warns of a marker, not of the
+  // end of the file) was decoded, a 132-megapixel one for over 10 s.
+  expect_error("cut_closed.jpg",
+               std::string(full.begin(), full.begin() + full.size() / 2) + "\xff\xd9",
+               "truncated JPEG");
   EXPECT_THROW(ReadImage(dir / "missing.jpg", true), Error);
   EXPECT_THROW(WriteImage(dir / "x.bmp", m), Error);
   EXPECT_FALSE(fs::exists(dir / "x.bmp"));
+}
+
+// fuzz_image: a few hundred bytes whose header declares 58000 x 58000 pixels made the decoder
+// allocate 10 GB. Refused before decoding, naming the file and its size.
+TEST(ImageIo, ImagesOverTwoHundredMegapixelsAreRefused) {
+  testing::TempDir dir;
+  const cv::Mat m(16, 16, CV_8UC3, cv::Scalar(10, 20, 30));
+  const auto put_be = [](std::vector<unsigned char>& bytes, size_t at, uint32_t value, int n) {
+    for (int i = 0; i < n; ++i)
+      bytes[at + i] = static_cast<unsigned char>(value >> 8 * (n - 1 - i));
+  };
+  const auto expect_refused = [&](const std::string& name, const std::vector<unsigned char>& bytes,
+                                  const std::string& what) {
+    WriteFileAtomic(dir / name, std::string(bytes.begin(), bytes.end()));
+    try {
+      ReadImage(dir / name, false);
+      FAIL() << name << " was read";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(name + ": size: " + what), std::string::npos)
+          << e.what();
+    }
+  };
+  // JPEG: height and width of the baseline frame header (SOF0), 5 and 7 bytes after it.
+  std::vector<unsigned char> jpeg = EncodeImage(m, ImageFormat::kJpeg);
+  size_t sof = 2;
+  while (sof + 9 < jpeg.size() && !(jpeg[sof] == 0xff && jpeg[sof + 1] == 0xc0)) ++sof;
+  ASSERT_LT(sof + 9, jpeg.size());
+  put_be(jpeg, sof + 5, 20000, 2);
+  put_be(jpeg, sof + 7, 20000, 2);
+  expect_refused("huge.jpg", jpeg, "JPEG of 20000x20000 pixels");
+  // PNG: IHDR's width and height, and its CRC over the chunk type and data.
+  std::vector<unsigned char> png = EncodeImage(m, ImageFormat::kPng);
+  put_be(png, 16, 20000, 4);
+  put_be(png, 20, 20000, 4);
+  put_be(png, 29, static_cast<uint32_t>(crc32(0, png.data() + 12, 17)), 4);
+  expect_refused("huge.png", png, "PNG of 20000x20000 pixels");
+}
+
+// fuzz_image: an EXIF block whose first directory lies at 0xfffffffe made the orientation
+// reader's bounds check wrap around in 32 bits and read 4 GB past the block (SEGV). A
+// malformed EXIF block means no orientation, as a missing one.
+TEST(ImageIo, ExifOffsetsPastTheBlockMeanNoOrientation) {
+  testing::TempDir dir;
+  cv::Mat m(24, 16, CV_8UC3);
+  cv::randu(m, 0, 256);
+  const std::vector<unsigned char> jpeg = EncodeImage(m, ImageFormat::kJpeg);
+  const unsigned char exif[] = {0xff, 0xe1, 0, 18,   'E',  'x',  'i',  'f',  0, 0,
+                                'M',  'M',  0, 0x2a, 0xff, 0xff, 0xff, 0xfe, 0, 0};
+  std::string bytes(jpeg.begin(), jpeg.begin() + 2);  // SOI, then the EXIF block
+  bytes.append(reinterpret_cast<const char*>(exif), sizeof(exif));
+  bytes.append(jpeg.begin() + 2, jpeg.end());
+  WriteFileAtomic(dir / "exif.jpg", bytes);
+  WriteFileAtomic(dir / "plain.jpg", std::string(jpeg.begin(), jpeg.end()));
+  EXPECT_EQ(cv::norm(ReadImage(dir / "exif.jpg", false), ReadImage(dir / "plain.jpg", false),
+                     cv::NORM_INF),
+            0);
 }
 
 }  // namespace

@@ -7,7 +7,7 @@
 
 namespace defrecon {
 
-// The template metric per face (BRIEF §4) is geometry/mesh.h FaceMetrics.
+// The template metric per face is geometry/mesh.h FaceMetrics.
 
 // How far P is from T: per face corner angles and per face areas compared.
 struct FlatteningDistortion {

@@ -8,6 +8,7 @@
 #include "meshing/rigid_alignment.h"
 #include "meshing/surface_entry.h"
 #include "meshing/surface_meshing.h"
+#include "option_checks.h"
 #include "util/error.h"
 
 namespace defrecon {
@@ -267,6 +268,31 @@ TEST(AlignRigidIcp, RecoversAKnownMotionOfAHeightfield) {
   for (const auto& p : Heightfield(400, 0, 9))
     other.push_back(r * Eigen::Vector3d(p.x(), p.y(), 1.6 * p.z()) + t);
   EXPECT_GT(AlignRigidIcp(other, target).rmse, 3.0);
+}
+
+TEST(SurfaceOptions, CheckRefusesValuesOutOfRange) {
+  using testing::ExpectRefused;
+  using O = SurfaceOptions;
+  ExpectRefused<O>("target_vertices", [](O& o) { o.target_vertices = 3; });
+  ExpectRefused<O>("min_points", [](O& o) { o.min_points = 2; });
+  ExpectRefused<O>("smoothing_neighbours", [](O& o) { o.smoothing_neighbours = -1; });
+  ExpectRefused<O>("outlier_percent", [](O& o) { o.outlier_percent = 100; });
+  ExpectRefused<O>("max_edge_factor", [](O& o) { o.max_edge_factor = 0; });
+  ExpectRefused<O>("min_angle_deg", [](O& o) { o.min_angle_deg = 61; });
+  ExpectRefused<O>("remesh_iterations", [](O& o) { o.remesh_iterations = -1; });
+  ExpectRefused<O>("spike_factor", [](O& o) { o.spike_factor = -1; });
+  ExpectRefused<O>("min_points_on_surface", [](O& o) { o.min_points_on_surface = 2; });
+  ExpectRefused<EntryOptions>("target_vertices", [](EntryOptions& o) { o.target_vertices = 0; });
+  ExpectRefused<EntryOptions>("spacing_mm", [](EntryOptions& o) { o.spacing_mm = -1; });
+  ExpectRefused<EntryOptions>("spike_factor", [](EntryOptions& o) { o.surface.spike_factor = -1; });
+  // EntryOptions' own vertex count is the one that counts, not surface.target_vertices.
+  EntryOptions entry;
+  entry.surface.target_vertices = 0;
+  EXPECT_NO_THROW(entry.Check());
+  O bad;
+  bad.min_points = 0;
+  EXPECT_THROW(ReconstructDiskSurface(std::vector<Eigen::Vector3f>(100), bad, "test", nullptr),
+               Error);
 }
 
 }  // namespace

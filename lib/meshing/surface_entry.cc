@@ -4,7 +4,9 @@
 
 #include "features/feature_file.h"
 #include "geometry/mesh_io.h"
+#include "objects/sheet_template.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 
@@ -70,6 +72,27 @@ ObjectEntry MakeSurfaceEntryFromTemplate(const TemplateDescription& t, const Sur
     *summary = line;
   }
   return e;
+}
+
+void EntryOptions::Check() const {
+  CheckAtLeast("EntryOptions", "target_vertices", target_vertices, 4);
+  CheckAtLeast("EntryOptions", "spacing_mm", spacing_mm, 0);
+  SurfaceOptions so = surface;
+  so.target_vertices = target_vertices;
+  so.Check();
+}
+
+ObjectEntry MakeEntryFromTemplate(const std::filesystem::path& dir, const EntryOptions& options,
+                                  std::string* summary) {
+  options.Check();
+  const TemplateDescription t = ReadTemplateDescription(dir);
+  if (t.kind == ObjectKind::kNonDevelopable) {
+    SurfaceOptions so = options.surface;
+    so.target_vertices = options.target_vertices;
+    return MakeSurfaceEntryFromTemplate(t, so, summary);
+  }
+  if (summary) summary->clear();
+  return MakeSheetEntryFromTemplate(t, options.spacing_mm, options.target_vertices);
 }
 
 }  // namespace defrecon

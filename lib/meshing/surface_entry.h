@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -30,5 +31,20 @@ ObjectEntry MakeSurfaceEntry(const ObjectRecord& record, const std::vector<Eigen
 // the figures of the result in one line for the log.
 ObjectEntry MakeSurfaceEntryFromTemplate(const TemplateDescription& description,
                                          const SurfaceOptions& options, std::string* summary);
+
+// What mesh-and-flatten makes of a template folder, whichever its kind.
+struct EntryOptions {
+  int target_vertices = 400;  // both kinds: replaces surface.target_vertices
+  double spacing_mm = 0;      // developable: the grid's vertex spacing (0: from target_vertices)
+  SurfaceOptions surface;     // non-developable
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
+};
+
+// The database entry of the template folder `dir` written by sfm-template:
+// MakeSheetEntryFromTemplate for a developable object, MakeSurfaceEntryFromTemplate (whose
+// line of figures `summary` receives; empty for a sheet) for a non-developable one.
+ObjectEntry MakeEntryFromTemplate(const std::filesystem::path& dir, const EntryOptions& options,
+                                  std::string* summary);
 
 }  // namespace defrecon

@@ -29,6 +29,7 @@
 
 #include "meshing/flattening.h"
 #include "util/error.h"
+#include "util/option_check.h"
 #include "util/statistics.h"
 
 namespace defrecon {
@@ -154,8 +155,23 @@ int RemoveSpikes(Mesh& mesh, double factor) {
 
 }  // namespace
 
+void SurfaceOptions::Check() const {
+  const char* where = "SurfaceOptions";
+  CheckAtLeast(where, "target_vertices", target_vertices, 4);
+  CheckAtLeast(where, "min_points", min_points, 3);
+  CheckAtLeast(where, "smoothing_neighbours", smoothing_neighbours, 0);
+  CheckOption(outlier_percent >= 0 && outlier_percent < 100, where, "outlier_percent",
+              "a percentage in [0, 100)", outlier_percent);
+  CheckPositive(where, "max_edge_factor", max_edge_factor);
+  CheckInRange(where, "min_angle_deg", min_angle_deg, 0, 60);
+  CheckAtLeast(where, "remesh_iterations", remesh_iterations, 0);
+  CheckAtLeast(where, "spike_factor", spike_factor, 0);
+  CheckInRange(where, "min_points_on_surface", min_points_on_surface, 0, 1);
+}
+
 TriMesh ReconstructDiskSurface(const std::vector<Eigen::Vector3f>& input, const SurfaceOptions& o,
                                const std::string& where, SurfaceStats* stats_out) {
+  o.Check();
   SurfaceStats stats;
   stats.input_points = input.size();
   if (static_cast<int>(input.size()) < o.min_points)

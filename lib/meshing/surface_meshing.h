@@ -23,6 +23,8 @@ struct SurfaceOptions {
   double spike_factor = 6.0;
   // At least this fraction of the points must lie on the surface (within two mean edges).
   double min_points_on_surface = 0.5;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 struct SurfaceStats {

@@ -1,5 +1,7 @@
 #include "objectdb/object_database.h"
 
+#include <sqlite3.h>
+
 #include <chrono>
 #include <cstring>
 #include <ctime>

@@ -1,5 +1,6 @@
 #include "objectdb/sqlite.h"
 
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <cctype>

@@ -1,10 +1,12 @@
 #pragma once
 
-#include <sqlite3.h>
-
 #include <cstdint>
 #include <string>
 #include <vector>
+
+// SQLite's handles, declared only: <sqlite3.h> stays inside this module's sources.
+struct sqlite3;
+struct sqlite3_stmt;
 
 namespace defrecon {
 

@@ -180,4 +180,28 @@ ObjectRecord MakeObjectRecord(const ObjectManifest& m) {
   return r;
 }
 
+std::set<std::string> ObjectFolderNames(const std::filesystem::path& objects_dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(objects_dir, ec))
+    Fail(objects_dir.string(), "", "not a folder (expected the folder of object folders)");
+  std::set<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(objects_dir))
+    if (std::filesystem::exists(entry.path() / "object.json"))
+      names.insert(entry.path().filename().string());
+  return names;
+}
+
+std::vector<std::string> ObjectsWithoutFolder(const std::vector<ObjectRecord>& records,
+                                              const std::set<std::string>& folders,
+                                              const std::filesystem::path& objects_dir) {
+  std::vector<std::string> gone;
+  for (const ObjectRecord& r : records)
+    if (!folders.count(r.name)) gone.push_back(r.name);
+  if (folders.empty() && !gone.empty())
+    Fail(objects_dir.string(), "",
+         "holds no object folder (<name>/object.json); refusing to remove all " +
+             std::to_string(gone.size()) + " objects ('objectdb remove NAME' removes one)");
+  return gone;
+}
+
 }  // namespace defrecon

@@ -4,6 +4,7 @@
 #include <array>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,7 @@ struct ManifestCamera {
   std::vector<double> params;
 };
 
-// OBJECTS/<name>/object.json, validated (BRIEF §3, schemas/object.schema.json).
+// OBJECTS/<name>/object.json, validated (schemas/object.schema.json).
 struct ObjectManifest {
   std::filesystem::path file;    // the object.json
   std::filesystem::path folder;  // its folder; images are relative to it
@@ -54,5 +55,17 @@ bool IsConvexClockwiseQuad(const std::array<Eigen::Vector2d, 4>& q);
 
 // The record stored in the database for this manifest (hashes of the manifest and images).
 ObjectRecord MakeObjectRecord(const ObjectManifest& manifest);
+
+// The names of the object folders (those with an object.json) in `objects_dir`. Fails naming
+// it when it is not a folder.
+std::set<std::string> ObjectFolderNames(const std::filesystem::path& objects_dir);
+
+// What 'objectdb prune' removes: the names of `records` without an object folder among
+// `folders` (ObjectFolderNames of `objects_dir`). An empty or mistyped folder would remove
+// everything, so a folder without any object folder is refused while there is a record to
+// remove.
+std::vector<std::string> ObjectsWithoutFolder(const std::vector<ObjectRecord>& records,
+                                              const std::set<std::string>& folders,
+                                              const std::filesystem::path& objects_dir);
 
 }  // namespace defrecon

@@ -5,6 +5,7 @@
 
 #include "objects/manifest.h"
 #include "objects/sheet_template.h"
+#include "option_checks.h"
 #include "testing.h"
 #include "util/error.h"
 #include "util/files.h"
@@ -247,6 +248,38 @@ TEST(SheetEntry, GridMeshAndFeatureLocations) {
     EXPECT_EQ(e.features.descriptors(static_cast<Eigen::Index>(i), 0), uint8_t(i + 1));
   }
   EXPECT_NEAR(e.features.keypoints[1].x, 100.0, 1e-6);  // centre pixel -> centre of the sheet
+}
+
+TEST(ObjectFolders, PruneListsTheRecordsWithoutAFolderAndRefusesAnEmptyFolder) {
+  testing::TempDir tmp;
+  for (const char* name : {"a", "b"}) {
+    fs::create_directories(tmp / "objects" / name);
+    WriteFileAtomic(tmp / "objects" / name / "object.json", "{}");
+  }
+  fs::create_directories(tmp / "objects" / "no-manifest");
+  WriteFileAtomic(tmp / "objects" / "c", "a file");
+  const std::set<std::string> folders = ObjectFolderNames(tmp / "objects");
+  EXPECT_EQ(folders, (std::set<std::string>{"a", "b"}));
+  std::vector<ObjectRecord> records(3);
+  records[0].name = "a";
+  records[1].name = "c";
+  records[2].name = "no-manifest";
+  EXPECT_EQ(ObjectsWithoutFolder(records, folders, tmp / "objects"),
+            (std::vector<std::string>{"c", "no-manifest"}));
+  EXPECT_THROW(ObjectFolderNames(tmp / "objects" / "c"), Error);
+  fs::create_directories(tmp / "empty");
+  EXPECT_THROW(ObjectsWithoutFolder(records, ObjectFolderNames(tmp / "empty"), tmp / "empty"),
+               Error);
+  EXPECT_TRUE(ObjectsWithoutFolder({}, {}, tmp / "empty").empty());
+}
+
+TEST(SheetOptions, CheckRefusesValuesOutOfRange) {
+  using testing::ExpectRefused;
+  ExpectRefused<SheetOptions>("px_per_mm", [](SheetOptions& o) { o.px_per_mm = -1; });
+  ExpectRefused<SheetOptions>("max_rectified_size",
+                              [](SheetOptions& o) { o.max_rectified_size = 0; });
+  ExpectRefused<SheetOptions>("min_features", [](SheetOptions& o) { o.min_features = -1; });
+  ExpectRefused<SheetOptions>("max_features", [](SheetOptions& o) { o.sift.max_features = -1; });
 }
 
 }  // namespace

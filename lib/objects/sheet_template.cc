@@ -1,12 +1,25 @@
 #include "objects/sheet_template.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "features/feature_file.h"
+#include "imageio/image_io.h"
 #include "util/error.h"
+#include "util/files.h"
+#include "util/option_check.h"
+#include "util/progress.h"
 
 namespace defrecon {
+
+void SheetOptions::Check() const {
+  CheckAtLeast("SheetOptions", "px_per_mm", px_per_mm, 0);
+  CheckAtLeast("SheetOptions", "max_rectified_size", max_rectified_size, 1);
+  CheckAtLeast("SheetOptions", "min_features", min_features, 0);
+  sift.Check();
+}
 
 Eigen::Matrix3d SheetHomography(const std::array<Eigen::Vector2d, 4>& corners,
                                 const Eigen::Vector2d& size_mm, double px_per_mm) {
@@ -33,6 +46,7 @@ Eigen::Matrix3d SheetHomography(const std::array<Eigen::Vector2d, 4>& corners,
 
 SheetTemplate BuildSheetTemplate(const cv::Mat& photo, const ObjectManifest& manifest,
                                  const SheetOptions& options, const std::string& where) {
+  options.Check();
   std::array<Eigen::Vector2d, 4> corners;
   if (manifest.corners_px) {
     corners = *manifest.corners_px;
@@ -128,6 +142,76 @@ ObjectEntry MakeSheetEntry(const ObjectRecord& record, const Eigen::Vector2d& si
   }
   e.features.descriptors = SelectFeatures(rectified_features, kept).descriptors;
   e.texture = std::move(texture);
+  return e;
+}
+
+std::string BuildSheetTemplateFolder(const ObjectManifest& m, const SheetOptions& options,
+                                     const std::string& recipe, const std::filesystem::path& dir,
+                                     TemplateDescription t) {
+  Stopwatch clock;
+  const std::filesystem::path photo_path = m.ImagePath(0);
+  const cv::Mat photo = ReadImage(photo_path, false);
+  if (m.corners_px) {
+    for (int i = 0; i < 4; ++i) {
+      const auto& c = (*m.corners_px)[i];
+      const double margin = 0.25 * std::max(photo.cols, photo.rows);
+      if (c.x() < -margin || c.y() < -margin || c.x() > photo.cols + margin ||
+          c.y() > photo.rows + margin)
+        Fail(m.file.string(), "corners_px[" + std::to_string(i) + "]",
+             "far outside the " + std::to_string(photo.cols) + "x" + std::to_string(photo.rows) +
+                 " photo " + photo_path.string());
+    }
+  }
+  const SheetTemplate sheet = BuildSheetTemplate(photo, m, options, photo_path.string());
+  t.width_mm = m.size_mm.x();
+  t.height_mm = m.size_mm.y();
+  t.px_per_mm = sheet.px_per_mm;
+  Json h = Json::array();
+  for (int r = 0; r < 3; ++r)
+    h.push_back({sheet.photo_to_rectified(r, 0), sheet.photo_to_rectified(r, 1),
+                 sheet.photo_to_rectified(r, 2)});
+  t.extra = {{"recipe", recipe},
+             {"photo", photo_path.string()},
+             {"photo_size", {photo.cols, photo.rows}},
+             {"photo_to_rectified", h},
+             {"rectified_size", {sheet.rectified.cols, sheet.rectified.rows}},
+             {"num_features", sheet.features.size()},
+             {"time_ms", clock.Ms()}};
+  ReplaceDirectory(dir, [&](const std::filesystem::path& tmp) {
+    t.dir = tmp;
+    WriteFeatureFile(tmp / t.features_file, sheet.features);
+    // JPEG: the texture is only looked at (and exported with the mesh), and PNG encoding
+    // was a large part of ingesting one-photo sheets.
+    WriteImage(tmp / t.texture_file, sheet.rectified, 95);
+    WriteTemplateDescription(t);
+  });
+  return "built, " + std::to_string(sheet.features.size()) + " features, " +
+         std::to_string(sheet.rectified.cols) + "x" + std::to_string(sheet.rectified.rows) +
+         " px sheet";
+}
+
+ObjectEntry MakeSheetEntryFromTemplate(const TemplateDescription& t, double spacing_mm,
+                                       int target_vertices) {
+  const Features features = ReadFeatureFile(t.dir / t.features_file);
+  std::optional<ObjectTexture> texture;
+  if (!t.texture_file.empty()) {
+    const std::filesystem::path file = t.dir / t.texture_file;
+    ObjectTexture tex;
+    tex.data = ReadBinaryFile(file);
+    const cv::Mat image = DecodeImage(tex.data.data(), tex.data.size(), false, file.string());
+    tex.format =
+        DetectImageFormat(tex.data.data(), tex.data.size(), file.string()) == ImageFormat::kJpeg
+            ? "jpg"
+            : "png";
+    tex.width = image.cols;
+    tex.height = image.rows;
+    tex.px_per_mm = t.px_per_mm;
+    texture = std::move(tex);
+  }
+  ObjectEntry e = MakeSheetEntry(t.record, {t.width_mm, t.height_mm}, features, t.px_per_mm,
+                                 spacing_mm, target_vertices, std::move(texture));
+  if (e.features.size() == 0)
+    Fail((t.dir / t.features_file).string(), "", "no feature lies on the sheet");
   return e;
 }
 

@@ -6,6 +6,7 @@
 #include "features/sift_extractor.h"
 #include "model/object_model.h"
 #include "objects/manifest.h"
+#include "objects/template_files.h"
 
 namespace defrecon {
 
@@ -24,6 +25,8 @@ struct SheetOptions {
   int max_rectified_size = 4000;
   int min_features = 50;  // fewer is an error: the object could not be recognised
   SiftOptions sift;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // The homography taking photo pixels to rectified pixels for the sheet corners `corners`
@@ -45,5 +48,20 @@ inline Eigen::Vector2d RectifiedPixelToMm(double x, double y, double px_per_mm) 
 ObjectEntry MakeSheetEntry(const ObjectRecord& record, const Eigen::Vector2d& size_mm,
                            const Features& rectified_features, double px_per_mm, double spacing_mm,
                            int target_vertices, std::optional<ObjectTexture> texture);
+
+// Builds the template folder `dir` (WORK/<name>/: template.json from `description` plus the
+// figures, features.feat, rectified.jpg) of a developable object from its photo, in a
+// temporary sibling swapped in at the end, so a failure leaves any previous folder as it
+// was. Fails naming the manifest when its corners lie far outside the photo. Returns a
+// one-line summary.
+std::string BuildSheetTemplateFolder(const ObjectManifest& manifest, const SheetOptions& options,
+                                     const std::string& recipe, const std::filesystem::path& dir,
+                                     TemplateDescription description);
+
+// The database entry of a developable object from its template folder (`description` read
+// from it): MakeSheetEntry on its features, with the rectified sheet as the texture. Fails
+// when no feature lies on the sheet.
+ObjectEntry MakeSheetEntryFromTemplate(const TemplateDescription& description, double spacing_mm,
+                                       int target_vertices);
 
 }  // namespace defrecon

@@ -29,7 +29,7 @@ struct Hypothesis {
 struct HypothesesFile {
   std::filesystem::path image;  // absolute
   int image_width = 0, image_height = 0;
-  Camera camera;                           // as resolved (BRIEF §3); source "default" or file
+  Camera camera;                           // camera.yml or DefaultCamera; source "default" or file
   std::string features = "features.feat";  // relative to the hypotheses file's folder
   int num_features = 0;
   std::vector<Hypothesis> hypotheses;        // by rank

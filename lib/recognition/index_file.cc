@@ -204,6 +204,9 @@ RecognitionIndex ReadIndexFile(const std::filesystem::path& path) {
   r.params = Json::parse(
       std::string(reinterpret_cast<const char*>(spans[kParams].data), spans[kParams].bytes),
       nullptr, false);
+  // What index-vocab --add reads the tree's identity from (an object, as the database's).
+  if (!r.params.is_object() || (r.params.contains("tree_id") && !r.params["tree_id"].is_string()))
+    rebuild("its params section is not a JSON object with a string tree_id");
   const size_t num_nodes = static_cast<size_t>(r.tree.num_nodes());
   const SharedArray<int64_t> ids = view(int64_t{}, kObjectIds, num_objects);
   const SharedArray<uint32_t> name_offsets = view(uint32_t{}, kNameOffsets, num_objects + 1);

@@ -25,7 +25,7 @@ std::vector<unsigned char> SerializeLeaves(const std::vector<int>& leaves);
 std::vector<int> DeserializeLeaves(const unsigned char* data, size_t size, const VocabTree& tree,
                                    size_t expected_count, const std::string& where);
 
-// tf-idf vectors over all tree nodes and the inverted files scoring them (BRIEF §4). An
+// tf-idf vectors over all tree nodes and the inverted files scoring them. An
 // object's count at a node, m_i, is the number of its descriptors whose leaf lies below it;
 // w_i = ln(M / M_i) over the M objects, M_i of them with m_i > 0 (w_i = 0 where M_i = 0: no
 // object to tell apart there); d_i = m_i w_i, L1-normalised; the query's q likewise.
@@ -46,7 +46,7 @@ class InvertedIndex {
 
   InvertedIndex() = default;
   // first_level > 1 leaves the nodes above that level out (weight 0), for experiments with
-  // scoring on the finer levels only; 1 is BRIEF §4 (every node but the root).
+  // scoring on the finer levels only; 1 is the paper's (every node but the root).
   InvertedIndex(const VocabTree& tree, const std::vector<WordCounts>& objects, int first_level = 1);
   // From stored arrays on `tree`; fails naming `where` when their sizes or lists do not fit
   // together. Entries naming an object out of range are ignored when scoring, so a corrupt

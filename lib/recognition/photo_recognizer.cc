@@ -52,8 +52,14 @@ std::vector<std::filesystem::path> CollectImages(const std::vector<std::string>&
   return images;
 }
 
+void RecognizeOptions::Check() const {
+  sift.Check();
+  rank.Check();
+}
+
 PhotoRecognition RecognizePhoto(const RecognitionIndex& index, const std::filesystem::path& image,
                                 const RecognizeOptions& options) {
+  options.Check();
   PhotoRecognition r;
   HypothesesFile& h = r.hypotheses;
   h.image = std::filesystem::absolute(image).lexically_normal();

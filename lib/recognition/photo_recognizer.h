@@ -19,7 +19,9 @@ bool HasImageExtension(const std::filesystem::path& path);
 struct RecognizeOptions {
   SiftOptions sift;
   RankOptions rank;
-  std::filesystem::path camera;  // --camera override; empty: BRIEF §3 lookup
+  std::filesystem::path camera;  // --camera override; empty: camera.yml beside the photo
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 struct PhotoRecognition {

@@ -11,6 +11,7 @@
 
 #include "util/error.h"
 #include "util/files.h"
+#include "util/option_check.h"
 #include "util/progress.h"
 
 namespace defrecon {
@@ -18,6 +19,19 @@ namespace {
 
 std::string RunIndexVocab(const ObjectDatabase& db, const std::string& flags = "") {
   return "run 'index-vocab --db " + db.path().string() + flags + "'";
+}
+
+// The tree's parameters as index-vocab stores them (vocab_tree.params): a JSON object, with a
+// string tree_id and a count training_descriptors when they are there. Fails naming the field.
+Json TreeParams(const ObjectDatabase& db, const std::string& text) {
+  Json params = Json::parse(text, nullptr, false);
+  if (!params.is_object() || (params.contains("tree_id") && !params["tree_id"].is_string()) ||
+      (params.contains("training_descriptors") &&
+       !params["training_descriptors"].is_number_unsigned()))
+    Fail(db.path().string(), "vocab_tree.params",
+         "expected a JSON object {tree_id: string, training_descriptors: count, ...}; " +
+             RunIndexVocab(db, " --rebuild"));
+  return params;
 }
 
 // A seeded sample of at most `max` of the `total` descriptors, as sorted global indices.
@@ -79,8 +93,7 @@ std::filesystem::path IndexPath(const std::filesystem::path& database,
 std::string IndexStamp(const ObjectDatabase& db) {
   const std::optional<StoredVocabTree> tree = db.LoadVocabTreeParams();
   if (!tree || tree->format_version != kVocabFormatVersion) return "";
-  const std::string tree_id =
-      Json::parse(tree->params, nullptr, false).value("tree_id", std::string());
+  const std::string tree_id = TreeParams(db, tree->params).value("tree_id", std::string());
   // FNV-1a over the ids of the objects with current words, in id order.
   uint64_t hash = 0xcbf29ce484222325ULL;
   size_t count = 0;
@@ -125,7 +138,7 @@ Snapshot ReadSnapshot(const ObjectDatabase& db, const RecognitionIndex* previous
     if (!stored || stored->format_version != kVocabFormatVersion)
       Fail(where, "vocab_tree", "no current recognition index; " + RunIndexVocab(db));
     r.tree = VocabTree::Deserialize(stored->data, where);
-    r.params = Json::parse(stored->params, nullptr, false);
+    r.params = TreeParams(db, stored->params);
     r.stamp = IndexStamp(db);
     const std::string tree_id = r.params.value("tree_id", std::string());
     if (previous &&
@@ -276,6 +289,7 @@ void WriteIndexFileIfStale(const ObjectDatabase& db, IndexReport& report) {
 }  // namespace
 
 IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& options) {
+  options.Check();
   IndexReport report;
   report.index_file = IndexPath(db.path(), options.index_file);
   const auto counts = db.DescriptorCounts();
@@ -292,7 +306,7 @@ IndexReport UpdateRecognitionIndex(ObjectDatabase& db, const IndexOptions& optio
     for (const auto& [id, n] : counts) todo.push_back(id);
   } else {
     tree = VocabTree::Deserialize(stored->data, db.path().string());
-    params = Json::parse(stored->params, nullptr, false);
+    params = TreeParams(db, stored->params);
     report.training_descriptors = params.value("training_descriptors", size_t{0});
     todo = db.ObjectsWithoutWords(kVocabFormatVersion);
   }
@@ -350,7 +364,9 @@ RecognitionIndex LoadRecognitionIndex(const ObjectDatabase& db,
   if (r.stamp != stamp)
     Fail(file.string(), "stamp",
          "built from another state of " + where + " (index '" + r.stamp + "', database '" + stamp +
-             "'); " + RunIndexVocab(db) + " to bring it up to date");
+             "'): objects changed since (an ingest is running, or one stopped before its "
+             "index-vocab step); wait for the ingest to finish, or " +
+             RunIndexVocab(db) + " to bring it up to date");
   if (r.objects.empty())
     Fail(where, "object_words", "no object is indexed; " + RunIndexVocab(db, " --add"));
   r.unindexed = unindexed;
@@ -377,6 +393,7 @@ std::vector<Hypothesis> RankObjects(const RecognitionIndex& index,
                                     const std::vector<double>& scores,
                                     const std::vector<uint32_t>& word_matches,
                                     const RankOptions& options) {
+  options.Check();
   const auto matches = [&](size_t i) { return word_matches.empty() ? 0u : word_matches[i]; };
   std::vector<size_t> order(scores.size());
   std::iota(order.begin(), order.end(), size_t{0});
@@ -409,6 +426,7 @@ std::vector<Hypothesis> RecognizeDescriptors(const RecognitionIndex& index,
                                              const Descriptors& descriptors,
                                              const RankOptions& options,
                                              std::map<std::string, double>* timings_ms) {
+  options.Check();
   const auto timed = [&](const char* stage, auto&& step) {
     const Stopwatch clock;
     auto result = step();
@@ -436,6 +454,18 @@ std::vector<Hypothesis> RecognizeDescriptors(const RecognitionIndex& index,
     if (const auto h = by_object.find(m.object); h != by_object.end())
       h->second->word_match_pairs.emplace_back(static_cast<int>(m.query), static_cast<int>(m.row));
   return hypotheses;
+}
+
+void IndexOptions::Check() const {
+  tree.Check();
+  CheckAtLeast("IndexOptions", "max_training", static_cast<double>(max_training), 1);
+}
+
+void RankOptions::Check() const {
+  CheckAtLeast("RankOptions", "max_hypotheses", max_hypotheses, 1);
+  CheckInRange("RankOptions", "min_relative_score", min_relative_score, 0, 1);
+  CheckOption(word_match_ratio > 0 && word_match_ratio <= 1, "RankOptions", "word_match_ratio",
+              "a number in (0, 1]", word_match_ratio);
 }
 
 }  // namespace defrecon

@@ -24,6 +24,8 @@ struct IndexOptions {
   bool rebuild = false;  // retrain even when a current tree exists
   // The recognition index file written after the tables; empty: DefaultIndexPath(database).
   std::filesystem::path index_file;
+  // Fails (defrecon::Error) naming the first option out of its range, the tree's included.
+  void Check() const;
 };
 
 struct IndexReport {
@@ -89,9 +91,11 @@ struct RankOptions {
   // Hypotheses scoring below this fraction of the best one are dropped (unless they have
   // word matches).
   double min_relative_score = 0.2;
-  // Lowe's ratio for matches inside visual words (WordMatcher); 0.8 ranked every photo of
-  // sample_data/eval right, where the tf-idf score alone ranked 3 of 7.
+  // Lowe's ratio for matches inside visual words (WordMatcher): they rank the hypotheses where
+  // the tf-idf score alone confuses similar sheets (make eval, recognition figures).
   double word_match_ratio = 0.8;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // Objects by decreasing word matches, then tf-idf score (ties: lower object id), at most

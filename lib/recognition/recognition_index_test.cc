@@ -348,5 +348,33 @@ TEST(RecognitionIndexFile, DamagedFilesFailNamingTheFile) {
   }
 }
 
+// fuzz_objectdb: vocab_tree.params that are not a JSON object, or whose tree_id is not a
+// string, escaped from IndexStamp as nlohmann's type_error (index-vocab --add and index files
+// with such params the same). Refused naming the database or the file and the field.
+TEST(RecognitionIndex, MalformedTreeParamsAreRefusedNamingTheField) {
+  testing::TempDir dir;
+  ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
+  PutObjects(db, 2, 500, 60);
+  UpdateRecognitionIndex(db, SmallTree());
+  RecognitionIndex index = ReadIndexFile(DefaultIndexPath(db.path()));
+  index.params = Json::array({1, 2});
+  WriteIndexFile(dir / "damaged.rindex", index);
+  const std::string file_error = ErrorOf([&] { ReadIndexFile(dir / "damaged.rindex"); });
+  EXPECT_NE(file_error.find("damaged.rindex: its params section"), std::string::npos) << file_error;
+  for (const char* params :
+       {"not json", "[1, 2]", "{\"tree_id\": 7}", "{\"training_descriptors\": \"many\"}"}) {
+    db.connection_for_tests().Exec(std::string("UPDATE vocab_tree SET params = '") + params + "'");
+    for (const std::string& e :
+         {ErrorOf([&] { IndexStamp(db); }), ErrorOf([&] { BuildRecognitionIndex(db); }),
+          ErrorOf([&] { UpdateRecognitionIndex(db, SmallTree()); })})
+      EXPECT_NE(e.find(db.path().string() + ": vocab_tree.params"), std::string::npos)
+          << params << ": " << e;
+  }
+  IndexOptions rebuild = SmallTree();  // what the message tells to run
+  rebuild.rebuild = true;
+  UpdateRecognitionIndex(db, rebuild);
+  EXPECT_EQ(LoadRecognitionIndex(db).objects.size(), 2u);
+}
+
 }  // namespace
 }  // namespace defrecon

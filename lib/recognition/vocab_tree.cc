@@ -8,6 +8,7 @@
 #include <random>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 namespace {
@@ -153,8 +154,14 @@ int DefaultDepth(size_t training, size_t total, int branching) {
   return depth;
 }
 
+void VocabTreeParams::Check() const {
+  CheckAtLeast("VocabTreeParams", "branching", branching, 2);
+  CheckAtLeast("VocabTreeParams", "depth", depth, 0);
+  CheckAtLeast("VocabTreeParams", "iterations", iterations, 1);
+}
+
 VocabTree VocabTree::Train(const Descriptors& training, const VocabTreeParams& params) {
-  if (params.branching < 2) Fail("vocabulary tree", "branching", "expected at least 2");
+  params.Check();
   if (training.rows() == 0) Fail("vocabulary tree", "training", "no descriptors to train on");
   VocabTree tree;
   tree.branching_ = params.branching;
@@ -283,7 +290,8 @@ VocabTree VocabTree::Deserialize(const unsigned char* data, size_t size, const s
   for (int64_t i = 0; i < count; ++i) {
     const Node& n = tree.nodes_[i];
     if (n.num_children < 0 ||
-        (n.num_children && (n.first_child <= i || n.first_child + n.num_children > count)) ||
+        (n.num_children &&
+         (n.first_child <= i || int64_t{n.first_child} + n.num_children > count)) ||
         (i > 0 && (n.parent < 0 || n.parent >= i)))
       Fail(where, field, "node " + std::to_string(i) + " has out-of-range links");
   }

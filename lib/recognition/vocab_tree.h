@@ -17,11 +17,13 @@ inline constexpr int kVocabFormatVersion = 2;
 struct VocabTreeParams {
   int branching = 10;
   // Levels below the root; 0 chooses it so that the leaves number about a tenth of the
-  // training descriptors (BRIEF §4).
+  // training descriptors.
   int depth = 0;
   uint64_t seed = 1;
   // Lloyd iterations per node (stops earlier when no assignment changes).
   int iterations = 10;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // The depth giving about n / 10 leaves with branching k (at least 1).

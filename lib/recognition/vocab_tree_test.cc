@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <cstring>
 #include <map>
 #include <random>
 #include <set>
@@ -144,6 +145,26 @@ TEST(VocabTree, SerializationRoundTripsAndRejectsGarbage) {
   blob.pop_back();
   EXPECT_THROW(VocabTree::Deserialize(blob, "db"), Error);
   EXPECT_THROW(VocabTree::Deserialize({1, 2, 3}, "db"), Error);
+}
+
+// fuzz_index: a node's first_child + num_children overflowed int (undefined behaviour) before
+// it was compared with the node count; refused naming the field and the node.
+TEST(VocabTree, ChildLinksPastTheEndAreRefusedWithoutOverflow) {
+  VocabTreeParams params;
+  params.branching = 3;
+  params.depth = 2;
+  std::vector<unsigned char> blob =
+      VocabTree::Train(ClusteredDescriptors(10, 10, 30.0, 2), params).Serialize();
+  const int32_t huge = 0x7fffff00;
+  std::memcpy(blob.data() + 20 + 4, &huge, sizeof(huge));  // node 0: first_child
+  std::memcpy(blob.data() + 20 + 8, &huge, sizeof(huge));  // node 0: num_children
+  try {
+    VocabTree::Deserialize(blob, "db");
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("db: vocab_tree.data: node 0"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "sft/isometric_sft.h"
+#include "util/option_check.h"
 #include "util/progress.h"
 
 namespace defrecon {
@@ -74,10 +75,22 @@ std::vector<char> SupportedVertices(const TriMesh& templ, const std::vector<Warp
 
 }  // namespace
 
+void ReconstructionOptions::Check() const {
+  refine_options.Check();
+  const char* where = "ReconstructionOptions";
+  CheckAtLeast(where, "uncalibrated_isometry_weight", uncalibrated_isometry_weight, 0);
+  CheckFinite(where, "support_radius_mm", support_radius_mm);  // negative: no support test
+  CheckAtLeast(where, "support_matches", support_matches, 1);
+  CheckAtLeast(where, "rigid_max_rms_ratio", rigid_max_rms_ratio, 0);
+  CheckInRange(where, "min_valid_fraction", min_valid_fraction, 0, 1);
+  CheckPositive(where, "max_reprojection_rms_px", max_reprojection_rms_px);
+}
+
 ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const std::vector<Eigen::Vector3f>& face_metric,
                                        const ObjectFeatures& features, const WarpResult& warp,
                                        const Camera& camera, const ReconstructionOptions& options) {
+  options.Check();
   ObjectReconstruction out;
   if (!warp.has_warp || warp.status != WarpStatus::kAccepted) {
     out.reason = warp.reason.empty() ? "no accepted warp" : warp.reason;

@@ -32,6 +32,8 @@ struct ReconstructionOptions {
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
   double max_reprojection_rms_px = 8;  // after refinement
+  // Fails (defrecon::Error) naming the first option out of its range, refine_options' included.
+  void Check() const;
 };
 
 struct ObjectReconstruction {

@@ -7,6 +7,8 @@
 #include <functional>
 #include <random>
 
+#include "option_checks.h"
+#include "reconstruction/photo_reconstruction.h"
 #include "warp/tps_warp.h"
 
 namespace defrecon {
@@ -140,6 +142,31 @@ TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
   EXPECT_EQ(r.initial_shape, "analytic");
   EXPECT_GT(r.rigid_reprojection_rms_px, 3 * r.analytic_reprojection_rms_px);
   EXPECT_LT(Rmse(r.mesh, c.truth, [](const Eigen::Vector2f&) { return true; }), 1.0);
+}
+
+TEST(ReconstructionOptions, CheckRefusesValuesOutOfRange) {
+  using testing::ExpectRefused;
+  using O = ReconstructionOptions;
+  ExpectRefused<O>("uncalibrated_isometry_weight",
+                   [](O& o) { o.uncalibrated_isometry_weight = -1; });
+  ExpectRefused<O>("support_radius_mm", [](O& o) { o.support_radius_mm = std::nan(""); });
+  ExpectRefused<O>("support_matches", [](O& o) { o.support_matches = 0; });
+  ExpectRefused<O>("rigid_max_rms_ratio", [](O& o) { o.rigid_max_rms_ratio = -1; });
+  ExpectRefused<O>("min_valid_fraction", [](O& o) { o.min_valid_fraction = 1.5; });
+  ExpectRefused<O>("max_reprojection_rms_px", [](O& o) { o.max_reprojection_rms_px = 0; });
+  ExpectRefused<O>("max_iterations", [](O& o) { o.refine_options.max_iterations = 0; });
+  ExpectRefused<PhotoReconstructionOptions>("support_matches", [](PhotoReconstructionOptions& o) {
+    o.reconstruction.support_matches = 0;
+  });
+  // A negative radius is valid: the warp everywhere.
+  O everywhere;
+  everywhere.support_radius_mm = -1;
+  EXPECT_NO_THROW(everywhere.Check());
+  // The library entry refuses them too, before any work.
+  const Case c = MakeCase(true, kRigid, kRightPart);
+  O bad;
+  bad.support_matches = 0;
+  EXPECT_THROW(ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, bad), Error);
 }
 
 }  // namespace

@@ -113,8 +113,9 @@ Evaluation EvaluateFolders(const fs::path& out, const fs::path& gt_root) {
     ev.false_positives += ie.false_positives;
     ev.false_negatives += ie.false_negatives;
     for (const auto& [stage, ms] : ie.timings_ms) {
-      auto it = std::find_if(ev.stages.begin(), ev.stages.end(),
-                             [&](const Evaluation::StageTime& s) { return s.stage == stage; });
+      auto it =
+          std::find_if(ev.stages.begin(), ev.stages.end(),
+                       [&name = stage](const Evaluation::StageTime& s) { return s.stage == name; });
       if (it == ev.stages.end()) it = ev.stages.insert(ev.stages.end(), {stage, 0, 0, 0});
       it->total_ms += ms;
       ++it->images;

@@ -13,7 +13,7 @@
 
 namespace defrecon {
 
-// The per-image result OUT/<stem>/ (BRIEF §3, schemas/result.schema.json): result.json and
+// The per-image result OUT/<stem>/ (schemas/result.schema.json): result.json and
 // one <name>.ply per accepted object (vertices in the camera frame, mm; u v the template
 // parameterization). This is the one reader and writer of the format.
 

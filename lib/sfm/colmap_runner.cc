@@ -1,5 +1,6 @@
 #include "sfm/colmap_runner.h"
 
+#include <sys/statvfs.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,6 +38,16 @@ std::filesystem::path FindColmap(const std::string& hint, const std::string& whe
        "COLMAP executable \"" + hint +
            "\" not found on PATH (install the Debian package colmap, or pass "
            "--colmap /path/to/colmap)");
+}
+
+std::string FullFileSystem(const std::filesystem::path& dir) {
+  constexpr unsigned long long kNeeded = 64ull << 20;
+  struct statvfs fs {};
+  if (::statvfs(dir.c_str(), &fs) != 0) return "";
+  const unsigned long long free = static_cast<unsigned long long>(fs.f_bavail) * fs.f_frsize;
+  if (free >= kNeeded) return "";
+  return "the file system of " + dir.string() + " is full (" + std::to_string(free >> 10) +
+         " KiB free): free some space or choose another work folder";
 }
 
 std::string TailOfFile(const std::filesystem::path& file, int lines) {

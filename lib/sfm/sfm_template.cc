@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <opencv2/imgproc.hpp>
 
@@ -17,10 +18,21 @@
 #include "sfm/sparse_model.h"
 #include "util/error.h"
 #include "util/files.h"
+#include "util/option_check.h"
 #include "util/progress.h"
 #include "util/statistics.h"
 
 namespace defrecon {
+
+void SfmOptions::Check() const {
+  if (colmap.empty()) Fail("SfmOptions", "colmap", "expected an executable name or path");
+  CheckAtLeast("SfmOptions", "threads", threads, 0);
+  CheckInRange("SfmOptions", "min_registered_fraction", min_registered_fraction, 0, 1);
+  CheckAtLeast("SfmOptions", "min_points", min_points, 0);
+  CheckPositive("SfmOptions", "max_point_error_px", max_point_error_px);
+  CheckInRange("SfmOptions", "extent_trim", extent_trim, 0, 0.25);
+  sift.Check();
+}
 namespace {
 
 std::vector<ColmapCamera> ViewCameras(const ObjectManifest& m, const std::vector<Features>& f,
@@ -44,7 +56,7 @@ std::vector<ColmapCamera> ViewCameras(const ObjectManifest& m, const std::vector
     }
     auto it = by_size.find(size);
     if (it == by_size.end()) {
-      // BRIEF §3's default focal length, refined by the mapper; COLMAP's pixel centres.
+      // DefaultCamera's focal length (geometry/camera.h), refined by the mapper; COLMAP's pixel centres.
       const double focal = 1.2 * std::max(size.first, size.second);
       it = by_size.emplace(size, static_cast<int>(cameras.size())).first;
       cameras.push_back({"SIMPLE_RADIAL",
@@ -81,8 +93,8 @@ double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix
   r.row(1) = eig.eigenvectors().col(1).transpose();
   r.row(2) = r.row(0).cross(r.row(1));
   // The in-plane axes of the covariance follow where the features are dense, not the object's
-  // sides: a 240 x 180 mm cushion sampled by its texture had them 5 degrees off, and its box
-  // 5% too long. The smallest rectangle around the points in that plane gives the sides.
+  // sides (a textured patch pulls them round), which would make the box too long. The smallest
+  // rectangle around the points in that plane gives the sides.
   if (points.size() >= 3) {
     std::vector<cv::Point2f> plane;
     for (const auto& p : points)
@@ -130,6 +142,7 @@ Eigen::Matrix<uint8_t, 1, kDescriptorDim> AverageRootSift(
 
 SfmTemplate BuildSfmTemplate(const ObjectManifest& m, const SfmOptions& o,
                              const std::filesystem::path& colmap_dir) {
+  o.Check();
   const std::string where = m.file.string();
   const std::filesystem::path colmap = FindColmap(o.colmap, where);
   SfmTemplate out;
@@ -271,12 +284,29 @@ SfmTemplate BuildSfmTemplate(const ObjectManifest& m, const SfmOptions& o,
   return out;
 }
 
+namespace {
+
+// Runs `build`; a failure while the file system of `work` is full is reported as that, asked
+// before the failed temporary is removed (which frees the space again).
+void NamingFullFileSystem(const std::filesystem::path& work, const std::string& where,
+                          const std::function<void()>& build) {
+  try {
+    build();
+  } catch (const Error& e) {
+    const std::string full = FullFileSystem(work);
+    if (!full.empty()) Fail(where, "", full + " (then: " + e.what() + ")");
+    throw;
+  }
+}
+
+}  // namespace
+
 std::string BuildSfmTemplateFolder(const ObjectManifest& m, const SfmOptions& o,
                                    const std::string& recipe, const std::filesystem::path& dir,
                                    TemplateDescription t) {
   Stopwatch clock;
   SfmTemplate s;
-  ReplaceDirectory(dir, [&](const std::filesystem::path& tmp) {
+  const auto build_into = [&](const std::filesystem::path& tmp) {
     std::filesystem::create_directories(tmp / "colmap");
     s = BuildSfmTemplate(m, o, tmp / "colmap");
     t.dir = tmp;
@@ -305,6 +335,9 @@ std::string BuildSfmTemplateFolder(const ObjectManifest& m, const SfmOptions& o,
     points.vertices = s.points;
     WritePly(tmp / t.points_file, points);
     WriteTemplateDescription(t);
+  };
+  ReplaceDirectory(dir, [&](const std::filesystem::path& tmp) {
+    NamingFullFileSystem(dir.parent_path(), m.file.string(), [&] { build_into(tmp); });
   });
   char summary[160];
   std::snprintf(summary, sizeof(summary),

@@ -21,9 +21,11 @@ struct SfmOptions {
   double max_point_error_px = 4.0;  // points reprojecting worse are dropped
   // Quantiles the metric extent is measured between (PrincipalExtent's trim). Features crowd
   // an object's edges (its contrast with the background), so the uniform-density correction
-  // of a wide trim overshoots: 0.01 made the eval cushion's template 0.4% small (rigid
-  // reconstructions 0.4% too close), 0.003 0.1-0.15%; stray points stay below 0.2% of them.
+  // of a wide trim overshoots and makes the template small; a narrow one still ignores the
+  // few stray points (sfm_test's extent checks, and make eval's cushion).
   double extent_trim = 0.003;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // A non-developable object's template points, in millimetres, in the principal-axes frame of
@@ -64,8 +66,8 @@ std::string BuildSfmTemplateFolder(const ObjectManifest& manifest, const SfmOpti
 // direction, the first two the sides of the smallest rectangle around the points in that plane.
 // With `trim` > 0 the side is the range between the trim and 1 - trim quantiles along each axis
 // over 1 - 2 trim: exact for a uniformly covered box, and blind to the few stray points of a sparse
-// SfM model (the cushion's max-min range overshot its true extent by 3.5%, and the reconstructions
-// were that much too close).
+// SfM model (whose max-min range overshoots the object, and reconstructions come out that much
+// too close).
 double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix3d* rotation,
                        Eigen::Vector3d* centroid, double trim = 0.0);
 

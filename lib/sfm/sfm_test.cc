@@ -6,8 +6,10 @@
 #include <random>
 
 #include "objectdb/sqlite.h"
+#include "option_checks.h"
 #include "sfm/colmap_database.h"
 #include "sfm/colmap_runner.h"
+#include "sfm/object_template.h"
 #include "sfm/sfm_template.h"
 #include "sfm/sparse_model.h"
 #include "testing.h"
@@ -183,6 +185,39 @@ TEST(ColmapRunner, MissingExecutableAndFailingCommandAreClearErrors) {
     EXPECT_NE(what.find("exit 3"), std::string::npos) << what;
     EXPECT_NE(what.find("something broke here"), std::string::npos) << what;
   }
+}
+
+TEST(SfmOptions, CheckRefusesValuesOutOfRange) {
+  using testing::ExpectRefused;
+  ExpectRefused<SfmOptions>("colmap", [](SfmOptions& o) { o.colmap.clear(); });
+  ExpectRefused<SfmOptions>("threads", [](SfmOptions& o) { o.threads = -1; });
+  ExpectRefused<SfmOptions>("min_registered_fraction",
+                            [](SfmOptions& o) { o.min_registered_fraction = 1.1; });
+  ExpectRefused<SfmOptions>("min_points", [](SfmOptions& o) { o.min_points = -1; });
+  ExpectRefused<SfmOptions>("max_point_error_px", [](SfmOptions& o) { o.max_point_error_px = 0; });
+  ExpectRefused<SfmOptions>("extent_trim", [](SfmOptions& o) { o.extent_trim = 0.5; });
+  ExpectRefused<TemplateOptions>("edge_threshold",
+                                 [](TemplateOptions& o) { o.sift.edge_threshold = 0; });
+  ExpectRefused<TemplateOptions>("min_features",
+                                 [](TemplateOptions& o) { o.sheet.min_features = -1; });
+  ExpectRefused<TemplateOptions>("extent_trim", [](TemplateOptions& o) { o.sfm.extent_trim = -1; });
+}
+
+// The recipe changes with what the kind's template depends on, and only with that.
+TEST(TemplateRecipe, NamesTheOptionsOfTheObjectsKind) {
+  ObjectRecord sheet, surface;
+  surface.kind = ObjectKind::kNonDevelopable;
+  sheet.sources = surface.sources = {{"object.json", "ab"}};
+  const TemplateOptions o;
+  TemplateOptions sfm = o, resolution = o, sources = o;
+  sfm.sfm.min_points = 7;
+  resolution.sheet.px_per_mm = 3;
+  EXPECT_EQ(TemplateRecipe(sheet, sfm), TemplateRecipe(sheet, o));
+  EXPECT_NE(TemplateRecipe(surface, sfm), TemplateRecipe(surface, o));
+  EXPECT_NE(TemplateRecipe(sheet, resolution), TemplateRecipe(sheet, o));
+  ObjectRecord changed = sheet;
+  changed.sources[0].sha256 = "cd";
+  EXPECT_NE(TemplateRecipe(changed, o), TemplateRecipe(sheet, o));
 }
 
 }  // namespace

@@ -66,16 +66,21 @@ std::vector<Eigen::Matrix2d> VertexMetrics(const TriMesh& mesh,
   return out;
 }
 
-AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::Matrix2d>& metric,
-                                  const std::function<WarpSample(const Eigen::Vector2d&)>& warp,
-                                  bool integrate_gradients) {
-  const int n = static_cast<int>(mesh.vertices.size());
-  std::vector<IsometricPoint> points(n);
-  std::vector<WarpSample> samples(n);
-  AnalyticShape shape;
-  shape.valid.assign(n, 0);
-  std::vector<double> log_depth(n, 0.0);
-  for (int i = 0; i < n; ++i) {
+namespace {
+
+using Neighbours = std::vector<std::vector<int>>;
+
+// Q = depth (eta; 1) for a vertex's log depth.
+Eigen::Vector3d PointAtLogDepth(const WarpSample& sample, double log_depth) {
+  return std::exp(log_depth) * Eigen::Vector3d(sample.eta.x(), sample.eta.y(), 1.0);
+}
+
+// Stage 1: the pointwise solution at every vertex; `shape` receives which are valid.
+void SolvePointwise(const TriMesh& mesh, const std::vector<Eigen::Matrix2d>& metric,
+                    const std::function<WarpSample(const Eigen::Vector2d&)>& warp,
+                    std::vector<WarpSample>& samples, std::vector<IsometricPoint>& points,
+                    std::vector<double>& log_depth, AnalyticShape& shape) {
+  for (size_t i = 0; i < samples.size(); ++i) {
     samples[i] = warp(mesh.uv[i].cast<double>());
     points[i] = SolveIsometricPoint(samples[i], metric[i]);
     if (points[i].valid) {
@@ -84,21 +89,17 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
       ++shape.num_valid;
     }
   }
-  shape.vertices.assign(n, Eigen::Vector3d::Zero());
-  if (shape.num_valid == 0) return shape;
+}
 
-  std::vector<std::vector<int>> neighbours(n);
-  const auto edges = MeshEdges(mesh);
-  for (const auto& [a, b] : edges) {
-    neighbours[a].push_back(b);
-    neighbours[b].push_back(a);
-  }
-  // A pointwise depth far from all its neighbours' is wrong (a warp extrapolated past its
-  // matches, a sliver face's metric): it is dropped and filled like a degenerate vertex, so it
-  // neither pulls the integration nor flips its neighbours' gradient signs. "Far": 10% in
-  // depth beyond four times the spread of the neighbours themselves.
+// Stage 2a: a pointwise depth far from all its neighbours' is wrong (a warp extrapolated past
+// its matches, a sliver face's metric): it is dropped and filled like a degenerate vertex, so
+// it neither pulls the integration nor flips its neighbours' gradient signs. "Far": 10% in
+// depth beyond four times the spread of the neighbours themselves.
+void DropOutlyingDepths(const Neighbours& neighbours, const std::vector<double>& log_depth,
+                        AnalyticShape& shape) {
+  const size_t n = neighbours.size();
   std::vector<char> trusted = shape.valid;
-  for (int i = 0; i < n; ++i) {
+  for (size_t i = 0; i < n; ++i) {
     if (!shape.valid[i]) continue;
     std::vector<double> around;
     for (int j : neighbours[i])
@@ -109,17 +110,20 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     for (double l : around) spread.push_back(std::abs(l - centre));
     if (std::abs(log_depth[i] - centre) > 0.1 + 4 * Median(spread)) trusted[i] = 0;
   }
-  for (int i = 0; i < n; ++i)
+  for (size_t i = 0; i < n; ++i)
     if (shape.valid[i] && !trusted[i]) {
       shape.valid[i] = 0;
       --shape.num_valid;
     }
-  // Degenerate vertices take the mean log depth of known neighbours, front by front.
-  std::vector<char> known = shape.valid;
+}
+
+// Stage 2b: vertices not `known` take the mean log depth of known neighbours, front by front.
+void FillFromNeighbours(const Neighbours& neighbours, std::vector<char> known,
+                        std::vector<double>& log_depth) {
   for (bool changed = true; changed;) {
     changed = false;
     std::vector<char> next = known;
-    for (int i = 0; i < n; ++i) {
+    for (size_t i = 0; i < neighbours.size(); ++i) {
       if (known[i]) continue;
       double sum = 0;
       int count = 0;
@@ -133,20 +137,17 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     }
     known.swap(next);
   }
+}
 
-  if (!integrate_gradients) {
-    for (int i = 0; i < n; ++i)
-      shape.vertices[i] =
-          std::exp(log_depth[i]) * Eigen::Vector3d(samples[i].eta.x(), samples[i].eta.y(), 1.0);
-    return shape;
-  }
-
-  // Disambiguate the gradient sign: the candidate closest to the gradient fitted to the
-  // neighbours' pointwise log depths.
-  std::vector<Eigen::Vector2d> gradient(n, Eigen::Vector2d::Zero());
-  std::vector<char> has_gradient(n, 0);
-  for (int i = 0; i < n; ++i) {
-    if (!shape.valid[i]) continue;
+// Stage 3: the sign of each valid vertex's log-depth gradient, disambiguated: the candidate
+// closest to the gradient fitted to the neighbours' log depths. `has_gradient` is 0 where
+// there is none (invalid, or neighbours too few to fit one).
+void ChooseGradients(const TriMesh& mesh, const Neighbours& neighbours,
+                     const std::vector<char>& valid, const std::vector<IsometricPoint>& points,
+                     const std::vector<double>& log_depth, std::vector<Eigen::Vector2d>& gradient,
+                     std::vector<char>& has_gradient) {
+  for (size_t i = 0; i < neighbours.size(); ++i) {
+    if (!valid[i]) continue;
     Eigen::Matrix2d AtA = Eigen::Matrix2d::Zero();
     Eigen::Vector2d Atb = Eigen::Vector2d::Zero();
     for (int j : neighbours[i]) {
@@ -160,12 +161,20 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     gradient[i] = (c[0] - fitted).squaredNorm() <= (c[1] - fitted).squaredNorm() ? c[0] : c[1];
     has_gradient[i] = 1;
   }
+}
 
-  // Least-squares integration: edges ask l_j - l_i = mean gradient . (p_j - p_i), vertices
-  // weakly ask for their pointwise value. Exact data satisfy both exactly. A few vertices can
-  // be far off (a warp extrapolated past the matches, a sliver face of a flattened template
-  // whose metric is 40x the mean: 600 mm depth errors on the eval cushion), so the solve is
-  // iteratively reweighted with a Cauchy loss on both kinds of equations.
+// Stage 4: least-squares integration: edges ask l_j - l_i = mean gradient . (p_j - p_i),
+// vertices weakly ask for their pointwise value. Exact data satisfy both exactly. A few
+// vertices can be far off (a warp extrapolated past the matches, a sliver face of a flattened
+// template whose metric is many times the mean), so the solve is iteratively reweighted with
+// a Cauchy loss on both kinds of equations. Returns the integrated log depths.
+Eigen::VectorXd IntegrateLogDepths(const TriMesh& mesh,
+                                   const std::vector<std::pair<int, int>>& edges,
+                                   const std::vector<Eigen::Vector2d>& gradient,
+                                   const std::vector<char>& has_gradient,
+                                   const std::vector<char>& valid,
+                                   const std::vector<double>& log_depth) {
+  const int n = static_cast<int>(log_depth.size());
   constexpr double kDataWeight = 0.05, kFillWeight = 1e-6;
   constexpr double kDataScale = 0.02, kEdgeScale = 0.01;  // in log depth: 2%, 1%
   constexpr int kReweightings = 5;
@@ -184,7 +193,7 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
     equations.push_back({a, b, g.dot((mesh.uv[b] - mesh.uv[a]).cast<double>())});
   }
   std::vector<double> edge_weight(equations.size(), 1.0), data_weight(n, 1.0);
-  Eigen::VectorXd l = Eigen::Map<Eigen::VectorXd>(log_depth.data(), n);
+  Eigen::VectorXd l = Eigen::Map<const Eigen::VectorXd>(log_depth.data(), n);
   const auto cauchy = [](double r, double scale) {
     return 1.0 / (1.0 + (r / scale) * (r / scale));
   };
@@ -202,7 +211,7 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
       rhs(a) -= w * target;
     }
     for (int i = 0; i < n; ++i) {
-      const double w = (shape.valid[i] ? kDataWeight : kFillWeight) * data_weight[i];
+      const double w = (valid[i] ? kDataWeight : kFillWeight) * data_weight[i];
       triplets.emplace_back(i, i, w);
       rhs(i) += w * log_depth[i];
     }
@@ -218,10 +227,42 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
           cauchy(l(equations[e].b) - l(equations[e].a) - equations[e].target, kEdgeScale);
     for (int i = 0; i < n; ++i) data_weight[i] = cauchy(l(i) - log_depth[i], kDataScale);
   }
-  for (int i = 0; i < n; ++i) {
-    const double depth = std::exp(l(i));
-    shape.vertices[i] = depth * Eigen::Vector3d(samples[i].eta.x(), samples[i].eta.y(), 1.0);
+  return l;
+}
+
+}  // namespace
+
+AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::Matrix2d>& metric,
+                                  const std::function<WarpSample(const Eigen::Vector2d&)>& warp,
+                                  bool integrate_gradients) {
+  const int n = static_cast<int>(mesh.vertices.size());
+  std::vector<IsometricPoint> points(n);
+  std::vector<WarpSample> samples(n);
+  AnalyticShape shape;
+  shape.valid.assign(n, 0);
+  std::vector<double> log_depth(n, 0.0);
+  SolvePointwise(mesh, metric, warp, samples, points, log_depth, shape);
+  shape.vertices.assign(n, Eigen::Vector3d::Zero());
+  if (shape.num_valid == 0) return shape;
+
+  Neighbours neighbours(n);
+  const auto edges = MeshEdges(mesh);
+  for (const auto& [a, b] : edges) {
+    neighbours[a].push_back(b);
+    neighbours[b].push_back(a);
   }
+  DropOutlyingDepths(neighbours, log_depth, shape);
+  FillFromNeighbours(neighbours, shape.valid, log_depth);
+  if (!integrate_gradients) {
+    for (int i = 0; i < n; ++i) shape.vertices[i] = PointAtLogDepth(samples[i], log_depth[i]);
+    return shape;
+  }
+  std::vector<Eigen::Vector2d> gradient(n, Eigen::Vector2d::Zero());
+  std::vector<char> has_gradient(n, 0);
+  ChooseGradients(mesh, neighbours, shape.valid, points, log_depth, gradient, has_gradient);
+  const Eigen::VectorXd l =
+      IntegrateLogDepths(mesh, edges, gradient, has_gradient, shape.valid, log_depth);
+  for (int i = 0; i < n; ++i) shape.vertices[i] = PointAtLogDepth(samples[i], l(i));
   return shape;
 }
 

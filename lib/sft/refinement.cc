@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <string>
 
+#include "util/option_check.h"
+
 namespace defrecon {
 namespace {
 
@@ -128,11 +130,21 @@ double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vert
   return std::sqrt(sum / edges.size());
 }
 
+void RefineOptions::Check() const {
+  CheckPositive("RefineOptions", "huber_px", huber_px);
+  CheckAtLeast("RefineOptions", "isometry_weight", isometry_weight, 0);
+  CheckAtLeast("RefineOptions", "bending_weight", bending_weight, 0);
+  CheckAtLeast("RefineOptions", "max_iterations", max_iterations, 1);
+  CheckPositive("RefineOptions", "function_tolerance", function_tolerance);
+  CheckAtLeast("RefineOptions", "focal_prior_weight", focal_prior_weight, 0);
+}
+
 std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
                                          const std::vector<Eigen::Vector3d>& initial,
                                          const std::vector<MeshObservation>& observations,
                                          const Eigen::Matrix3d& K, const RefineOptions& options,
                                          RefineReport* report) {
+  options.Check();
   const auto start = std::chrono::steady_clock::now();
   std::vector<Eigen::Vector3d> x = initial;
   ceres::Problem::Options problem_options;
@@ -203,7 +215,7 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
   solver.parameter_tolerance = 1e-7;
   // The start is the analytical solution, close to the optimum: near Gauss-Newton steps
   // from the first iteration. Ceres' default radius (1e4) makes them gradient-like along the
-  // weak depth direction; a 4% depth-scale error then took > 46 iterations, not 24 (sft_test).
+  // weak depth direction, and a depth-scale error takes about twice the iterations (sft_test).
   solver.initial_trust_region_radius = 1e8;
   solver.logging_type =
       std::getenv("DEFRECON_CERES_REPORT") ? ceres::PER_MINIMIZER_ITERATION : ceres::SILENT;

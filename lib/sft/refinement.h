@@ -17,22 +17,24 @@ struct MeshObservation {
 
 struct RefineOptions {
   double huber_px = 2.0;  // robust loss scale of the reprojection residuals
-  // On (|Xi - Xj| - Lij) / Lij: 0.1% strain ~ 1 px. 1000 measured better than 100 on
-  // sample_data/eval (median 0.52% vs 0.60% of the diagonal) and in bench_reconstruct.
+  // On (|Xi - Xj| - Lij) / Lij, so that 0.1% strain weighs about 1 px; 1000 is better than
+  // 100 in make eval and bench_reconstruct.
   double isometry_weight = 1000.0;
-  // On the Laplacian over the mean edge length. Off by default: on sample_data/eval it
-  // changed the RMSE by < 0.05% of the diagonal and made each solver iteration ~6x dearer.
+  // On the Laplacian over the mean edge length. Off by default: it makes each solver
+  // iteration several times dearer, past the per-object time budget, for a smaller gain
+  // (README, measured accuracy, gives both).
   double bending_weight = 0.0;
   // The solve ends at whichever comes first. Past them the solver crawls along the weakly
-  // observed depth (cost changes of 0.2% an iteration for 70 more iterations on
-  // sample_data/eval): `make eval` measured 0.60% -> 0.67% of the diagonal (median) for a
-  // third of the time, bench_reconstruct the same RMSE.
+  // observed depth, tiny cost changes for many iterations, without a better shape in make
+  // eval or bench_reconstruct.
   int max_iterations = 30;
   double function_tolerance = 1e-4;
   // Photos without calibration (default camera): refine the focal length with the shape.
   // Isometry and perspective determine it; a weak log prior holds it in near-affine views.
   bool refine_focal = false;
   double focal_prior_weight = 1.0;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 struct RefineReport {

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "option_checks.h"
 #include "sft/isometric_sft.h"
 #include "sft/refinement.h"
 
@@ -207,6 +208,23 @@ TEST(Refinement, DoesNotWorsenAnExactSolution) {
   // The bending prior pulls a rolled sheet slightly flat; that bias must stay negligible.
   EXPECT_LT(Rmse(refined, sc.truth), 0.05);
   EXPECT_LT(report.reprojection_rms_px, 0.05);
+}
+
+TEST(Refinement, OptionsOutOfRangeAreRefused) {
+  using testing::ExpectRefused;
+  ExpectRefused<RefineOptions>("huber_px", [](RefineOptions& o) { o.huber_px = 0; });
+  ExpectRefused<RefineOptions>("isometry_weight", [](RefineOptions& o) { o.isometry_weight = -1; });
+  ExpectRefused<RefineOptions>("bending_weight", [](RefineOptions& o) { o.bending_weight = -1; });
+  ExpectRefused<RefineOptions>("max_iterations", [](RefineOptions& o) { o.max_iterations = 0; });
+  ExpectRefused<RefineOptions>("function_tolerance",
+                               [](RefineOptions& o) { o.function_tolerance = 0; });
+  ExpectRefused<RefineOptions>("focal_prior_weight",
+                               [](RefineOptions& o) { o.focal_prior_weight = -1; });
+  const Scene sc = CylinderScene(0.0, 1);
+  RefineOptions bad;
+  bad.max_iterations = 0;
+  RefineReport report;
+  EXPECT_THROW(RefineShape(sc.mesh, sc.truth, sc.observations, sc.K, bad, &report), Error);
 }
 
 TEST(Refinement, RecoversFromAPerturbedStart) {

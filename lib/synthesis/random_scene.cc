@@ -5,13 +5,23 @@
 #include <random>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 
+void RandomSceneOptions::Check() const {
+  if (textures.empty()) Fail("RandomSceneOptions", "textures", "expected at least one texture");
+  CheckOption(distractors >= 0 && distractors < static_cast<int>(textures.size()),
+              "RandomSceneOptions", "distractors", "fewer distractors than textures", distractors);
+  CheckAtLeast("RandomSceneOptions", "photos", photos, 0);
+  CheckAtLeast("RandomSceneOptions", "width", width, 1);
+  CheckAtLeast("RandomSceneOptions", "height", height, 1);
+  CheckPositive("RandomSceneOptions", "fx", fx);
+  CheckAtLeast("RandomSceneOptions", "max_objects", max_objects, 0);
+}
+
 Json RandomSceneSpec(const RandomSceneOptions& o) {
-  if (o.textures.empty()) Fail("", "textures", "expected at least one texture");
-  if (o.distractors < 0 || o.distractors >= static_cast<int>(o.textures.size()))
-    Fail("", "distractors", "expected fewer distractors than textures");
+  o.Check();
   std::mt19937_64 rng(o.seed);
   auto uniform = [&](double a, double b) {
     return std::uniform_real_distribution<double>(a, b)(rng);

@@ -18,6 +18,8 @@ struct RandomSceneOptions {
   int width = 1280, height = 720;
   double fx = 1300;
   int max_objects = 3;  // per photo, drawn uniformly in 0..max (distractors come on top)
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // A scene specification (schemas/scene.schema.json) with random sheet sizes, poses, bends

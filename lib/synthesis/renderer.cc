@@ -10,6 +10,7 @@
 #include <random>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 
@@ -166,8 +167,18 @@ cv::Mat ToFloatBgr(const cv::Mat& image) {
   return out;
 }
 
+void RenderOptions::Check() const {
+  CheckAtLeast("RenderOptions", "supersampling", supersampling, 1);
+  CheckInRange("RenderOptions", "ambient", ambient, 0, 1);
+  CheckOption(light_direction.allFinite() && light_direction.norm() > 0, "RenderOptions",
+              "light_direction", "a non-zero direction of norm", light_direction.norm());
+  CheckPositive("RenderOptions", "max_triangle_px", max_triangle_px);
+  CheckAtLeast("RenderOptions", "visibility_px", visibility_px, 1);
+}
+
 Rendering Render(const Camera& camera, const std::vector<RenderItem>& items,
                  const cv::Mat& background, const RenderOptions& options) {
+  options.Check();
   if (background.type() != CV_32FC3 || background.cols != camera.width ||
       background.rows != camera.height)
     Fail("", "background", "expected a CV_32FC3 image of the camera's size");

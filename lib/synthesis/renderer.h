@@ -28,6 +28,8 @@ struct RenderOptions {
   Eigen::Vector3d light_direction = Eigen::Vector3d(0, 0, 1);
   double max_triangle_px = 3.0;  // tessellation: projected grid step at most this
   double visibility_px = 512;    // visibility mask: this many cells on the template's long side
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 struct Rendering {

@@ -108,7 +108,7 @@ void WriteTruthAsResult(const GroundTruth& gt, const std::filesystem::path& out_
 // The surface of an object instance (bend or heightfield) and its pose for a photo's camera.
 SurfaceModel InstanceSurface(const SceneObject& object, const SceneInstance& instance);
 
-// Longest side of the principal-axes bounding box of a surface (extent_mm of BRIEF §3).
+// Longest side of the principal-axes bounding box of a surface (extent_mm of schemas/object.schema.json).
 double PrincipalExtentMm(const SurfaceModel& surface);
 
 }  // namespace defrecon

@@ -9,6 +9,7 @@
 
 #include "objects/manifest.h"
 #include "objects/sheet_template.h"
+#include "option_checks.h"
 #include "results/ground_truth.h"
 #include "synthesis/random_scene.h"
 #include "synthesis/renderer.h"
@@ -427,6 +428,32 @@ TEST(RandomScene, IsAValidSpecFixedByTheSeed) {
     ++counts[in_db];
   }
   for (int k = 0; k <= 3; ++k) EXPECT_GT(counts[k], 0) << k;  // empty to three-object photos
+}
+
+TEST(RenderOptions, CheckRefusesValuesOutOfRange) {
+  using testing::ExpectRefused;
+  using O = RenderOptions;
+  ExpectRefused<O>("supersampling", [](O& o) { o.supersampling = 0; });
+  ExpectRefused<O>("ambient", [](O& o) { o.ambient = 1.5; });
+  ExpectRefused<O>("light_direction", [](O& o) { o.light_direction.setZero(); });
+  ExpectRefused<O>("max_triangle_px", [](O& o) { o.max_triangle_px = 0; });
+  ExpectRefused<O>("visibility_px", [](O& o) { o.visibility_px = 0.5; });
+}
+
+TEST(RandomSceneOptions, CheckRefusesValuesOutOfRange) {
+  using O = RandomSceneOptions;
+  O valid;
+  valid.textures = {"a.jpg"};
+  const auto refused = [&](const std::string& field, const std::function<void(O&)>& bad) {
+    testing::ExpectRefused<O>(field, bad, valid);
+  };
+  refused("distractors", [](O& o) { o.distractors = 1; });
+  refused("photos", [](O& o) { o.photos = -1; });
+  refused("width", [](O& o) { o.width = 0; });
+  refused("fx", [](O& o) { o.fx = 0; });
+  refused("max_objects", [](O& o) { o.max_objects = -1; });
+  refused("textures", [](O& o) { o.textures.clear(); });
+  EXPECT_THROW(RandomSceneSpec(O()), Error);  // no texture
 }
 
 }  // namespace

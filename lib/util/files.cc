@@ -60,6 +60,22 @@ fs::path TemporarySibling(const fs::path& path) {
          (TemporaryPrefix(path) + std::to_string(getpid()) + "-" + std::to_string(counter++));
 }
 
+namespace {
+
+// A killed process stays a zombie until its parent reaps it, which a re-run started right
+// after the kill can see: a zombie is gone too. Unsure (no permission) counts as alive.
+bool ProcessLives(pid_t pid) {
+  if (::kill(pid, 0) != 0) return errno != ESRCH;
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return true;
+  const size_t end = line.rfind(')');  // "pid (comm) state ...", comm may hold spaces
+  return end == std::string::npos || end + 2 >= line.size() ||
+         (line[end + 2] != 'Z' && line[end + 2] != 'X');
+}
+
+}  // namespace
+
 // Another machine's temporaries (a cluster sharing WORK) are not touched: their pids mean
 // nothing here.
 void RemoveDeadTemporaries(const fs::path& folder) {
@@ -79,7 +95,7 @@ void RemoveDeadTemporaries(const fs::path& folder) {
     if (name.rfind('.', 0) != 0 || at == std::string::npos) continue;
     const long pid = std::strtol(name.c_str() + at + marker.size(), nullptr, 10);
     if (pid <= 0 || pid == getpid()) continue;
-    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or unsure
+    if (ProcessLives(static_cast<pid_t>(pid))) continue;
     std::error_code ignored;
     fs::remove_all(it->path(), ignored);
   }
@@ -156,7 +172,7 @@ void ReplaceDirectory(const fs::path& dir, const std::function<void(const fs::pa
     std::error_code ec;
     if (fs::exists(dir, ec) &&
         ::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
-      fs::remove_all(tmp);  // now the old folder
+      fs::remove_all(tmp);             // now the old folder
     } else if (fs::exists(dir, ec)) {  // a filesystem without exchange (NFS)
       const fs::path old = TemporarySibling(dir);
       fs::rename(dir, old);

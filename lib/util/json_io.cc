@@ -8,9 +8,18 @@
 
 namespace defrecon {
 
+// Deeper than any file of ours (5 levels), and shallow enough for nlohmann::json's recursive
+// copies and dumps, which a file of 100 000 '[' made overflow the stack.
+constexpr int kMaxJsonDepth = 100;
+
 Json ParseJson(const std::string& text, const std::string& where) {
   try {
-    return Json::parse(text);
+    return Json::parse(text, [&](int depth, Json::parse_event_t, Json&) {
+      if (depth > kMaxJsonDepth)
+        Fail(where, "",
+             "invalid JSON: nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      return true;
+    });
   } catch (const Json::out_of_range& e) {
     // A number too large for a double (1e999).
     Fail(where, "", std::string("invalid JSON: ") + e.what());

@@ -1,15 +1,18 @@
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <fstream>
 
 #include "testing.h"
 #include "util/error.h"
 #include "util/files.h"
 #include "util/json_io.h"
+#include "util/option_check.h"
 #include "util/sha256.h"
 
 namespace defrecon {
@@ -23,6 +26,27 @@ TEST(Sha256, KnownVectors) {
             "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
   EXPECT_EQ(Sha256Hex(std::string(1000000, 'a')),
             "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(OptionCheck, NamesTheStructTheOptionAndWhatWasExpected) {
+  try {
+    CheckAtLeast("MatchOptions", "checks", 0, 1);
+    ADD_FAILURE() << "0 accepted";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "MatchOptions: checks: expected at least 1, got 0");
+  }
+  EXPECT_NO_THROW(CheckAtLeast("O", "f", 1, 1));
+  EXPECT_NO_THROW(CheckInRange("O", "f", 0.5, 0, 1));
+  EXPECT_THROW(CheckInRange("O", "f", 1.5, 0, 1), Error);
+  EXPECT_THROW(CheckPositive("O", "f", 0), Error);
+  // NaN and infinities fail every range, and CheckFinite.
+  for (double v : {std::nan(""), HUGE_VAL, -HUGE_VAL}) {
+    EXPECT_THROW(CheckAtLeast("O", "f", v, 0), Error) << v;
+    EXPECT_THROW(CheckPositive("O", "f", v), Error) << v;
+    EXPECT_THROW(CheckInRange("O", "f", v, -1e300, 1e300), Error) << v;
+    EXPECT_THROW(CheckFinite("O", "f", v), Error) << v;
+  }
+  EXPECT_THROW(CheckOption(false, "O", "f", "anything", 0), Error);
 }
 
 TEST(Files, AtomicWriteReplacesAndLeavesNoTemporary) {
@@ -78,13 +102,26 @@ TEST(Files, ReplaceDirectoryRemovesTemporariesOfDeadProcesses) {
   const fs::path stale = dir / (".obj.tmp-" + tag + "-" + std::to_string(dead) + "-0");
   const fs::path live = dir / (".obj.tmp-" + tag + "-1-0");  // init is alive
   const fs::path other = dir / (".obj.tmp-elsewhere-" + std::to_string(dead) + "-0");
-  for (const fs::path& p : {stale, live, other}) {
+  // A killed process not yet reaped by its parent (a re-run started right after the kill).
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  ASSERT_GT(child, 0);
+  for (int i = 0; i < 1000; ++i) {
+    std::string stat;
+    std::getline(std::ifstream("/proc/" + std::to_string(child) + "/stat"), stat);
+    if (stat.find(") Z") != std::string::npos) break;
+    usleep(1000);
+  }
+  const fs::path zombie = dir / (".obj.tmp-" + tag + "-" + std::to_string(child) + "-0");
+  for (const fs::path& p : {stale, live, other, zombie}) {
     fs::create_directories(p);
     WriteFileAtomic(p / "x", "partial");
   }
   ReplaceDirectory(dir / "obj", [](const fs::path& tmp) { WriteFileAtomic(tmp / "x", "1"); });
+  waitpid(child, nullptr, 0);
   EXPECT_EQ(ReadFile(dir / "obj" / "x"), "1");
   EXPECT_FALSE(fs::exists(stale));
+  EXPECT_FALSE(fs::exists(zombie));
   EXPECT_TRUE(fs::exists(live));
   EXPECT_TRUE(fs::exists(other));
 }
@@ -119,6 +156,20 @@ TEST(Json, SyntaxErrorNamesFileLineAndColumn) {
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("bad.json: line 3"), std::string::npos) << e.what();
+  }
+}
+
+// 100 000 nested '[' in a hypotheses or template file overflowed the stack in nlohmann::json's
+// recursive dump (an error message) and copy (a template's extra): refused while parsing.
+TEST(Json, NestingDeeperThanAHundredLevelsIsRefused) {
+  EXPECT_NO_THROW(ParseJson(std::string(100, '[') + std::string(100, ']'), "ok.json"));
+  try {
+    ParseJson("{\"a\": " + std::string(100000, '[') + std::string(100000, ']') + "}", "deep.json");
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("deep.json: invalid JSON: nested deeper than 100 levels"),
+              std::string::npos)
+        << e.what();
   }
 }
 

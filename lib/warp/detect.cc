@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "util/error.h"
+#include "util/option_check.h"
 #include "util/progress.h"
 
 namespace defrecon {
@@ -71,6 +72,20 @@ double MinJacobianDet(const TpsWarp& warp, const std::vector<WarpMatch>& inliers
 
 }  // namespace
 
+void DetectOptions::Check() const {
+  match.Check();
+  rejection.Check();
+  fit.Check();
+  const char* where = "DetectOptions";
+  CheckAtLeast(where, "grid_long_side", grid_long_side, 2);
+  CheckAtLeast(where, "min_inliers", min_inliers, 3);
+  CheckAtLeast(where, "min_word_matches", min_word_matches, 0);
+  CheckAtLeast(where, "max_verified_word_matches", max_verified_word_matches, 1);
+  CheckAtLeast(where, "fold_samples", fold_samples, 1);
+  CheckInRange(where, "max_fold_fraction", max_fold_fraction, 0, 1);
+  CheckInRange(where, "max_fold_fraction_non_developable", max_fold_fraction_non_developable, 0, 1);
+}
+
 std::unique_ptr<PreparedObject> PrepareObject(const ObjectDatabase& db, const ObjectRecord& record,
                                               const MatchOptions& options) {
   auto o = std::make_unique<PreparedObject>();
@@ -124,6 +139,7 @@ WarpResult RejectedHypothesis(const Hypothesis& h, int num_query_features,
 
 WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query, const Hypothesis& h,
                       const DetectOptions& options) {
+  options.Check();
   const Stopwatch total;
   WarpResult r = RejectedHypothesis(h, static_cast<int>(query.features.size()), "");
   r.object_id = object.record.id;

@@ -39,6 +39,8 @@ struct DetectOptions {
   // flipped faces in P. Folds over more than this fraction of the region reject the warp.
   double max_fold_fraction = 0.0;  // developable objects
   double max_fold_fraction_non_developable = 0.05;
+  // Fails (defrecon::Error) naming the first option out of its range, its parts' included.
+  void Check() const;
 };
 
 // An object ready to be matched against any number of photos: its template features and

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 namespace {
@@ -19,10 +20,17 @@ cv::Mat ToFloat(const Descriptors& d) {
 
 }  // namespace
 
+void MatchOptions::Check() const {
+  CheckOption(ratio > 0 && ratio <= 1, "MatchOptions", "ratio", "a number in (0, 1]", ratio);
+  CheckAtLeast("MatchOptions", "trees", trees, 1);
+  CheckAtLeast("MatchOptions", "leaf_size", leaf_size, 1);
+  CheckAtLeast("MatchOptions", "checks", checks, 1);
+}
+
 DescriptorIndex::DescriptorIndex(const Descriptors& object_descriptors, const MatchOptions& options)
     : options_(options), size_(static_cast<size_t>(object_descriptors.rows())) {
+  options.Check();
   if (size_ < 2) Fail("DescriptorIndex", "descriptors", "expected at least 2 features");
-  if (options.checks < 1) Fail("DescriptorIndex", "checks", "expected at least 1");
   if (options.search == NeighbourSearch::kForest) {
     ForestOptions fo;
     fo.trees = options.trees;

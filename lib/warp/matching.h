@@ -27,14 +27,15 @@ enum class NeighbourSearch {
 struct MatchOptions {
   double ratio = 0.8;  // Lowe's test: nearest / second nearest distance
   NeighbourSearch search = NeighbourSearch::kForest;
-  int trees = 4;       // randomized kd-trees
-  int leaf_size = 16;  // descriptors a forest leaf holds (kForest)
-  // Descriptors compared per query; the cost is linear in it (bench_warp). The inliers matter
-  // downstream: FLANN at 8 instead of 32 lost a magazine in sample_data/eval and raised two
-  // developable RMSEs from 0.95-1.0% to 1.25-1.5%. The forest's 128 finds about as many of the
-  // exhaustive search's ratio-test matches (graf3: 0.874) as FLANN's 32 (0.907) in a fifth of
-  // the time; make eval is as good or better with it.
+  int trees = 4;                     // randomized kd-trees
+  int leaf_size = kDefaultLeafSize;  // descriptors a forest leaf holds (kForest)
+  // Descriptors compared per query; the cost is linear in it. The inliers matter downstream
+  // (too few checks lose objects and raise RMSEs in make eval); 128 in the forest recalls
+  // about as many of the exhaustive search's ratio-test matches as FLANN at 32, for less time
+  // (bench_warp prints both).
   int checks = 128;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // One object's descriptors indexed for approximate nearest neighbours, built once and reused

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "util/error.h"
+#include "util/option_check.h"
 #include "util/statistics.h"
 
 namespace defrecon {
@@ -147,9 +148,25 @@ RejectionMethod ParseRejectionMethod(const std::string& text, const std::string&
        "expected \"neighbourhood\", \"spline\" or \"neighbourhood+spline\", got \"" + text + "\"");
 }
 
+void RejectionOptions::Check() const {
+  const char* where = "RejectionOptions";
+  CheckAtLeast(where, "k_first", k_first, 1);
+  CheckInRange(where, "min_shared_first", min_shared_first, 0, 1);
+  CheckAtLeast(where, "k_second", k_second, 1);
+  CheckInRange(where, "min_shared_second", min_shared_second, 0, 1);
+  for (double mu : mu_schedule) CheckAtLeast(where, "mu_schedule", mu, 0);
+  CheckAtLeast(where, "coarse_grid_long_side", coarse_grid_long_side, 2);
+  CheckPositive(where, "mad_factor", mad_factor);
+  CheckAtLeast(where, "min_threshold_px", min_threshold_px, 0);
+  CheckAtLeast(where, "max_threshold_px", max_threshold_px, min_threshold_px);
+  CheckAtLeast(where, "final_passes", final_passes, 0);
+  CheckAtLeast(where, "min_points", min_points, 3);
+}
+
 std::vector<bool> NeighbourhoodConsistency(const std::vector<Eigen::Vector2d>& uv,
                                            const std::vector<Eigen::Vector2d>& px,
                                            const RejectionOptions& o) {
+  o.Check();
   const int n = static_cast<int>(uv.size());
   std::vector<int> all(n);
   for (int i = 0; i < n; ++i) all[i] = i;
@@ -172,6 +189,8 @@ std::vector<bool> NeighbourhoodConsistency(const std::vector<Eigen::Vector2d>& u
 RejectionResult RejectOutliers(const std::vector<Eigen::Vector2d>& uv,
                                const std::vector<Eigen::Vector2d>& px, const TpsGrid& grid,
                                const TpsFitOptions& fit_options, const RejectionOptions& o) {
+  o.Check();
+  fit_options.Check();
   if (uv.size() != px.size()) Fail("RejectOutliers", "matches", "expected paired points");
   const int n = static_cast<int>(uv.size());
   RejectionResult result;

@@ -8,7 +8,7 @@
 
 namespace defrecon {
 
-// Deformable outlier rejection (BRIEF §4): a surface bends, so no single homography holds;
+// Deformable outlier rejection: a surface bends, so no single homography holds;
 // what holds is local smoothness.
 enum class RejectionMethod {
   kNeighbourhood,        // LPM-style neighbourhood consistency only
@@ -38,6 +38,8 @@ struct RejectionOptions {
   double max_threshold_px = 50.0;
   int final_passes = 4;  // re-classifications against the fine spline, at most
   int min_points = 8;    // fewer survivors: nothing is fitted
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 struct RejectionResult {

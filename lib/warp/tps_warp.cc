@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 
@@ -17,6 +18,12 @@ namespace {
 constexpr double kTinyS = 1e-12;
 
 }  // namespace
+
+void TpsFitOptions::Check() const {
+  CheckFinite("TpsFitOptions", "mu", mu);
+  CheckFinite("TpsFitOptions", "log10_mu_min", log10_mu_min);
+  CheckAtLeast("TpsFitOptions", "log10_mu_max", log10_mu_max, log10_mu_min);
+}
 
 double TpsWarp::Rho(double s) { return s <= 0 ? 0.0 : s * std::log(s); }
 
@@ -153,6 +160,7 @@ std::vector<double> TpsDesign::Residuals(const TpsWarp& warp,
 
 TpsFit TpsDesign::Fit(const std::vector<Eigen::Vector2d>& x, const std::vector<int>& subset,
                       const TpsFitOptions& options) const {
+  options.Check();
   if (x.size() != size()) Fail("FitTps", "points", "expected as many image as template points");
   std::vector<int> rows = subset;
   if (rows.empty())

@@ -8,7 +8,7 @@
 
 namespace defrecon {
 
-// A 2D thin-plate-spline warp W: P -> image (BRIEF §4):
+// A 2D thin-plate-spline warp W: P -> image:
 //   W(p) = sum_k a_k rho(|q - q_k|^2) + A (q; 1),  rho(s) = s log s,
 // where q = (p - origin) / scale are normalised template coordinates (so the kernel is
 // well conditioned whatever the units of P) and q_k the normalised centres. The side
@@ -80,6 +80,8 @@ struct TpsFitOptions {
   double mu = -1;
   double log10_mu_min = -9;
   double log10_mu_max = 1;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // The least-squares fit: minimises sum_i |W(p_i) - x_i|^2 + n mu E_bend(W), E_bend the

@@ -1,6 +1,7 @@
 #include "warp/warp_file.h"
 
 #include "util/error.h"
+#include "util/files.h"
 #include "util/json_io.h"
 
 namespace defrecon {
@@ -245,5 +246,12 @@ std::filesystem::path WarpPath(const std::filesystem::path& stem_dir, const std:
 }
 
 std::string WarpFileName(const std::string& name) { return name + ".json"; }
+
+void WriteWarpFolder(const std::filesystem::path& stem_dir,
+                     const std::vector<WarpResult>& results) {
+  ReplaceDirectory(stem_dir / "warps", [&](const std::filesystem::path& tmp) {
+    for (const WarpResult& r : results) WriteWarpFile(tmp / WarpFileName(r.name), r);
+  });
+}
 
 }  // namespace defrecon

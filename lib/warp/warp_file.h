@@ -64,5 +64,7 @@ WarpResult ReadWarpFile(const std::filesystem::path& path);
 // OUT/<stem>/warps/<name>.json, and its name within warps/.
 std::filesystem::path WarpPath(const std::filesystem::path& stem_dir, const std::string& name);
 std::string WarpFileName(const std::string& name);
+// OUT/<stem>/warps/ replaced as a whole by one file per result.
+void WriteWarpFolder(const std::filesystem::path& stem_dir, const std::vector<WarpResult>& results);
 
 }  // namespace defrecon

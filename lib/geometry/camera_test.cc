@@ -1,0 +1,123 @@
+#include "geometry/camera.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "testing.h"
+#include "util/error.h"
+#include "util/files.h"
+
+namespace defrecon {
+namespace {
+
+TEST(OpenCvCamera, RoundTrips) {
+  testing::TempDir dir;
+  Camera c = DefaultCamera(640, 480);
+  c.distortion = {-0.1, 0.02, 0.001, -0.002, 0};
+  WriteOpenCvCamera(dir / "camera.yml", c);
+  const Camera back = ReadOpenCvCamera(dir / "camera.yml");
+  EXPECT_EQ(back.width, 640);
+  EXPECT_EQ(back.K, c.K);
+  EXPECT_EQ(back.distortion, c.distortion);
+}
+
+// fuzz_camera: a matrix node OpenCV cannot read (no dt; data of another length) escaped as
+// cv::Exception; a 3x3 matrix of two channels was read as one. Refused naming the field.
+TEST(OpenCvCamera, MalformedMatricesAreRefusedNamingTheField) {
+  testing::TempDir dir;
+  const std::string head = "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n";
+  const std::string k = "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n";
+  const std::string k_data = "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n";
+  const std::string d = "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n";
+  for (const auto& [text, field] : std::vector<std::pair<std::string, std::string>>{
+           {head + k + k_data, "camera_matrix"},
+           {head + k + "   dt: d\n   data: [ 500., 0., 320. ]\n", "camera_matrix"},
+           {head + k +
+                "   dt: \"2d\"\n   data: [ 500., 0., 0., 0., 320., 0., 0., 0., 500., 0., 240., "
+                "0., 0., 0., 0., 0., 1., 0. ]\n",
+            "camera_matrix"},
+           {head + k + "   dt: d\n" + k_data + d + "   data: [ 0., 0., 0., 0., 0. ]\n",
+            "distortion_coefficients"}}) {
+    WriteFileAtomic(dir / "camera.yml", text);
+    try {
+      ReadOpenCvCamera(dir / "camera.yml");
+      FAIL() << "accepted:\n" << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("camera.yml: " + field), std::string::npos)
+          << e.what() << "\n"
+          << text;
+    }
+  }
+}
+
+// fuzz_camera: OpenCV allocated the rows x cols of a matrix node (here 24 GB) before it
+// compared them with its data.
+TEST(OpenCvCamera, HugeMatricesAreRefusedBeforeTheyAreAllocated) {
+  testing::TempDir dir;
+  WriteFileAtomic(dir / "camera.yml",
+                  "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
+                  "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                  "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
+                  "distortion_coefficients: !!opencv-matrix\n   rows: 100000\n   cols: 20000\n"
+                  "   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n");
+  try {
+    ReadOpenCvCamera(dir / "camera.yml");
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "camera.yml: distortion_coefficients: expected a matrix of at most 16 x 16"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// fuzz_camera: OpenCV's YAML parser threw std::length_error (not cv::Exception) on this file.
+TEST(OpenCvCamera, FilesOpenCvCannotParseAreRefused) {
+  testing::TempDir dir;
+  WriteFileAtomic(dir / "camera.yml",
+                  "%YAML:1.0\n---\nimage_width: 1280\nimage_height: 720\n"
+                  "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   :tdd \n"
+                  "   data: [ 1300., 0.,2640., 0., 13.00, 360., 0., 0., 1. ]\n");
+  try {
+    ReadOpenCvCamera(dir / "camera.yml");
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("camera.yml: not an OpenCV YAML/XML file"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// fuzz_camera: OpenCV's YAML parser looped forever on a line starting with '-' after the end
+// of a first document ("...", or a top-level block it left through a line not at column 0).
+// Files not laid out as OpenCV writes them (one document, keys from column 0) are refused
+// naming the line, before OpenCV parses them; comments are fine.
+TEST(OpenCvCamera, YamlNotLaidOutAsOpenCvWritesItIsRefusedNamingTheLine) {
+  testing::TempDir dir;
+  for (const auto& [text, what] : std::vector<std::pair<std::string, std::string>>{
+           {"%YAML:1.0\n---\na: 1\n...\n-\n", "line 4: expected one YAML document"},
+           {"%YAML:1.0\n---\na: 1\n---\nb: 2\n", "line 4: expected one YAML document"},
+           {"%YAML:1.0\n--- %:.\n0\n-", "line 2: expected nothing after '---'"},
+           {"%YAML:1.0\n---\n  image_width: 640\n0\n",
+            "line 3: expected the first key at column 0"}}) {
+    WriteFileAtomic(dir / "camera.yml", text);
+    try {
+      ReadOpenCvCamera(dir / "camera.yml");
+      FAIL() << "accepted:\n" << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("camera.yml: " + what), std::string::npos) << e.what();
+    }
+  }
+  WriteOpenCvCamera(dir / "camera.yml", DefaultCamera(640, 480));
+  const std::string written = testing::FileBytes(dir / "camera.yml");
+  const size_t keys = written.find("---\n") + 4;
+  WriteFileAtomic(dir / "camera.yml",
+                  written.substr(0, keys) + "# calibrated, 0.3% RMS\n" + written.substr(keys));
+  EXPECT_EQ(ReadOpenCvCamera(dir / "camera.yml").width, 640);
+}
+
+}  // namespace
+}  // namespace defrecon

@@ -1,0 +1,214 @@
+#include "reconstruction/photo_reconstruction.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+
+#include "imageio/image_io.h"
+#include "model/object_export.h"
+#include "reconstruction/overlay.h"
+#include "util/error.h"
+#include "util/files.h"
+
+namespace defrecon {
+
+namespace {
+
+// An accepted warp with what its reconstruction reads from the database.
+struct Job {
+  const WarpResult* warp = nullptr;
+  ObjectRecord record;
+  TriMesh templ;
+  std::vector<Eigen::Vector3f> face_metric;
+  ObjectFeatures features;
+  std::optional<ObjectTexture> texture;
+  ObjectReconstruction result;
+};
+
+// Objects of a photo are independent.
+void ReconstructAll(std::vector<Job>& jobs, const Camera& camera,
+                    const ReconstructionOptions& options) {
+  tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t i) {
+    Job& j = jobs[i];
+    j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, options);
+  });
+}
+
+// The focal scale of the accepted objects' estimates at half their total inliers, or
+// nothing when none was accepted.
+std::optional<double> InlierWeightedMedianFocalScale(const std::vector<Job>& jobs) {
+  std::vector<std::pair<double, int>> estimates;
+  for (const Job& j : jobs)
+    if (j.result.accepted)
+      estimates.emplace_back(j.result.refine.focal_scale, static_cast<int>(j.warp->inliers.size()));
+  if (estimates.empty()) return std::nullopt;
+  std::sort(estimates.begin(), estimates.end());
+  int total = 0, seen = 0;
+  for (const auto& e : estimates) total += e.second;
+  for (const auto& e : estimates) {
+    seen += e.second;
+    if (2 * seen >= total) return e.first;
+  }
+  return estimates.back().first;
+}
+
+// A photo without calibration: each object estimates the focal length with its shape
+// (`jobs` then hold those first reconstructions) and `camera` takes the inlier-weighted
+// median. Returns the camera's new source note, empty when the focal length stays.
+std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
+                                const PhotoReconstructionOptions& o) {
+  if (!camera.IsDefault() || !o.reconstruction.refine || !o.refine_focal) return "";
+  ReconstructionOptions free_focal = o.reconstruction;
+  free_focal.refine_options.refine_focal = true;
+  ReconstructAll(jobs, camera, free_focal);
+  const std::optional<double> scale = InlierWeightedMedianFocalScale(jobs);
+  if (!scale) return "";
+  camera.K.topRows<2>().leftCols<2>() *= *scale;
+  char note[120];
+  std::snprintf(note, sizeof(note), "default, focal length refined to %.1f px", camera.fx());
+  return note;
+}
+
+// The figures result.json keeps for an object, accepted or rejected.
+Json Figures(const Job& j, bool refined) {
+  const ObjectReconstruction& r = j.result;
+  return {{"analytic_reprojection_rms_px", r.analytic_reprojection_rms_px},
+          {"valid_vertices", r.valid_vertices},
+          {"supported_vertices", r.supported_vertices},
+          {"rigid_reprojection_rms_px", r.rigid_reprojection_rms_px},
+          {"initial_shape", r.initial_shape},
+          {"vertices", j.templ.NumVertices()},
+          {"refined", refined},
+          {"refine_iterations", r.refine.iterations},
+          {"isometry_rms", r.refine.isometry_rms},
+          {"analytic_ms", r.analytic_ms},
+          {"refine_ms", r.refine_ms}};
+}
+
+// recognize's stages and detect-warp's totals (each the sum of its stages and what lies
+// between them), then this step's.
+std::vector<std::pair<std::string, double>> Timings(const PhotoInputs& in,
+                                                    const std::vector<Job>& jobs) {
+  double recognize_ms = 0, warp_ms = 0, analytic_ms = 0, refine_ms = 0;
+  for (const auto& [stage, ms] : in.hypotheses.timings_ms) recognize_ms += ms;
+  for (const WarpResult& w : in.warps)
+    if (const auto total = w.timings_ms.find("total"); total != w.timings_ms.end())
+      warp_ms += total->second;
+  for (const Job& j : jobs) {
+    analytic_ms += j.result.analytic_ms;
+    refine_ms += j.result.refine_ms;
+  }
+  return {{"recognize", recognize_ms},
+          {"detect_warp", warp_ms},
+          {"reconstruct_analytic", analytic_ms},
+          {"reconstruct_refine", refine_ms}};
+}
+
+}  // namespace
+
+void PhotoReconstructionOptions::Check() const { reconstruction.Check(); }
+
+PhotoInputs LoadPhotoInputs(const fs::path& dir) {
+  PhotoInputs in;
+  in.dir = dir;
+  const fs::path hyp = dir / "hypotheses.json";
+  if (!fs::exists(hyp)) Fail(hyp.string(), "", "missing; run recognize on the photo first");
+  in.hypotheses = ReadHypothesesFile(hyp);
+  for (const Hypothesis& h : in.hypotheses.hypotheses) {
+    const fs::path warp = WarpPath(dir, h.name);
+    if (!fs::exists(warp)) Fail(warp.string(), "", "missing; run detect-warp on the photo first");
+    in.warps.push_back(ReadWarpFile(warp));
+  }
+  return in;
+}
+
+bool ResultUpToDate(const PhotoInputs& in, const fs::path& db) {
+  const fs::path result = in.dir / kResultFile;
+  std::error_code ec;
+  if (!fs::exists(result, ec)) return false;
+  const auto t = fs::last_write_time(result);
+  if (t < fs::last_write_time(in.dir / "hypotheses.json") || t < fs::last_write_time(db))
+    return false;
+  for (const WarpResult& w : in.warps)
+    if (t < fs::last_write_time(WarpPath(in.dir, w.name))) return false;
+  return true;
+}
+
+PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase& db,
+                                     const PhotoReconstructionOptions& o) {
+  o.Check();
+  PhotoReconstruction out;
+  out.image = in.hypotheses.image;
+  ImageResult& result = out.result;
+  result.image = in.hypotheses.image.string();
+  std::vector<Job> jobs;
+  for (const WarpResult& w : in.warps) {
+    if (w.status != WarpStatus::kAccepted) {
+      result.rejected.push_back({w.name, "detect-warp: " + w.reason, Json::object()});
+      continue;
+    }
+    const auto record = db.FindObject(w.name);
+    if (!record) {
+      result.rejected.push_back(
+          {w.name, "object no longer in the database " + db.path().string(), Json::object()});
+      continue;
+    }
+    Job job;
+    job.warp = &w;
+    job.record = *record;
+    job.templ = db.LoadMesh(record->id, &job.face_metric);
+    job.features = db.LoadFeatures(record->id);
+    if (o.load_textures) job.texture = db.LoadTexture(record->id);
+    jobs.push_back(std::move(job));
+  }
+  Camera camera = in.hypotheses.camera;
+  const std::string focal_note = EstimateFocalLength(jobs, camera, o);
+  ReconstructAll(jobs, camera, o.reconstruction);
+  // The source changes only now: the second pass still reconstructs a photo without
+  // calibration (IsDefault, so with uncalibrated_isometry_weight).
+  if (!focal_note.empty()) camera.source = focal_note;
+  result.camera = camera;
+  result.timings_ms = Timings(in, jobs);
+
+  for (Job& j : jobs) {
+    const Json figures = Figures(j, o.reconstruction.refine);
+    if (!j.result.accepted) {
+      result.rejected.push_back({j.warp->name, j.result.reason, figures});
+      continue;
+    }
+    ResultObject obj;
+    obj.name = j.warp->name;
+    obj.kind = ToString(j.record.kind);
+    obj.score = j.warp->score;
+    obj.matches = j.warp->num_putative;
+    obj.inliers = static_cast<int>(j.warp->inliers.size());
+    obj.mesh = j.warp->name + ".ply";
+    obj.reprojection_rms_px = j.result.refine.reprojection_rms_px;
+    obj.extra = figures;
+    result.objects.push_back(obj);
+    out.objects.push_back({j.record, std::move(j.texture), std::move(j.result)});
+  }
+  return out;
+}
+
+void WritePhotoReconstruction(const fs::path& dir, const PhotoReconstruction& r, bool obj) {
+  std::map<std::string, TriMesh> meshes;
+  std::vector<OverlayMesh> overlay;
+  for (size_t i = 0; i < r.objects.size(); ++i) {
+    const std::string& name = r.result.objects[i].name;
+    meshes[name] = r.objects[i].reconstruction.mesh;
+    overlay.push_back({name, r.objects[i].reconstruction.mesh});
+  }
+  const cv::Mat photo = ReadImage(r.image, false);
+  WriteResultFolder(dir, r.result, meshes, [&](const fs::path& folder) {
+    WriteImage(folder / "overlay.png", DrawOverlay(photo, r.result.camera, overlay));
+    if (!obj) return;
+    for (size_t i = 0; i < r.objects.size(); ++i)
+      WriteTexturedObj(folder, r.result.objects[i].name, r.objects[i].reconstruction.mesh,
+                       r.objects[i].record, r.objects[i].texture);
+  });
+}
+
+}  // namespace defrecon
