@@ -38,6 +38,7 @@ find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)  # SHA-256 of object sources
 find_package(Ceres REQUIRED)
 
 add_library(defrecon_warnings INTERFACE)

@@ -14,7 +14,7 @@ DEMO_OUT ?= demo_out
 
 # Debian 12 packages the project builds, tests and runs with.
 DEB_PACKAGES := build-essential cmake pkg-config \
-  libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libopenmesh-dev \
+  libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libssl-dev \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
   libjpeg62-turbo-dev libpng-dev libtiff-dev \
   libgtest-dev colmap opencv-doc python3-skimage time \

@@ -90,6 +90,69 @@ ObjectDatabase::ObjectDatabase(const std::filesystem::path& path, Mode mode,
   Open(mode, migrations, target_version);
 }
 
+namespace {
+
+struct SchemaState {
+  int version = 0;  // PRAGMA user_version
+  int tables = 0;
+};
+
+// The first read of the header tells a SQLite file from anything else, without writing. Both
+// reads in one read transaction: they must not straddle another process's creation.
+SchemaState ReadSchemaState(SqliteConnection& db) {
+  SchemaState state;
+  db.Exec("BEGIN");
+  state.version = QueryInt(db, "PRAGMA user_version");
+  state.tables = QueryInt(db, "SELECT count(*) FROM sqlite_master");
+  db.Exec("COMMIT");
+  return state;
+}
+
+// make -j starts several writers on a database none has created yet: the first to take the
+// write lock creates the schema, the others find it there.
+void CreateSchemaIfEmpty(SqliteConnection& db) {
+  SqliteTransaction t(db);
+  if (QueryInt(db, "SELECT count(*) FROM sqlite_master") == 0) db.Exec(kObjectDbSchemaSql);
+  t.Commit();
+}
+
+// Takes the database from `version` to `target`, one transaction per migration, so a failed
+// one leaves the version before it.
+void Migrate(SqliteConnection& db, const std::string& where, int version, int target,
+             const std::vector<Migration>& migrations) {
+  for (int v = version; v < target; ++v) {
+    const Migration* step = nullptr;
+    for (const Migration& m : migrations)
+      if (m.from_version == v) step = &m;
+    if (!step)
+      Fail(where, "schema version",
+           "no migration from version " + std::to_string(v) + " to " + std::to_string(v + 1));
+    SqliteTransaction t(db);
+    db.Exec(step->sql);
+    if (QueryInt(db, "PRAGMA user_version") != v + 1)
+      Fail(where, "schema version",
+           "migration from " + std::to_string(v) + " did not set " + std::to_string(v + 1));
+    t.Commit();
+  }
+}
+
+// Another connection reading or switching at the same moment makes SQLite refuse at once (no
+// busy wait for this pragma): try again for as long as the busy timeout would.
+void SwitchToWal(SqliteConnection& db, const std::string& where) {
+  std::string journal;
+  {
+    SqliteStatement s(db, "PRAGMA journal_mode");
+    if (s.Step()) journal = s.Text(0);
+  }
+  for (int attempt = 0; journal != "wal" && !db.ExecUnlessBusy("PRAGMA journal_mode=WAL");
+       ++attempt) {
+    if (attempt == 3000) Fail(where, "", "database is locked (switching to WAL)");
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+}  // namespace
+
 void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations, int target_version) {
   const std::string where = path_.string();
   const bool exists = std::filesystem::exists(path_);
@@ -98,66 +161,27 @@ void ObjectDatabase::Open(Mode mode, const std::vector<Migration>& migrations, i
   if (exists && std::filesystem::is_directory(path_))
     Fail(where, "", "is a directory, expected a database file");
   db_ = std::make_unique<SqliteConnection>(where, mode == Mode::kReadOnly);
-  // The first read of the header tells a SQLite file from anything else, without writing.
-  // Both reads in one read transaction: they must not straddle another process's creation.
-  int version = 0, tables = 0;
-  const auto read_state = [&] {
-    db_->Exec("BEGIN");
-    version = QueryInt(*db_, "PRAGMA user_version");
-    tables = QueryInt(*db_, "SELECT count(*) FROM sqlite_master");
-    db_->Exec("COMMIT");
-  };
-  read_state();
-  if (version == 0 && tables == 0 && mode == Mode::kCreate) {
-    // make -j starts several writers on a database none has created yet: the first to take
-    // the write lock creates the schema, the others find it there.
-    SqliteTransaction t(*db_);
-    if (QueryInt(*db_, "SELECT count(*) FROM sqlite_master") == 0) db_->Exec(kObjectDbSchemaSql);
-    t.Commit();
-    read_state();
+  SchemaState state = ReadSchemaState(*db_);
+  if (state.version == 0 && state.tables == 0 && mode == Mode::kCreate) {
+    CreateSchemaIfEmpty(*db_);
+    state = ReadSchemaState(*db_);
   }
-  if (version == 0) {
-    if (tables == 0) Fail(where, "", "empty database (initialise it with 'objectdb init')");
+  if (state.version == 0) {
+    if (state.tables == 0) Fail(where, "", "empty database (initialise it with 'objectdb init')");
     Fail(where, "schema version", "0: not a defrecon object database");
-  } else if (version > target_version) {
+  }
+  if (state.version > target_version)
     Fail(where, "schema version",
-         std::to_string(version) + " is newer than this defrecon reads (" +
+         std::to_string(state.version) + " is newer than this defrecon reads (" +
              std::to_string(target_version) + "); upgrade defrecon");
-  } else if (version < target_version) {
+  if (state.version < target_version) {
     if (mode == Mode::kReadOnly)
       Fail(where, "schema version",
-           std::to_string(version) + " is older than " + std::to_string(target_version) +
+           std::to_string(state.version) + " is older than " + std::to_string(target_version) +
                "; run 'objectdb upgrade' to migrate it");
-    const std::vector<Migration>& steps = migrations;
-    for (int v = version; v < target_version; ++v) {
-      const Migration* step = nullptr;
-      for (const Migration& m : steps)
-        if (m.from_version == v) step = &m;
-      if (!step)
-        Fail(where, "schema version",
-             "no migration from version " + std::to_string(v) + " to " + std::to_string(v + 1));
-      SqliteTransaction t(*db_);
-      db_->Exec(step->sql);
-      if (QueryInt(*db_, "PRAGMA user_version") != v + 1)
-        Fail(where, "schema version",
-             "migration from " + std::to_string(v) + " did not set " + std::to_string(v + 1));
-      t.Commit();
-    }
+    Migrate(*db_, where, state.version, target_version, migrations);
   }
-  if (mode != Mode::kReadOnly) {
-    std::string journal;
-    {
-      SqliteStatement s(*db_, "PRAGMA journal_mode");
-      if (s.Step()) journal = s.Text(0);
-    }
-    // Another connection reading or switching at the same moment makes SQLite refuse at once
-    // (no busy wait for this pragma): try again for as long as the busy timeout would.
-    for (int attempt = 0; journal != "wal" && !db_->ExecUnlessBusy("PRAGMA journal_mode=WAL");
-         ++attempt) {
-      if (attempt == 3000) Fail(where, "", "database is locked (switching to WAL)");
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-  }
+  if (mode != Mode::kReadOnly) SwitchToWal(*db_, where);
   db_->Exec("PRAGMA foreign_keys=ON");
 }
 

@@ -28,6 +28,24 @@ TEST(Sha256, KnownVectors) {
             "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
+// A file is hashed in 1 MiB pieces: across piece boundaries it matches the whole string's hash
+// (the FIPS one-million-'a' vector, plus one more piece), and a missing file names itself.
+TEST(Sha256, FilesHashLikeTheirContents) {
+  testing::TempDir dir;
+  WriteFileAtomic(dir / "a", std::string(1000000, 'a'));
+  EXPECT_EQ(Sha256OfFile(dir / "a"),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+  const std::string big(3 * (1 << 20) + 17, 'x');
+  WriteFileAtomic(dir / "big", big);
+  EXPECT_EQ(Sha256OfFile(dir / "big"), Sha256Hex(big));
+  try {
+    Sha256OfFile(dir / "missing");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing: cannot open"), std::string::npos) << e.what();
+  }
+}
+
 TEST(OptionCheck, NamesTheStructTheOptionAndWhatWasExpected) {
   try {
     CheckAtLeast("MatchOptions", "checks", 0, 1);
