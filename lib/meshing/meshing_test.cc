@@ -148,6 +148,17 @@ TEST(ReconstructDiskSurface, NoisyHeightfieldWithinOnePercentOfItsExtent) {
               .cross(mesh.vertices[f[2]] - mesh.vertices[f[0]])
               .z();
   EXPECT_GT(nz, 0);
+  // Faces in canonical order, whatever order the remeshing left them in memory: each from its
+  // smallest vertex, sorted.
+  for (size_t i = 0; i < mesh.faces.size(); ++i) {
+    const Eigen::Vector3i& f = mesh.faces[i];
+    EXPECT_TRUE(f[0] < f[1] && f[0] < f[2]) << i;
+    if (i > 0) {
+      const Eigen::Vector3i& p = mesh.faces[i - 1];
+      EXPECT_TRUE(std::lexicographical_compare(p.data(), p.data() + 3, f.data(), f.data() + 3))
+          << i;
+    }
+  }
 }
 
 TEST(ReconstructDiskSurface, StrayPointsLeaveNoSpikesThatDistortTheFlattening) {

@@ -80,6 +80,22 @@ TriMesh ToTriMesh(const Mesh& mesh) {
   return out;
 }
 
+// Each face from its smallest vertex index (orientation kept), faces in lexicographic order:
+// the remeshing's face order followed memory addresses (it changed with the length of the
+// work folder's path), and everything downstream would follow it.
+void SortFaces(TriMesh& mesh) {
+  for (Eigen::Vector3i& f : mesh.faces) {
+    int k = 0;
+    if (f[1] < f[k]) k = 1;
+    if (f[2] < f[k]) k = 2;
+    f = Eigen::Vector3i(f[k], f[(k + 1) % 3], f[(k + 2) % 3]);
+  }
+  std::sort(mesh.faces.begin(), mesh.faces.end(),
+            [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+              return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+            });
+}
+
 Mesh ToSurfaceMesh(const TriMesh& in) {
   Mesh mesh;
   std::vector<VertexIndex> v;
@@ -269,6 +285,7 @@ TriMesh ReconstructDiskSurface(const std::vector<Eigen::Vector3f>& input, const 
   if (!remeshed_problem.empty())
     Fail(where, "points", "remeshing broke the disk topology: " + remeshed_problem);
   TriMesh out = ToTriMesh(remeshed);
+  SortFaces(out);
   stats.area = SurfaceArea(out);
   double edge_sum = 0;
   const auto mesh_edges = MeshEdges(out);
