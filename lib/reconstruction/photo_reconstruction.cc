@@ -125,6 +125,7 @@ PhotoInputs LoadPhotoInputs(const fs::path& dir) {
 }
 
 bool ResultUpToDate(const PhotoInputs& in, const fs::path& db) {
+  RemoveDeadTemporaries(in.dir);  // a killed run's, also when the result is up to date
   const fs::path result = in.dir / kResultFile;
   std::error_code ec;
   if (!fs::exists(result, ec)) return false;

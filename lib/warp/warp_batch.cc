@@ -12,6 +12,7 @@ fs::file_time_type Mtime(const fs::path& p) { return fs::last_write_time(p); }
 
 // The warps are newer than every input.
 bool UpToDate(const fs::path& dir, const fs::path& features, const fs::path& db) {
+  RemoveDeadTemporaries(dir);  // a killed run's warps folder, also when these are up to date
   const fs::path warps = dir / "warps";
   std::error_code ec;
   if (!fs::is_directory(warps, ec)) return false;
