@@ -11,6 +11,19 @@
 namespace defrecon {
 namespace {
 
+// OpenCV's parsers (4.6) read lines as C strings: a NUL byte leaves the rest of a line from the
+// one before in the buffer, on which the YAML parser can loop forever. Calibration files are
+// text: control characters other than tab and line ends are refused first.
+void CheckText(const std::string& text, const std::string& where) {
+  int line = 1;
+  for (const unsigned char c : text) {
+    if (c == '\n') ++line;
+    if (c < 0x20 && c != '\n' && c != '\r' && c != '\t')
+      Fail(where, "line " + std::to_string(line),
+           "expected text, got the control character " + std::to_string(c));
+  }
+}
+
 // OpenCV's YAML parser (4.6) loops forever on a line starting with '-' where a document may
 // begin once a first one has ended: after "...", or after a top-level block that does not
 // start at column 0, which it leaves as if its next line were a "---". The calibration files
@@ -55,6 +68,7 @@ Camera ReadOpenCvCamera(const std::filesystem::path& path) {
   const std::string where = path.string();
   if (!fs::exists(path)) Fail(where, "", "no such file");
   const std::string text = ReadFile(path);
+  CheckText(text, where);
   if (text.compare(0, 1, "<") != 0 && text.compare(0, 1, "{") != 0) CheckYamlLayout(text, where);
   cv::FileStorage fsr;
   try {

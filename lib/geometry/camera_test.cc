@@ -93,8 +93,8 @@ TEST(OpenCvCamera, FilesOpenCvCannotParseAreRefused) {
 
 // fuzz_camera: OpenCV's YAML parser looped forever on a line starting with '-' after the end
 // of a first document ("...", or a top-level block it left through a line not at column 0).
-// Files not laid out as OpenCV writes them (one document, keys from column 0) are refused
-// naming the line, before OpenCV parses them; comments are fine.
+// Files not laid out as OpenCV writes them (one document, keys from column 0) or with control
+// characters are refused naming the line, before OpenCV parses them; comments are fine.
 TEST(OpenCvCamera, YamlNotLaidOutAsOpenCvWritesItIsRefusedNamingTheLine) {
   testing::TempDir dir;
   for (const auto& [text, what] : std::vector<std::pair<std::string, std::string>>{
@@ -102,7 +102,10 @@ TEST(OpenCvCamera, YamlNotLaidOutAsOpenCvWritesItIsRefusedNamingTheLine) {
            {"%YAML:1.0\n---\na: 1\n---\nb: 2\n", "line 4: expected one YAML document"},
            {"%YAML:1.0\n--- %:.\n0\n-", "line 2: expected nothing after '---'"},
            {"%YAML:1.0\n---\n  image_width: 640\n0\n",
-            "line 3: expected the first key at column 0"}}) {
+            "line 3: expected the first key at column 0"},
+           // A NUL in the directive line: the line before stays in OpenCV's buffer.
+           {std::string("%YAML:1.\0\nr\n   -]\n2\n", 20),
+            "line 1: expected text, got the control character 0"}}) {
     WriteFileAtomic(dir / "camera.yml", text);
     try {
       ReadOpenCvCamera(dir / "camera.yml");

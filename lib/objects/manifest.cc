@@ -129,12 +129,15 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
              "expected a COLMAP model (SIMPLE_PINHOLE, PINHOLE, "
              "SIMPLE_RADIAL, RADIAL, OPENCV), got \"" +
                  cam.model + "\"");
-      cam.width = static_cast<int>(
-          RequireNumber(RequireField(c, "width", where + ": camera"), where, "camera.width"));
-      cam.height = static_cast<int>(
-          RequireNumber(RequireField(c, "height", where + ": camera"), where, "camera.height"));
-      if (cam.width <= 0 || cam.height <= 0)
-        Fail(where, "camera.width/height", "expected positive pixel sizes");
+      const double width =
+          RequireNumber(RequireField(c, "width", where + ": camera"), where, "camera.width");
+      const double height =
+          RequireNumber(RequireField(c, "height", where + ": camera"), where, "camera.height");
+      // Before the casts: a double beyond int's range does not convert.
+      if (!(width >= 1 && height >= 1 && width <= 65535 && height <= 65535))
+        Fail(where, "camera.width/height", "expected positive pixel sizes up to 65535");
+      cam.width = static_cast<int>(width);
+      cam.height = static_cast<int>(height);
       cam.params = NumberArray(RequireField(c, "params", where + ": camera"), where,
                                "camera.params", static_cast<size_t>(count));
       m.camera = cam;

@@ -2,9 +2,12 @@
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <tuple>
+#include <vector>
 
 #include "objects/manifest.h"
 #include "objects/sheet_template.h"
+#include "objects/template_files.h"
 #include "option_checks.h"
 #include "testing.h"
 #include "util/error.h"
@@ -120,6 +123,11 @@ TEST(Manifest, BadInputNamesFileFieldAndExpectation) {
            "extent_mm": 5, "camera": {"model": "PINHOLE", "width": 1, "height": 1,
            "params": [1, 2]}})",
        "camera.params: expected an array of 4 numbers"},
+      // By analogy with fuzz_result's camera: 1e10 pixels was cast to int (undefined).
+      {R"({"name": "x", "kind": "non-developable", "material": "p", "images": ["a", "b", "c"],
+           "extent_mm": 5, "camera": {"model": "PINHOLE", "width": 1e10, "height": 1,
+           "params": [1, 2, 3, 4]}})",
+       "camera.width/height: expected positive pixel sizes up to 65535"},
       {R"([1, 2])", "expected a JSON object"},
       {R"({"name": )", "invalid JSON"},
   };
@@ -128,6 +136,54 @@ TEST(Manifest, BadInputNamesFileFieldAndExpectation) {
     EXPECT_NE(message.find(c.expected), std::string::npos)
         << "input: " << c.json << "\nmessage: " << message;
     EXPECT_NE(message.find("objs/x/object.json"), std::string::npos) << message;
+  }
+}
+
+// By analogy with fuzz_result: a format_version of 1e10 was cast to int (undefined behaviour).
+TEST(TemplateFiles, FormatVersionIsComparedAsANumber) {
+  testing::TempDir dir;
+  fs::create_directories(dir / "x");
+  WriteFileAtomic(dir / "x" / "template.json", R"({"format_version": 1e10, "name": "x"})");
+  try {
+    ReadTemplateDescription(dir / "x");
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("template.json: format_version: expected 1, got 1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// fuzz_template: a deformation (or notes, or points) that was no string threw nlohmann's
+// type_error; points may not leave the folder either, as the template's other files.
+TEST(TemplateFiles, OptionalFieldsAreCheckedAndNamed) {
+  testing::TempDir dir;
+  TemplateDescription t;
+  t.dir = dir / "x";
+  t.name = "x";
+  t.object_json = "/objs/x/object.json";
+  t.record.material = "paper";
+  t.record.manifest = "{}";
+  t.width_mm = 100;
+  t.height_mm = 50;
+  fs::create_directories(t.dir);
+  WriteTemplateDescription(t);
+  ASSERT_EQ(ReadTemplateDescription(t.dir).name, "x");
+  const Json written = ReadJsonFile(t.dir / "template.json");
+  for (const auto& [key, value, what] : std::vector<std::tuple<std::string, Json, std::string>>{
+           {"deformation", Json::object({{"a", 1}}), "deformation: expected a string"},
+           {"notes", 5, "notes: expected a string"},
+           {"points", "../p.ply", "points: \"../p.ply\" is not a relative path inside"}}) {
+    Json j = written;
+    j[key] = value;
+    WriteJsonFile(t.dir / "template.json", j);
+    try {
+      ReadTemplateDescription(t.dir);
+      FAIL() << key << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("template.json: " + what), std::string::npos)
+          << e.what();
+    }
   }
 }
 

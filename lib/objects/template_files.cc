@@ -37,11 +37,11 @@ TemplateDescription ReadTemplateDescription(const std::filesystem::path& dir) {
   if (!std::filesystem::exists(file))
     Fail(where, "", "no such file (run sfm-template for this object first)");
   const Json j = ReadJsonFile(file);
-  const int version = static_cast<int>(
-      RequireNumber(RequireField(j, "format_version", where), where, "format_version"));
-  if (version != kTemplateFormatVersion)
+  // Compared as the number it is: 1e10 does not convert to int.
+  const Json& version = RequireField(j, "format_version", where);
+  if (RequireNumber(version, where, "format_version") != kTemplateFormatVersion)
     Fail(where, "format_version",
-         "expected " + std::to_string(kTemplateFormatVersion) + ", got " + std::to_string(version) +
+         "expected " + std::to_string(kTemplateFormatVersion) + ", got " + version.dump() +
              " (rerun sfm-template)");
   TemplateDescription t;
   t.dir = dir;
@@ -52,14 +52,18 @@ TemplateDescription ReadTemplateDescription(const std::filesystem::path& dir) {
       RequireRelativePathInside(RequireField(j, "features", where), where, "features");
   if (j.contains("texture") && j["texture"] != "")
     t.texture_file = RequireRelativePathInside(j["texture"], where, "texture");
-  t.points_file = j.value("points", std::string());
+  // Optional strings read as strings: value() threw nlohmann's type_error on anything else.
+  if (j.contains("points")) t.points_file = RequireRelativePathInside(j["points"], where, "points");
   t.extra = j.value("extra", Json::object());
   ObjectRecord& r = t.record;
   r.name = t.name;
   r.kind = t.kind;
   r.material = RequireString(RequireField(j, "material", where), where, "material");
-  r.deformation = j.value("deformation", std::string("isometric"));
-  r.notes = j.value("notes", std::string());
+  if (j.contains("deformation"))
+    r.deformation = RequireString(j["deformation"], where, "deformation");
+  else
+    r.deformation = "isometric";
+  if (j.contains("notes")) r.notes = RequireString(j["notes"], where, "notes");
   r.manifest = RequireString(RequireField(j, "manifest", where), where, "manifest");
   if (j.contains("stiffness")) r.stiffness = RequireNumber(j["stiffness"], where, "stiffness");
   for (const Json& s : RequireField(j, "sources", where))

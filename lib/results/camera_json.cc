@@ -42,11 +42,15 @@ Eigen::Matrix3d JsonMatrix3(const Json& j, const std::string& where, const std::
 Camera CameraFromJson(const Json& j, const std::string& where, const std::string& field) {
   if (!j.is_object()) Fail(where, field, "expected an object {width, height, K, distortion}");
   Camera c;
-  c.width = static_cast<int>(
-      RequireNumber(RequireField(j, "width", where + ": " + field), where, field + ".width"));
-  c.height = static_cast<int>(
-      RequireNumber(RequireField(j, "height", where + ": " + field), where, field + ".height"));
-  if (c.width <= 0 || c.height <= 0) Fail(where, field + ".width/height", "expected > 0");
+  const double width =
+      RequireNumber(RequireField(j, "width", where + ": " + field), where, field + ".width");
+  const double height =
+      RequireNumber(RequireField(j, "height", where + ": " + field), where, field + ".height");
+  // Before the casts: a double beyond int's range does not convert (1e10 did).
+  if (!(width >= 1 && height >= 1 && width <= 65535 && height <= 65535))
+    Fail(where, field + ".width/height", "expected 1 to 65535 pixels");
+  c.width = static_cast<int>(width);
+  c.height = static_cast<int>(height);
   c.K = JsonMatrix3(RequireField(j, "K", where + ": " + field), where, field + ".K");
   if (!(c.K(0, 0) > 0 && c.K(1, 1) > 0)) Fail(where, field + ".K", "expected fx, fy > 0");
   if (j.contains("distortion")) {

@@ -1,6 +1,7 @@
 #include "results/result_file.h"
 
 #include <algorithm>
+#include <limits>
 
 #include "geometry/mesh_io.h"
 #include "results/camera_json.h"
@@ -23,7 +24,9 @@ Json Extra(const Json& j, const std::vector<std::string>& known) {
 
 int RequireCount(const Json& j, const std::string& where, const std::string& field) {
   const double v = RequireNumber(j, where, field);
-  if (v < 0 || v != static_cast<double>(static_cast<long long>(v)))
+  // Up to int's range, so that it converts (RequireNumber allows up to 1e12).
+  if (v < 0 || v > std::numeric_limits<int>::max() ||
+      v != static_cast<double>(static_cast<long long>(v)))
     Fail(where, field, "expected a count (integer >= 0), got " + j.dump());
   return static_cast<int>(v);
 }

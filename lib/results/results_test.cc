@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <random>
+#include <tuple>
 
 #include "geometry/mesh.h"
 #include "results/evaluation.h"
@@ -219,6 +220,23 @@ TEST(ResultFile, RoundTripKeepsExtraFieldsAndRejectsBadOnes) {
   j = ResultToJson(r);
   j["timings_ms"]["features"] = "fast";
   EXPECT_THROW(ResultFromJson(j, "a/result.json"), Error);
+  // fuzz_result: a camera 1e10 pixels wide was cast to int (undefined behaviour); counts up to
+  // RequireNumber's 1e12 the same.
+  for (const auto& [pointer, value, field] :
+       std::vector<std::tuple<std::string, double, std::string>>{
+           {"/camera/width", 1e10, "camera.width/height: expected 1 to 65535 pixels"},
+           {"/camera/height", 0.5, "camera.width/height: expected 1 to 65535 pixels"},
+           {"/objects/0/matches", 3e9, "objects[0].matches: expected a count"}}) {
+    j = ResultToJson(r);
+    j[Json::json_pointer(pointer)] = value;
+    try {
+      ResultFromJson(j, "a/result.json");
+      FAIL() << pointer << " = " << value << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("a/result.json: " + field), std::string::npos)
+          << e.what();
+    }
+  }
   // A missing mesh leaves the old folder untouched.
   EXPECT_THROW(WriteResultFolder(tmp / "a", r, {}), Error);
   EXPECT_TRUE(fs::exists(tmp / "a" / "box.ply"));
