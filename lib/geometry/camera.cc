@@ -1,6 +1,9 @@
 #include "geometry/camera.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <functional>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <sstream>
@@ -11,9 +14,14 @@
 namespace defrecon {
 namespace {
 
-// OpenCV's parsers (4.6) read lines as C strings: a NUL byte leaves the rest of a line from the
-// one before in the buffer, on which the YAML parser can loop forever. Calibration files are
-// text: control characters other than tab and line ends are refused first.
+// OpenCV's YAML and XML parsers (4.6) are not safe on malformed files: fuzz_camera found one
+// crashing on "<?xml YAonML=" and others looping forever (on a NUL byte, on a '-' line after a
+// "..."). Calibration files are small and regular, so they are held to the layout OpenCV
+// writes before OpenCV parses them: text, then YAML line by line or XML tag by tag.
+using Refuse = std::function<void(const std::string& what)>;
+
+bool IsNameChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
 void CheckText(const std::string& text, const std::string& where) {
   int line = 1;
   for (const unsigned char c : text) {
@@ -24,32 +32,153 @@ void CheckText(const std::string& text, const std::string& where) {
   }
 }
 
-// OpenCV's YAML parser (4.6) loops forever on a line starting with '-' where a document may
-// begin once a first one has ended: after "...", or after a top-level block that does not
-// start at column 0, which it leaves as if its next line were a "---". The calibration files
-// OpenCV writes are one document whose keys start at column 0; others are refused first.
-void CheckYamlLayout(const std::string& text, const std::string& where) {
-  std::istringstream lines(text);
-  std::string line;
-  bool started = false, keys = false;  // past the "---", past the first key
-  for (int n = 1; std::getline(lines, line); ++n) {
-    const size_t first = line.find_first_not_of(" \r");
-    if (first == std::string::npos || line[first] == '#') continue;
-    const std::string field = "line " + std::to_string(n);
-    if (!started && !keys && line[0] == '%') continue;  // a directive: %YAML:1.0
-    const bool marker = line.compare(0, 3, "---") == 0 || line.compare(0, 3, "...") == 0;
-    if (marker && (started || keys || line[0] == '.'))
-      Fail(where, field, "expected one YAML document (the calibration file as OpenCV writes it)");
-    if (marker) {
-      const size_t rest = line.find_first_not_of(" \r", 3);
-      if (rest != std::string::npos && line[rest] != '#')
-        Fail(where, field, "expected nothing after '---' (the keys start on the next line)");
-      started = true;
-    } else if (!keys) {
-      if (first != 0) Fail(where, field, "expected the first key at column 0");
-      keys = true;
+// A YAML scalar: a quoted string, or a number or word.
+void CheckScalar(const std::string& v, const Refuse& refuse) {
+  if (v[0] == '"' || v[0] == '\'') {
+    if (v.size() < 2 || v.back() != v[0] || v.find_first_of("\"'\\", 1) != v.size() - 1)
+      refuse("expected a quoted string");
+    return;
+  }
+  for (const char c : v)
+    if (!(IsNameChar(c) || c == '.' || c == '+' || c == '-' || c == ' '))
+      refuse("expected a number, a word or a quoted string");
+  if (v[0] == '-' && v.size() > 1 && v[1] == ' ') refuse("expected a number, not a list item");
+}
+
+// The rest of a YAML flow sequence of numbers and quoted strings; true when it ends here.
+bool CheckSequence(const std::string& s, const Refuse& refuse) {
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == ']') {
+      if (s.find_first_not_of(' ', i + 1) != std::string::npos)
+        refuse("expected nothing after ']'");
+      return true;
+    }
+    if (s[i] == '"') {
+      const size_t end = s.find('"', i + 1);
+      if (end == std::string::npos || s.find('\\', i) < end) refuse("expected a quoted string");
+      i = end;
+    } else if (!(IsNameChar(s[i]) || std::strchr(".+-, ", s[i]))) {
+      refuse("expected numbers in the sequence");
     }
   }
+  return false;
+}
+
+// %YAML:1.0, ---, then "key: value" at column 0, a matrix's "key: value" indented below its
+// "key: !!opencv-matrix", values scalars or [sequences] over one line or more, # comments.
+void CheckYaml(const std::string& text, const std::string& where) {
+  std::istringstream lines(text);
+  std::string line;
+  bool header = true, in_matrix = false, in_sequence = false;
+  for (int n = 1; std::getline(lines, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const Refuse refuse = [&](const std::string& what) {
+      Fail(where, "line " + std::to_string(n), what + " (the layout OpenCV writes)");
+    };
+    const size_t indent = line.find_first_not_of(' ');
+    if (indent == std::string::npos || line[indent] == '#') continue;
+    if (in_sequence) {
+      in_sequence = !CheckSequence(line.substr(indent), refuse);
+      continue;
+    }
+    if (header && line.compare(0, 5, "%YAML") == 0) continue;
+    if (header && line.compare(0, 3, "---") == 0) {
+      if (line.find_first_not_of(' ', 3) != std::string::npos) refuse("expected nothing after ---");
+      header = false;
+      continue;
+    }
+    header = false;
+    if (indent > 0 && !in_matrix) refuse("expected a key at column 0");
+    if (indent == 0) in_matrix = false;
+    size_t colon = indent;
+    while (colon < line.size() && IsNameChar(line[colon])) ++colon;
+    if (colon == indent || colon == line.size() || line[colon] != ':' ||
+        (colon + 1 < line.size() && line[colon + 1] != ' '))
+      refuse("expected \"key: value\"");
+    const size_t start = line.find_first_not_of(' ', colon + 1);
+    if (start == std::string::npos) refuse("expected a value after the key");
+    const std::string value = line.substr(start, line.find_last_not_of(' ') + 1 - start);
+    if (indent == 0 && (value == "!!opencv-matrix" || value == "!!opencv-nd-matrix")) {
+      in_matrix = true;
+    } else if (value[0] == '[') {
+      in_sequence = !CheckSequence(value.substr(1), refuse);
+    } else {
+      CheckScalar(value, refuse);
+    }
+  }
+  if (in_sequence) Fail(where, "", "a sequence [ is not closed (the layout OpenCV writes)");
+}
+
+// <?xml ...?>, then one element of elements at most three deep (<opencv_storage>, a key, a
+// matrix's field), with name="value" attributes, text without entities, <!-- comments -->.
+void CheckXml(const std::string& t, const std::string& where) {
+  size_t i = 0;
+  const Refuse refuse = [&](const std::string& what) {
+    const auto line = std::count(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(i), '\n');
+    Fail(where, "line " + std::to_string(line + 1), what + " (the layout OpenCV writes)");
+  };
+  const auto skip_space = [&] {
+    while (i < t.size() && std::isspace(static_cast<unsigned char>(t[i]))) ++i;
+  };
+  const auto name = [&] {
+    const size_t start = i;
+    while (i < t.size() && IsNameChar(t[i])) ++i;
+    if (i == start || std::isdigit(static_cast<unsigned char>(t[start])))
+      refuse("expected a tag or attribute name");
+    return t.substr(start, i - start);
+  };
+  const auto attributes = [&] {
+    for (skip_space(); i < t.size() && IsNameChar(t[i]); skip_space()) {
+      name();
+      if (t.compare(i, 2, "=\"") != 0) refuse("expected =\"value\"");
+      const size_t end = t.find('"', i + 2);
+      if (end == std::string::npos || t.find_first_of("<&", i) < end)
+        refuse("expected a quoted attribute value");
+      i = end + 1;
+    }
+  };
+  skip_space();
+  if (t.compare(i, 5, "<?xml") != 0) refuse("expected <?xml ...?>");
+  i += 5;
+  attributes();
+  if (t.compare(i, 2, "?>") != 0) refuse("expected ?>");
+  i += 2;
+  std::vector<std::string> open;
+  bool root = false;
+  for (;;) {
+    const size_t tag = std::min(t.find('<', i), t.size());
+    if (t.find('&', i) < tag) refuse("expected no entity");
+    if (open.empty() && t.find_first_not_of(" \t\r\n", i) < tag) refuse("expected an element");
+    if ((i = tag) == t.size()) break;
+    if (t.compare(i, 4, "<!--") == 0) {
+      const size_t end = t.find("-->", i + 4);
+      if (end == std::string::npos) refuse("expected -->");
+      i = end + 3;
+    } else if (t.compare(i, 2, "</") == 0) {
+      i += 2;
+      if (open.empty() || name() != open.back()) refuse("expected the end of an open element");
+      skip_space();
+      if (t.compare(i, 1, ">") != 0) refuse("expected >");
+      ++i;
+      open.pop_back();
+    } else {
+      ++i;
+      if (open.empty() && root) refuse("expected one root element");
+      open.push_back(name());
+      attributes();
+      if (t.compare(i, 2, "/>") == 0) {
+        open.pop_back();
+        ++i;
+      } else if (t.compare(i, 1, ">") != 0) {
+        refuse("expected >");
+      }
+      ++i;
+      if (open.size() > 3) refuse("expected elements at most three deep");
+      root = true;
+    }
+  }
+  if (!open.empty()) refuse("expected </" + open.back() + ">");
+  if (!root) refuse("expected <opencv_storage>");
 }
 
 }  // namespace
@@ -69,7 +198,11 @@ Camera ReadOpenCvCamera(const std::filesystem::path& path) {
   if (!fs::exists(path)) Fail(where, "", "no such file");
   const std::string text = ReadFile(path);
   CheckText(text, where);
-  if (text.compare(0, 1, "<") != 0 && text.compare(0, 1, "{") != 0) CheckYamlLayout(text, where);
+  if (text.compare(0, 1, "<") == 0) {
+    CheckXml(text, where);
+  } else {
+    CheckYaml(text, where);
+  }
   cv::FileStorage fsr;
   try {
     fsr.open(path.string(), cv::FileStorage::READ);

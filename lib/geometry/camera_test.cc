@@ -74,7 +74,8 @@ TEST(OpenCvCamera, HugeMatricesAreRefusedBeforeTheyAreAllocated) {
   }
 }
 
-// fuzz_camera: OpenCV's YAML parser threw std::length_error (not cv::Exception) on this file.
+// fuzz_camera: OpenCV's YAML parser threw std::length_error (not cv::Exception) on this file;
+// the layout check now refuses it first (and a parser's std::exception is still caught).
 TEST(OpenCvCamera, FilesOpenCvCannotParseAreRefused) {
   testing::TempDir dir;
   WriteFileAtomic(dir / "camera.yml",
@@ -85,27 +86,31 @@ TEST(OpenCvCamera, FilesOpenCvCannotParseAreRefused) {
     ReadOpenCvCamera(dir / "camera.yml");
     FAIL() << "accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("camera.yml: not an OpenCV YAML/XML file"),
+    EXPECT_NE(std::string(e.what()).find("camera.yml: line 8: expected \"key: value\""),
               std::string::npos)
         << e.what();
   }
 }
 
 // fuzz_camera: OpenCV's YAML parser looped forever on a line starting with '-' after the end
-// of a first document ("...", or a top-level block it left through a line not at column 0).
-// Files not laid out as OpenCV writes them (one document, keys from column 0) or with control
-// characters are refused naming the line, before OpenCV parses them; comments are fine.
-TEST(OpenCvCamera, YamlNotLaidOutAsOpenCvWritesItIsRefusedNamingTheLine) {
+// of a first document ("...", or a top-level block it left through a line not at column 0)
+// and on a NUL byte; its XML parser crashed on "<?xml YAonML=". Files not laid out as OpenCV
+// writes them are refused naming the line before OpenCV parses them.
+TEST(OpenCvCamera, FilesNotLaidOutAsOpenCvWritesThemAreRefusedNamingTheLine) {
   testing::TempDir dir;
   for (const auto& [text, what] : std::vector<std::pair<std::string, std::string>>{
-           {"%YAML:1.0\n---\na: 1\n...\n-\n", "line 4: expected one YAML document"},
-           {"%YAML:1.0\n---\na: 1\n---\nb: 2\n", "line 4: expected one YAML document"},
-           {"%YAML:1.0\n--- %:.\n0\n-", "line 2: expected nothing after '---'"},
-           {"%YAML:1.0\n---\n  image_width: 640\n0\n",
-            "line 3: expected the first key at column 0"},
-           // A NUL in the directive line: the line before stays in OpenCV's buffer.
+           {"%YAML:1.0\n---\na: 1\n...\n-\n", "line 4: expected \"key: value\""},
+           {"%YAML:1.0\n---\na: 1\n---\nb: 2\n", "line 4: expected \"key: value\""},
+           {"%YAML:1.0\n--- %:.\n0\n-", "line 2: expected nothing after ---"},
+           {"%YAML:1.0\n---\n  image_width: 640\n0\n", "line 3: expected a key at column 0"},
+           {"%YAML:1.0\n---\na: [ 1, 2,\n  3\n", "a sequence [ is not closed"},
            {std::string("%YAML:1.\0\nr\n   -]\n2\n", 20),
-            "line 1: expected text, got the control character 0"}}) {
+            "line 1: expected text, got the control character 0"},
+           {"<?xml YAonML=", "line 1: expected =\"value\""},
+           {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<a>1</b>\n", "line 3: expected the end"},
+           {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<a>1</a>\n",
+            "line 4: expected </opencv_storage>"},
+           {"{\"image_width\": 640}", "line 1: expected \"key: value\""}}) {
     WriteFileAtomic(dir / "camera.yml", text);
     try {
       ReadOpenCvCamera(dir / "camera.yml");
@@ -114,12 +119,19 @@ TEST(OpenCvCamera, YamlNotLaidOutAsOpenCvWritesItIsRefusedNamingTheLine) {
       EXPECT_NE(std::string(e.what()).find("camera.yml: " + what), std::string::npos) << e.what();
     }
   }
-  WriteOpenCvCamera(dir / "camera.yml", DefaultCamera(640, 480));
+  // What OpenCV writes, with comments, in both formats, and the calibration file of
+  // sample_data.
+  Camera c = DefaultCamera(640, 480);
+  c.distortion = {0.1, -0.05, 0, 0, 0.01, 0.08, -0.04, 0.005};
+  WriteOpenCvCamera(dir / "camera.yml", c);
   const std::string written = testing::FileBytes(dir / "camera.yml");
   const size_t keys = written.find("---\n") + 4;
   WriteFileAtomic(dir / "camera.yml",
                   written.substr(0, keys) + "# calibrated, 0.3% RMS\n" + written.substr(keys));
-  EXPECT_EQ(ReadOpenCvCamera(dir / "camera.yml").width, 640);
+  EXPECT_EQ(ReadOpenCvCamera(dir / "camera.yml").distortion, c.distortion);
+  WriteOpenCvCamera(dir / "camera.xml", c);
+  EXPECT_EQ(ReadOpenCvCamera(dir / "camera.xml").distortion, c.distortion);
+  EXPECT_EQ(ReadOpenCvCamera(testing::SampleData("eval/images/camera.yml")).width, 1280);
 }
 
 }  // namespace
