@@ -57,13 +57,7 @@ TEST(FeatureFile, NonFiniteOrAbsurdKeypointsAreRefused) {
     Features f = Example();
     f.keypoints[1] = bad;
     WriteFeatureFile(dir / "bad.feat", f);
-    try {
-      ReadFeatureFile(dir / "bad.feat");
-      FAIL() << "accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("bad.feat: keypoints[1]"), std::string::npos)
-          << e.what();
-    }
+    testing::ExpectError([&] { ReadFeatureFile(dir / "bad.feat"); }, "bad.feat: keypoints[1]");
   }
 }
 

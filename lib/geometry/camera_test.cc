@@ -63,15 +63,8 @@ TEST(OpenCvCamera, HugeMatricesAreRefusedBeforeTheyAreAllocated) {
                   "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n"
                   "distortion_coefficients: !!opencv-matrix\n   rows: 100000\n   cols: 20000\n"
                   "   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n");
-  try {
-    ReadOpenCvCamera(dir / "camera.yml");
-    FAIL() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(
-                  "camera.yml: distortion_coefficients: expected a matrix of at most 16 x 16"),
-              std::string::npos)
-        << e.what();
-  }
+  testing::ExpectError([&] { ReadOpenCvCamera(dir / "camera.yml"); },
+                       "camera.yml: distortion_coefficients: expected a matrix of at most 16 x 16");
 }
 
 // fuzz_camera: OpenCV's YAML parser threw std::length_error (not cv::Exception) on this file;
@@ -82,14 +75,8 @@ TEST(OpenCvCamera, FilesOpenCvCannotParseAreRefused) {
                   "%YAML:1.0\n---\nimage_width: 1280\nimage_height: 720\n"
                   "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   :tdd \n"
                   "   data: [ 1300., 0.,2640., 0., 13.00, 360., 0., 0., 1. ]\n");
-  try {
-    ReadOpenCvCamera(dir / "camera.yml");
-    FAIL() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("camera.yml: line 8: expected \"key: value\""),
-              std::string::npos)
-        << e.what();
-  }
+  testing::ExpectError([&] { ReadOpenCvCamera(dir / "camera.yml"); },
+                       "camera.yml: line 8: expected \"key: value\"");
 }
 
 // fuzz_camera: OpenCV's YAML parser looped forever on a line starting with '-' after the end
@@ -112,12 +99,7 @@ TEST(OpenCvCamera, FilesNotLaidOutAsOpenCvWritesThemAreRefusedNamingTheLine) {
             "line 4: expected </opencv_storage>"},
            {"{\"image_width\": 640}", "line 1: expected \"key: value\""}}) {
     WriteFileAtomic(dir / "camera.yml", text);
-    try {
-      ReadOpenCvCamera(dir / "camera.yml");
-      FAIL() << "accepted:\n" << text;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("camera.yml: " + what), std::string::npos) << e.what();
-    }
+    testing::ExpectError([&] { ReadOpenCvCamera(dir / "camera.yml"); }, "camera.yml: " + what);
   }
   // What OpenCV writes, with comments, in both formats, and the calibration file of
   // sample_data.

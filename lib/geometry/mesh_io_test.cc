@@ -42,12 +42,7 @@ TEST(Ply, CountsAndIndicesBeyondTheFileAreRefused) {
            {ply("3", "1", points + "3 0 1 -2\n"), "face: vertex index out of range"},
            {ply("-1", "0", points), "element vertex: count 18446744073709551615"}}) {
     WriteFileAtomic(dir / "bad.ply", text);
-    try {
-      ReadPly(dir / "bad.ply");
-      FAIL() << "accepted:\n" << text;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("bad.ply: " + what), std::string::npos) << e.what();
-    }
+    testing::ExpectError([&] { ReadPly(dir / "bad.ply"); }, "bad.ply: " + what);
   }
   WriteFileAtomic(dir / "good.ply", ply("3", "1", points + "3 0 1 2\n"));
   EXPECT_EQ(ReadPly(dir / "good.ply").faces.size(), 1u);

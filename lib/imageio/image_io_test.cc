@@ -138,13 +138,7 @@ TEST(ImageIo, ImagesOverTwoHundredMegapixelsAreRefused) {
   const auto expect_refused = [&](const std::string& name, const std::vector<unsigned char>& bytes,
                                   const std::string& what) {
     WriteFileAtomic(dir / name, std::string(bytes.begin(), bytes.end()));
-    try {
-      ReadImage(dir / name, false);
-      FAIL() << name << " was read";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(name + ": size: " + what), std::string::npos)
-          << e.what();
-    }
+    testing::ExpectError([&] { ReadImage(dir / name, false); }, name + ": size: " + what);
   };
   // JPEG: height and width of the baseline frame header (SOF0), 5 and 7 bytes after it.
   std::vector<unsigned char> jpeg = EncodeImage(m, ImageFormat::kJpeg);

@@ -9,6 +9,7 @@
 #include "meshing/surface_entry.h"
 #include "meshing/surface_meshing.h"
 #include "option_checks.h"
+#include "testing.h"
 #include "util/error.h"
 
 namespace defrecon {
@@ -210,12 +211,7 @@ TEST(ReconstructDiskSurface, FailsOnTooFewOrScatteredPoints) {
   std::uniform_real_distribution<float> u(-100, 100);
   std::vector<Eigen::Vector3f> cloud;
   for (int i = 0; i < 1500; ++i) cloud.emplace_back(u(rng), u(rng), u(rng));
-  try {
-    ReconstructDiskSurface(cloud, o, "cloud", nullptr);
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("cloud"), std::string::npos) << e.what();
-  }
+  testing::ExpectError([&] { ReconstructDiskSurface(cloud, o, "cloud", nullptr); }, "cloud");
 }
 
 TEST(MakeSurfaceEntry, LocatesFeaturesAndStoresTheMetric) {

@@ -208,12 +208,8 @@ TEST(ObjectDatabase, NotASqliteFileIsRefusedAndLeftUnchanged) {
   const auto path = dir / "o.db";
   WriteFileAtomic(path, std::string(4096, 'x'));
   const std::string before = testing::FileBytes(path);
-  try {
-    ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("not a SQLite database"), std::string::npos) << e.what();
-  }
+  testing::ExpectError([&] { ObjectDatabase db(path, ObjectDatabase::Mode::kCreate); },
+                       "not a SQLite database");
   EXPECT_EQ(testing::FileBytes(path), before);
 }
 

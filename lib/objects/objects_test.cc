@@ -144,14 +144,8 @@ TEST(TemplateFiles, FormatVersionIsComparedAsANumber) {
   testing::TempDir dir;
   fs::create_directories(dir / "x");
   WriteFileAtomic(dir / "x" / "template.json", R"({"format_version": 1e10, "name": "x"})");
-  try {
-    ReadTemplateDescription(dir / "x");
-    FAIL() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("template.json: format_version: expected 1, got 1"),
-              std::string::npos)
-        << e.what();
-  }
+  testing::ExpectError([&] { ReadTemplateDescription(dir / "x"); },
+                       "template.json: format_version: expected 1, got 1");
 }
 
 // fuzz_template: a deformation (or notes, or points) that was no string threw nlohmann's
@@ -177,13 +171,7 @@ TEST(TemplateFiles, OptionalFieldsAreCheckedAndNamed) {
     Json j = written;
     j[key] = value;
     WriteJsonFile(t.dir / "template.json", j);
-    try {
-      ReadTemplateDescription(t.dir);
-      FAIL() << key << " accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("template.json: " + what), std::string::npos)
-          << e.what();
-    }
+    testing::ExpectError([&] { ReadTemplateDescription(t.dir); }, "template.json: " + what);
   }
 }
 

@@ -69,24 +69,13 @@ TEST(HypothesesFile, ObjectNamesThatArePathsAreRefused) {
     HypothesesFile f = Example();
     f.hypotheses[1].name = name;
     WriteHypothesesFile(dir / "h.json", f);
-    try {
-      ReadHypothesesFile(dir / "h.json");
-      FAIL() << "accepted the name " << name;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("hypotheses[1].name"), std::string::npos) << e.what();
-    }
+    testing::ExpectError([&] { ReadHypothesesFile(dir / "h.json"); }, "hypotheses[1].name");
   }
   HypothesesFile twice = Example();
   twice.hypotheses[1].name = twice.hypotheses[0].name;
   WriteHypothesesFile(dir / "t.json", twice);
-  try {
-    ReadHypothesesFile(dir / "t.json");
-    FAIL() << "accepted a duplicated hypothesis";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("hypotheses[1].name: \"graffiti\" is hypothesised twice"),
-              std::string::npos)
-        << e.what();
-  }
+  testing::ExpectError([&] { ReadHypothesesFile(dir / "t.json"); },
+                       "hypotheses[1].name: \"graffiti\" is hypothesised twice");
   HypothesesFile f = Example();
   f.hypotheses[0].word_match_pairs = {{-1, 3}};
   WriteHypothesesFile(dir / "p.json", f);

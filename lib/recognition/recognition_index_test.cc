@@ -72,12 +72,7 @@ TEST(RecognitionIndex, NoIndexTellsToRunIndexVocab) {
   testing::TempDir dir;
   ObjectDatabase db(dir / "o.db", ObjectDatabase::Mode::kCreate);
   db.PutObject(MakeEntry("a", ObjectDescriptors(1, 50)));
-  try {
-    LoadRecognitionIndex(db);
-    FAIL() << "loaded a missing index";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("index-vocab"), std::string::npos) << e.what();
-  }
+  testing::ExpectError([&] { LoadRecognitionIndex(db); }, "index-vocab");
   UpdateRecognitionIndex(db, SmallTree());
   EXPECT_EQ(LoadRecognitionIndex(db).objects.size(), 1u);
   db.connection_for_tests().Exec("UPDATE vocab_tree SET format_version = 0");

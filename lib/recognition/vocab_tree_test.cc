@@ -8,6 +8,7 @@
 #include <random>
 #include <set>
 
+#include "testing.h"
 #include "util/error.h"
 
 namespace defrecon {
@@ -158,13 +159,7 @@ TEST(VocabTree, ChildLinksPastTheEndAreRefusedWithoutOverflow) {
   const int32_t huge = 0x7fffff00;
   std::memcpy(blob.data() + 20 + 4, &huge, sizeof(huge));  // node 0: first_child
   std::memcpy(blob.data() + 20 + 8, &huge, sizeof(huge));  // node 0: num_children
-  try {
-    VocabTree::Deserialize(blob, "db");
-    FAIL() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("db: vocab_tree.data: node 0"), std::string::npos)
-        << e.what();
-  }
+  testing::ExpectError([&] { VocabTree::Deserialize(blob, "db"); }, "db: vocab_tree.data: node 0");
 }
 
 }  // namespace

@@ -131,12 +131,7 @@ TEST(GroundTruth, BadFieldsAreNamed) {
   Json j = ReadJsonFile(tmp / "p" / kGroundTruthFile);
   j["objects"][0]["pose"]["R"][0][0] = 3.0;
   WriteJsonFile(tmp / "p" / kGroundTruthFile, j);
-  try {
-    ReadGroundTruth(tmp / "p");
-    FAIL() << "accepted a non-rotation";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("objects[0].pose.R"), std::string::npos) << e.what();
-  }
+  testing::ExpectError([&] { ReadGroundTruth(tmp / "p"); }, "objects[0].pose.R");
 }
 
 // A result whose mesh is the truth itself, then the same with a known perturbation.
@@ -229,13 +224,7 @@ TEST(ResultFile, RoundTripKeepsExtraFieldsAndRejectsBadOnes) {
            {"/objects/0/matches", 3e9, "objects[0].matches: expected a count"}}) {
     j = ResultToJson(r);
     j[Json::json_pointer(pointer)] = value;
-    try {
-      ResultFromJson(j, "a/result.json");
-      FAIL() << pointer << " = " << value << " accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("a/result.json: " + field), std::string::npos)
-          << e.what();
-    }
+    testing::ExpectError([&] { ResultFromJson(j, "a/result.json"); }, "a/result.json: " + field);
   }
   // A missing mesh leaves the old folder untouched.
   EXPECT_THROW(WriteResultFolder(tmp / "a", r, {}), Error);

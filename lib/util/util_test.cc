@@ -169,12 +169,7 @@ TEST(Files, FolderNameIgnoresTrailingSlash) {
 TEST(Json, SyntaxErrorNamesFileLineAndColumn) {
   testing::TempDir dir;
   WriteFileAtomic(dir / "bad.json", "{\n  \"a\": 1,\n  \"b\": ]\n}\n");
-  try {
-    ReadJsonFile(dir / "bad.json");
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.json: line 3"), std::string::npos) << e.what();
-  }
+  testing::ExpectError([&] { ReadJsonFile(dir / "bad.json"); }, "bad.json: line 3");
 }
 
 // 100 000 nested '[' in a hypotheses or template file overflowed the stack in nlohmann::json's

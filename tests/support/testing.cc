@@ -1,5 +1,6 @@
 #include "testing.h"
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,6 +9,8 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+
+#include "util/error.h"
 
 namespace defrecon::testing {
 
@@ -110,6 +113,15 @@ CommandResult LoadResult(const fs::path& dir, const std::string& name) {
   r.out = FileBytes(dir / (name + ".out"));
   r.err = FileBytes(dir / (name + ".err"));
   return r;
+}
+
+void ExpectError(const std::function<void()>& f, const std::string& expected) {
+  try {
+    f();
+    ADD_FAILURE() << "accepted; expected an error containing: " << expected;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+  }
 }
 
 std::filesystem::path SourceDir() { return DEFRECON_SOURCE_DIR; }

@@ -61,6 +61,10 @@ class SharedSetup {
 void SaveResult(const std::filesystem::path& dir, const std::string& name, const CommandResult& r);
 CommandResult LoadResult(const std::filesystem::path& dir, const std::string& name);
 
+// Expects `f` to throw a defrecon::Error whose message contains `expected` (a refusal naming
+// its file and field); any other outcome fails the calling test.
+void ExpectError(const std::function<void()>& f, const std::string& expected);
+
 // Byte-for-byte contents, for "the database is unchanged" checks.
 std::string FileBytes(const std::filesystem::path& path);
 
