@@ -46,6 +46,11 @@ target_compile_options(defrecon_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsh
                                                    -Wnon-virtual-dtor)
 if(DEFRECON_WERROR)
   target_compile_options(defrecon_warnings INTERFACE -Werror)
+  if(DEFRECON_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12's flow analysis on ASan-instrumented code reports uninitialized reads inside
+    # libstdc++ (std::regex, std::function) that the plain build does not: not ours to fix.
+    target_compile_options(defrecon_warnings INTERFACE -Wno-error=maybe-uninitialized)
+  endif()
 endif()
 
 # Every executable lands here, so pipelines find them through one BIN folder.

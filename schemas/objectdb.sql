@@ -1,17 +1,17 @@
--- defrecon object database, schema version 2 (PRAGMA user_version).
+-- defrecon object database, schema version 3 (PRAGMA user_version).
 -- Blobs are little-endian arrays; their element layout is given beside each column.
 -- A later version adds schemas/migrations/NNN_to_MMM.sql and raises user_version; the
 -- library applies migrations in order, each in one transaction.
 
-PRAGMA user_version = 2;
+PRAGMA user_version = 3;
 
 CREATE TABLE objects (
   id          INTEGER PRIMARY KEY,
   name        TEXT NOT NULL UNIQUE,
   kind        TEXT NOT NULL CHECK (kind IN ('developable', 'non-developable')),
   material    TEXT NOT NULL DEFAULT '',
-  deformation TEXT NOT NULL DEFAULT 'isometric',
-  stiffness   REAL,
+  deformation TEXT NOT NULL DEFAULT 'isometric',  -- isometric | extensible | conformal | rigid
+  deformation_params TEXT NOT NULL DEFAULT '{}',  -- JSON: the model's parameters (stiffness)
   width_mm    REAL,            -- developable: flattened size
   height_mm   REAL,
   extent_mm   REAL,            -- non-developable: longest side of the oriented bounding box

@@ -2,7 +2,7 @@
 // result.json, <name>.ply per accepted object, overlay.png (and textured OBJs on request).
 #include <tbb/parallel_for.h>
 
-#include <cstdio>
+#include <cmath>
 
 #include "common/tool_main.h"
 #include "objectdb/object_database.h"
@@ -20,7 +20,9 @@ struct Options {
   std::string summarize;
   std::vector<std::string> summary_photos;
   std::string db;
-  bool no_refine = false, no_rigid = false, obj = false, force = false;
+  bool obj = false, force = false;
+  std::string deformation;
+  std::optional<double> stiffness;
   PhotoReconstructionOptions photo;
 };
 
@@ -31,24 +33,16 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
   if (!o.force && ResultUpToDate(in, o.db)) return "up to date";
   const PhotoReconstruction r = ReconstructPhoto(in, db, o.photo);
   WritePhotoReconstruction(dir, r, o.obj);
-  char line[200];
-  std::snprintf(line, sizeof(line), "%zu object(s), %zu rejected, %.0f ms", r.result.objects.size(),
-                r.result.rejected.size(), clock.Ms());
-  return line;
+  return std::to_string(r.result.objects.size()) + " object(s), " +
+         std::to_string(r.result.rejected.size()) + " rejected, " +
+         std::to_string(std::lround(clock.Ms())) + " ms";
 }
 
 // --summarize: OUT/summary.json of the batch's result folders.
 int Summarize(const Options& o) {
   const BatchSummary summary = SummarizeBatch(o.summarize, o.summary_photos);
   WriteBatchSummary(o.summarize, summary);
-  for (const BatchSummary::Photo& photo : summary.per_photo) {
-    std::string names;
-    for (const std::string& n : photo.objects) names += " " + n;
-    Info("reconstruct: " + photo.photo + ":" + (names.empty() ? " no object" : names));
-  }
-  Info("reconstruct: " + (fs::path(o.summarize) / kSummaryFile).string() + ": " +
-       std::to_string(summary.photos) + " photo(s), " + std::to_string(summary.objects_accepted) +
-       " object(s), " + std::to_string(summary.failed.size()) + " failed");
+  for (const std::string& line : SummaryLines(summary)) Info("reconstruct: " + line);
   return summary.failed.empty() ? 0 : 1;
 }
 
@@ -60,7 +54,9 @@ int main(int argc, char** argv) {
   return RunTool(
       "reconstruct",
       "Reconstructs in 3D every object detect-warp accepted in each photo folder OUT/<stem>/: "
-      "analytical isometric shape-from-template refined with Ceres. Writes result.json, "
+      "each object's deformation model (isometric, extensible, conformal or rigid, from the "
+      "database) "
+      "solved analytically and refined with Ceres. Writes result.json, "
       "<name>.ply (x y z in the camera frame, mm; u v template coordinates) and overlay.png.",
       argc, argv,
       [&](CLI::App& app) {
@@ -71,7 +67,7 @@ int main(int argc, char** argv) {
         app.add_option("--photo", o.summary_photos,
                        "With --summarize: the photo stems of the batch (default: every folder)");
         app.add_option("--db", o.db, "Object database")->check(CLI::ExistingFile);
-        app.add_flag("--no-refine", o.no_refine, "Keep the analytical solution (no Ceres)");
+        app.add_flag("!--no-refine", ro.refine, "Keep the analytical solution (no Ceres)");
         app.add_flag("--obj", o.obj, "Also write a textured <name>.obj per object");
         app.add_flag("!--fixed-focal", o.photo.refine_focal,
                      "Keep the default focal length of photos without calibration (by default it "
@@ -89,7 +85,7 @@ int main(int argc, char** argv) {
                        "warp's depth there trusted; elsewhere the template is fitted to the "
                        "supported neighbours (negative: the warp everywhere)")
             ->capture_default_str();
-        app.add_flag("--no-rigid", o.no_rigid,
+        app.add_flag("!--no-rigid", ro.rigid_hypothesis,
                      "Never start from the template posed rigidly, always from the analytical "
                      "shape");
         app.add_option("--support-matches", ro.support_matches,
@@ -103,6 +99,10 @@ int main(int argc, char** argv) {
         app.add_option("--bending-weight", ro.refine_options.bending_weight,
                        "Weight of the Laplacian bending residuals")
             ->capture_default_str();
+        app.add_option("--deformation", o.deformation,
+                       "Reconstruct every object with this model instead of its own (" +
+                           DeformationKindNames() + ")");
+        app.add_option("--stiffness", o.stiffness, "With --deformation extensible: its stiffness");
         app.add_option("--max-reprojection-px", ro.max_reprojection_rms_px,
                        "Reject a reconstruction whose reprojection RMS exceeds this")
             ->capture_default_str();
@@ -111,9 +111,10 @@ int main(int argc, char** argv) {
         if (!o.summarize.empty()) return Summarize(o);
         if (o.stems.empty() || o.db.empty())
           Fail("", "arguments", "expected --db FILE and photo folders OUT/<stem>/ (see --help)");
-        ro.refine = !o.no_refine;
-        ro.rigid_hypothesis = !o.no_rigid;
         o.photo.load_textures = o.obj;
+        if (!o.deformation.empty())
+          o.photo.deformation = {
+              ParseDeformationKind(o.deformation, "reconstruct", "--deformation"), o.stiffness};
         o.photo.Check();  // once, not once per photo
         const ObjectDatabase db(o.db, ObjectDatabase::Mode::kReadOnly);
         Progress progress("reconstruct", o.stems.size());

@@ -54,12 +54,15 @@ void WriteTexturedObj(const std::filesystem::path& dir, const std::string& name,
 }
 
 Json ObjectJson(const ObjectRecord& r, size_t features, const TriMesh& m) {
-  Json j = {{"name", r.name},         {"kind", ToString(r.kind)},
-            {"material", r.material}, {"deformation", r.deformation},
-            {"notes", r.notes},       {"created_at", r.created_at},
-            {"features", features},   {"vertices", m.NumVertices()},
+  Json j = {{"name", r.name},
+            {"kind", ToString(r.kind)},
+            {"material", r.material},
+            {"notes", r.notes},
+            {"created_at", r.created_at},
+            {"features", features},
+            {"vertices", m.NumVertices()},
             {"faces", m.NumFaces()}};
-  if (r.stiffness) j["stiffness"] = *r.stiffness;
+  WriteDeformation(r.deformation, j);
   if (r.width_mm) j["size_mm"] = {*r.width_mm, *r.height_mm};
   if (r.extent_mm) j["extent_mm"] = *r.extent_mm;
   Json sources = Json::array();

@@ -7,6 +7,7 @@
 
 #include "features/features.h"
 #include "geometry/mesh.h"
+#include "util/json_io.h"
 
 namespace defrecon {
 
@@ -16,6 +17,29 @@ enum class ObjectKind { kDevelopable, kNonDevelopable };
 std::string ToString(ObjectKind kind);
 // Fails naming `where` for anything but "developable" / "non-developable".
 ObjectKind ParseObjectKind(const std::string& text, const std::string& where);
+
+// How an object's surface may deform, chosen by its material (schemas/object.schema.json):
+// the reconstruction's analytical start and deformation energy follow it (lib/sft).
+enum class DeformationKind { kIsometric, kExtensible, kConformal, kRigid };
+std::string ToString(DeformationKind kind);
+// Fails naming `where` and `field` for a name that is not one of the models.
+DeformationKind ParseDeformationKind(const std::string& text, const std::string& where,
+                                     const std::string& field = "deformation");
+// "isometric, extensible, conformal, rigid", for messages and --help.
+std::string DeformationKindNames();
+
+struct Deformation {
+  DeformationKind kind = DeformationKind::kIsometric;
+  // extensible only, required there: the reprojection error in pixels that one unit of
+  // relative stretch of an edge weighs as much as (1 / stiffness is the stretch worth 1 px).
+  std::optional<double> stiffness;
+  // Fails naming `where` when a parameter is missing, out of range, or not the model's.
+  void Check(const std::string& where) const;
+};
+// The fields "deformation" (default isometric) and "stiffness" of an object.json or
+// template.json, checked; and written back the same way.
+Deformation ReadDeformation(const Json& object, const std::string& where);
+void WriteDeformation(const Deformation& d, Json& object);
 
 struct SourceFile {
   std::string path;  // as given in the manifest, relative to the object folder
@@ -28,8 +52,7 @@ struct ObjectRecord {
   std::string name;
   ObjectKind kind = ObjectKind::kDevelopable;
   std::string material;
-  std::string deformation = "isometric";
-  std::optional<double> stiffness;
+  Deformation deformation;
   std::optional<double> width_mm, height_mm;  // developable
   std::optional<double> extent_mm;            // non-developable
   std::string notes;

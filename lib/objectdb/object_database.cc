@@ -51,8 +51,25 @@ int QueryInt(const SqliteConnection& db, const std::string& sql) {
 }
 
 constexpr const char* kRecordColumns =
-    "id, name, kind, material, deformation, stiffness, width_mm, height_mm, extent_mm, notes, "
+    "id, name, kind, material, deformation, deformation_params, width_mm, height_mm, extent_mm, "
+    "notes, "
     "manifest, created_at";
+
+// The columns deformation and deformation_params (JSON) as the manifest fields they came from.
+Deformation DeformationFromRow(const std::string& model, const std::string& params,
+                               const std::string& where) {
+  Json j = ParseJson(params, where + " deformation_params");
+  if (!j.is_object()) Fail(where, "deformation_params", "expected a JSON object");
+  j["deformation"] = model;
+  return ReadDeformation(j, where);
+}
+
+Json DeformationParams(const Deformation& d) {
+  Json j = Json::object();
+  WriteDeformation(d, j);
+  j.erase("deformation");
+  return j;
+}
 
 ObjectRecord RecordFromRow(const SqliteStatement& s, const std::string& where) {
   ObjectRecord r;
@@ -60,8 +77,7 @@ ObjectRecord RecordFromRow(const SqliteStatement& s, const std::string& where) {
   r.name = s.Text(1);
   r.kind = ParseObjectKind(s.Text(2), where + ": object " + r.name);
   r.material = s.Text(3);
-  r.deformation = s.Text(4);
-  r.stiffness = OptionalDouble(s, 5);
+  r.deformation = DeformationFromRow(s.Text(4), s.Text(5), where + ": object " + r.name);
   r.width_mm = OptionalDouble(s, 6);
   r.height_mm = OptionalDouble(s, 7);
   r.extent_mm = OptionalDouble(s, 8);
@@ -334,13 +350,14 @@ int64_t ObjectDatabase::InsertObject(const ObjectEntry& e) {
     db_->Exec(
         "UPDATE object_id_sequence SET last_id = max(last_id, (SELECT coalesce(max(id), 0) FROM "
         "objects)) + 1 WHERE id = 1");
-    SqliteStatement ins(*db_,
-                        "INSERT INTO objects (id, name, kind, material, deformation, stiffness, "
-                        "width_mm, height_mm, extent_mm, notes, manifest, created_at) "
-                        "VALUES ((SELECT last_id FROM object_id_sequence WHERE id = 1),"
-                        "?,?,?,?,?,?,?,?,?,?,?)");
-    ins.Bind(1, r.name).Bind(2, ToString(r.kind)).Bind(3, r.material).Bind(4, r.deformation);
-    BindOptional(ins, 5, r.stiffness);
+    SqliteStatement ins(
+        *db_,
+        "INSERT INTO objects (id, name, kind, material, deformation, deformation_params, "
+        "width_mm, height_mm, extent_mm, notes, manifest, created_at) "
+        "VALUES ((SELECT last_id FROM object_id_sequence WHERE id = 1),"
+        "?,?,?,?,?,?,?,?,?,?,?)");
+    ins.Bind(1, r.name).Bind(2, ToString(r.kind)).Bind(3, r.material);
+    ins.Bind(4, ToString(r.deformation.kind)).Bind(5, DeformationParams(r.deformation).dump());
     BindOptional(ins, 6, r.width_mm);
     BindOptional(ins, 7, r.height_mm);
     BindOptional(ins, 8, r.extent_mm);

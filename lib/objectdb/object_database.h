@@ -14,7 +14,7 @@ namespace defrecon {
 
 class SqliteConnection;  // objectdb/sqlite.h: SQLite stays inside this module
 
-inline constexpr int kObjectDbSchemaVersion = 2;
+inline constexpr int kObjectDbSchemaVersion = 3;
 
 // The recognition index's tables (vocab_tree, object_words), whose blobs this module stores
 // and lib/recognition gives their meaning.

@@ -18,8 +18,8 @@ ObjectEntry MakeEntry(const std::string& name, int num_features, bool with_metri
   e.record.name = name;
   e.record.kind = with_metric ? ObjectKind::kNonDevelopable : ObjectKind::kDevelopable;
   e.record.material = "paper";
-  e.record.stiffness = 0.5;
   if (with_metric) {
+    e.record.deformation = {DeformationKind::kExtensible, 20.0};
     e.record.extent_mm = 250;
   } else {
     e.record.width_mm = 300;
@@ -69,8 +69,8 @@ TEST(ObjectDatabase, RoundTripOfEveryTable) {
   EXPECT_EQ(out.record.id, id);
   EXPECT_EQ(out.record.kind, ObjectKind::kNonDevelopable);
   EXPECT_EQ(out.record.material, "paper");
-  EXPECT_EQ(out.record.deformation, "isometric");
-  EXPECT_EQ(out.record.stiffness, 0.5);
+  EXPECT_EQ(out.record.deformation.kind, DeformationKind::kExtensible);
+  EXPECT_EQ(out.record.deformation.stiffness, 20.0);
   EXPECT_EQ(out.record.extent_mm, 250);
   EXPECT_FALSE(out.record.width_mm.has_value());
   EXPECT_EQ(out.record.notes, "note");
@@ -117,7 +117,8 @@ TEST(ObjectDatabase, DevelopableHasIdentityMetricAndSize) {
   EXPECT_TRUE(out.face_metric.empty());
   EXPECT_EQ(out.record.width_mm, 300);
   EXPECT_EQ(out.record.height_mm, 200);
-  EXPECT_FALSE(out.record.stiffness == std::nullopt);
+  EXPECT_EQ(out.record.deformation.kind, DeformationKind::kIsometric);
+  EXPECT_EQ(out.record.deformation.stiffness, std::nullopt);
 }
 
 TEST(ObjectDatabase, PutReplacesAnObjectOfTheSameName) {
@@ -274,6 +275,40 @@ TEST(ObjectDatabase, MigrationsApplyInOrderAndAFailedOneLeavesTheOldVersion) {
   EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadOnly, good, v + 3), Error);
 }
 
+// Takes a database of the current version back to version 2's objects table (a unit-less
+// stiffness column, no deformation_params), as 002_to_003.sql found it.
+void MakeVersionTwo(ObjectDatabase& db) {
+  db.connection_for_tests().Exec(
+      "ALTER TABLE objects ADD COLUMN stiffness REAL; "
+      "ALTER TABLE objects DROP COLUMN deformation_params; PRAGMA user_version = 2;");
+}
+
+// Version 2 had stiffness without a unit or a reader, and only isometric objects: migrated,
+// the deformation parameters move into deformation_params and the old column goes.
+TEST(ObjectDatabase, VersionTwoDatabaseGainsDeformationParameters) {
+  testing::TempDir dir;
+  const auto path = dir / "o.db";
+  {
+    ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
+    db.PutObject(MakeEntry("paper", 4, false));
+    db.PutObject(MakeEntry("rubber", 4, false));
+    MakeVersionTwo(db);
+    db.connection_for_tests().Exec(
+        "UPDATE objects SET stiffness = 0.1 WHERE name = 'paper';"
+        "UPDATE objects SET deformation = 'extensible', stiffness = 30 WHERE name = 'rubber'");
+  }
+  ObjectDatabase db(path, ObjectDatabase::Mode::kReadWrite);
+  EXPECT_EQ(db.SchemaVersion(), 3);
+  const ObjectRecord paper = *db.FindObject("paper"), rubber = *db.FindObject("rubber");
+  EXPECT_EQ(paper.deformation.kind, DeformationKind::kIsometric);
+  EXPECT_EQ(paper.deformation.stiffness, std::nullopt);
+  EXPECT_EQ(rubber.deformation.kind, DeformationKind::kExtensible);
+  EXPECT_EQ(rubber.deformation.stiffness, 30.0);
+  // A row whose parameters do not fit its model is named when read, not used.
+  db.connection_for_tests().Exec("UPDATE objects SET deformation_params = '{}' WHERE name = 'rubber'");
+  testing::ExpectError([&] { db.FindObject("rubber"); }, "stiffness");
+}
+
 // A version-1 database (ids could be reused) is migrated by the built-in migrations when
 // opened for writing, keeps its objects, and from then on never reuses an id.
 TEST(ObjectDatabase, VersionOneDatabaseIsMigratedAndIdsAreNeverReused) {
@@ -284,6 +319,7 @@ TEST(ObjectDatabase, VersionOneDatabaseIsMigratedAndIdsAreNeverReused) {
     ObjectDatabase db(path, ObjectDatabase::Mode::kCreate);
     db.PutObject(MakeEntry("a", 4, false));
     b_id = db.PutObject(MakeEntry("b", 4, false));
+    MakeVersionTwo(db);
     db.connection_for_tests().Exec("DROP TABLE object_id_sequence; PRAGMA user_version = 1;");
   }
   EXPECT_THROW(ObjectDatabase(path, ObjectDatabase::Mode::kReadOnly), Error);

@@ -62,16 +62,7 @@ ObjectManifest ParseManifest(const std::string& text, const std::filesystem::pat
   m.name = RequireObjectName(RequireField(j, "name", where), where, "name");
   m.kind = ParseObjectKind(RequireString(RequireField(j, "kind", where), where, "kind"), where);
   m.material = RequireString(RequireField(j, "material", where), where, "material");
-  if (j.contains("deformation")) {
-    m.deformation = RequireString(j["deformation"], where, "deformation");
-    if (m.deformation != "isometric")
-      Fail(where, "deformation",
-           "expected \"isometric\" (the only model built so far), got \"" + m.deformation + "\"");
-  }
-  if (j.contains("stiffness")) {
-    m.stiffness = RequireNumber(j["stiffness"], where, "stiffness");
-    if (*m.stiffness < 0) Fail(where, "stiffness", "expected a number >= 0");
-  }
+  m.deformation = ReadDeformation(j, where);
   if (j.contains("notes")) m.notes = RequireString(j["notes"], where, "notes");
 
   const Json& images = RequireField(j, "images", where);
@@ -168,7 +159,6 @@ ObjectRecord MakeObjectRecord(const ObjectManifest& m) {
   r.kind = m.kind;
   r.material = m.material;
   r.deformation = m.deformation;
-  r.stiffness = m.stiffness;
   r.notes = m.notes;
   r.manifest = m.text;
   if (m.kind == ObjectKind::kDevelopable) {

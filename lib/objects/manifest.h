@@ -27,8 +27,7 @@ struct ObjectManifest {
   std::string name;
   ObjectKind kind = ObjectKind::kDevelopable;
   std::string material;
-  std::string deformation = "isometric";
-  std::optional<double> stiffness;
+  Deformation deformation;
   std::string notes;
   std::vector<std::string> images;
   // developable

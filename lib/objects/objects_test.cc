@@ -35,8 +35,22 @@ TEST(Manifest, ValidDevelopable) {
   EXPECT_EQ(m.name, "x");
   EXPECT_EQ(m.kind, ObjectKind::kDevelopable);
   EXPECT_EQ(m.size_mm, Eigen::Vector2d(200, 100));
-  EXPECT_EQ(m.deformation, "isometric");
+  EXPECT_EQ(m.deformation.kind, DeformationKind::kIsometric);
   EXPECT_EQ(m.ImagePath(0), fs::path("objs/x/a.png"));
+}
+
+TEST(Manifest, EveryDeformationModelWithItsParameters) {
+  const auto parse = [](const std::string& fields) {
+    return ParseManifest(R"({"name": "x", "kind": "developable", "material": "rubber",
+                             "images": ["a.png"], "size_mm": [200, 100], )" +
+                             fields + "}",
+                         "objs/x/object.json", false)
+        .deformation;
+  };
+  EXPECT_EQ(parse(R"("deformation": "extensible", "stiffness": 20)").stiffness, 20.0);
+  EXPECT_EQ(parse(R"("deformation": "conformal")").kind, DeformationKind::kConformal);
+  EXPECT_EQ(parse(R"("deformation": "rigid")").kind, DeformationKind::kRigid);
+  EXPECT_EQ(parse(R"("deformation": "isometric")").kind, DeformationKind::kIsometric);
 }
 
 TEST(Manifest, ValidNonDevelopableWithCamera) {
@@ -109,7 +123,19 @@ TEST(Manifest, BadInputNamesFileFieldAndExpectation) {
        "corners_px: expected 4 points"},
       {R"({"name": "x", "kind": "developable", "material": "p", "images": ["a"],
            "size_mm": [1, 1], "deformation": "elastic"})",
-       "deformation: expected \"isometric\""},
+       "deformation: expected one of isometric, extensible, conformal, rigid, got \"elastic\""},
+      {R"({"name": "x", "kind": "developable", "material": "p", "images": ["a"],
+           "size_mm": [1, 1], "deformation": "extensible"})",
+       "stiffness: required for \"deformation\": \"extensible\" (pixels of reprojection error"},
+      {R"({"name": "x", "kind": "developable", "material": "p", "images": ["a"],
+           "size_mm": [1, 1], "deformation": "extensible", "stiffness": 0})",
+       "stiffness: expected 0 < stiffness <= 1e6"},
+      {R"({"name": "x", "kind": "developable", "material": "p", "images": ["a"],
+           "size_mm": [1, 1], "stiffness": 3})",
+       "stiffness: only for \"deformation\": \"extensible\" (this object is isometric)"},
+      {R"({"name": "x", "kind": "developable", "material": "p", "images": ["a"],
+           "size_mm": [1, 1], "deformation": 3})",
+       "deformation: expected a string"},
       {R"({"name": "x", "kind": "non-developable", "material": "p", "images": ["a", "b"],
            "extent_mm": 5})",
        "images: a non-developable object needs three or more views"},

@@ -13,14 +13,13 @@ void WriteTemplateDescription(const TemplateDescription& t) {
             {"kind", ToString(t.kind)},
             {"object_json", t.object_json},
             {"material", t.record.material},
-            {"deformation", t.record.deformation},
             {"notes", t.record.notes},
             {"manifest", t.record.manifest},
             {"sources", sources},
             {"features", t.features_file},
             {"texture", t.texture_file},
             {"extra", t.extra.is_null() ? Json::object() : t.extra}};
-  if (t.record.stiffness) j["stiffness"] = *t.record.stiffness;
+  WriteDeformation(t.record.deformation, j);
   if (!t.points_file.empty()) j["points"] = t.points_file;
   if (t.kind == ObjectKind::kDevelopable) {
     j["size_mm"] = {t.width_mm, t.height_mm};
@@ -59,13 +58,9 @@ TemplateDescription ReadTemplateDescription(const std::filesystem::path& dir) {
   r.name = t.name;
   r.kind = t.kind;
   r.material = RequireString(RequireField(j, "material", where), where, "material");
-  if (j.contains("deformation"))
-    r.deformation = RequireString(j["deformation"], where, "deformation");
-  else
-    r.deformation = "isometric";
+  r.deformation = ReadDeformation(j, where);
   if (j.contains("notes")) r.notes = RequireString(j["notes"], where, "notes");
   r.manifest = RequireString(RequireField(j, "manifest", where), where, "manifest");
-  if (j.contains("stiffness")) r.stiffness = RequireNumber(j["stiffness"], where, "stiffness");
   for (const Json& s : RequireField(j, "sources", where))
     r.sources.push_back({RequireString(RequireField(s, "path", where), where, "sources.path"),
                          RequireString(RequireField(s, "sha256", where), where, "sources.sha256")});

@@ -74,6 +74,20 @@ BatchSummary SummarizeBatch(const fs::path& out, const std::vector<std::string>&
   return s;
 }
 
+std::vector<std::string> SummaryLines(const BatchSummary& summary) {
+  std::vector<std::string> lines;
+  for (const BatchSummary::Photo& photo : summary.per_photo) {
+    std::string names;
+    for (const std::string& n : photo.objects) names += " " + n;
+    lines.push_back(photo.photo + ":" + (names.empty() ? " no object" : names));
+  }
+  lines.push_back((std::filesystem::path(summary.out) / kSummaryFile).string() + ": " +
+                  std::to_string(summary.photos) + " photo(s), " +
+                  std::to_string(summary.objects_accepted) + " object(s), " +
+                  std::to_string(summary.failed.size()) + " failed");
+  return lines;
+}
+
 Json SummaryToJson(const BatchSummary& s) {
   Json failed = Json::array(), per_photo = Json::array();
   for (const BatchSummary::Failure& f : s.failed)

@@ -39,6 +39,10 @@ struct BatchSummary {
 BatchSummary SummarizeBatch(const std::filesystem::path& out,
                             const std::vector<std::string>& stems);
 
+// One line per photo ("<stem>: <objects>" or "<stem>: no object"), then the totals, for the
+// terminal.
+std::vector<std::string> SummaryLines(const BatchSummary& summary);
+
 Json SummaryToJson(const BatchSummary& summary);
 // Validates the fields the writer writes; `where` names the file in errors.
 BatchSummary SummaryFromJson(const Json& j, const std::string& where);

@@ -4,59 +4,15 @@
 #include <algorithm>
 #include <cstdio>
 #include <limits>
-#include <opencv2/calib3d.hpp>
 #include <optional>
 
-#include "sft/isometric_sft.h"
+#include "sft/deformation_model.h"
 #include "util/option_check.h"
 #include "util/progress.h"
 
 namespace defrecon {
 
 namespace {
-
-// The template as it was built, posed rigidly by PnP (RANSAC on minimal sets, then
-// Levenberg-Marquardt on the consensus) on the observations' template points. Nothing when
-// too few observations agree or the pose puts part of the surface behind the camera.
-std::optional<std::vector<Eigen::Vector3d>> RigidTemplate(
-    const TriMesh& templ, const std::vector<MeshObservation>& observations,
-    const Eigen::Matrix3d& K, double threshold_px) {
-  constexpr int kMinPoints = 6;
-  if (static_cast<int>(observations.size()) < kMinPoints) return std::nullopt;
-  std::vector<Eigen::Vector3d> T;
-  for (const Eigen::Vector3f& v : templ.vertices) T.push_back(v.cast<double>());
-  std::vector<cv::Point3d> object;
-  std::vector<cv::Point2d> image;
-  for (const MeshObservation& o : observations) {
-    const Eigen::Vector3d t = PointOn(templ, T, o);
-    object.emplace_back(t.x(), t.y(), t.z());
-    image.emplace_back(o.pixel.x(), o.pixel.y());
-  }
-  cv::Matx33d k;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) k(r, c) = K(r, c);
-  cv::Mat rvec, tvec;
-  std::vector<int> agree;
-  if (!cv::solvePnPRansac(object, image, k, cv::noArray(), rvec, tvec, false, 200, threshold_px,
-                          0.999, agree, cv::SOLVEPNP_AP3P) ||
-      static_cast<int>(agree.size()) < kMinPoints)
-    return std::nullopt;
-  std::vector<cv::Point3d> object_in;
-  std::vector<cv::Point2d> image_in;
-  for (int i : agree) {
-    object_in.push_back(object[static_cast<size_t>(i)]);
-    image_in.push_back(image[static_cast<size_t>(i)]);
-  }
-  cv::solvePnPRefineLM(object_in, image_in, k, cv::noArray(), rvec, tvec);
-  cv::Matx33d R;
-  cv::Rodrigues(rvec, R);
-  for (Eigen::Vector3d& v : T) {
-    const cv::Vec3d p = R * cv::Vec3d(v.x(), v.y(), v.z()) + cv::Vec3d(tvec);
-    if (!(p[2] > 0)) return std::nullopt;
-    v = {p[0], p[1], p[2]};
-  }
-  return T;
-}
 
 // Vertices with at least `matches` inliers within `radius_mm` in the template.
 std::vector<char> SupportedVertices(const TriMesh& templ, const std::vector<WarpMatch>& inliers,
@@ -89,26 +45,44 @@ void ReconstructionOptions::Check() const {
 ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const std::vector<Eigen::Vector3f>& face_metric,
                                        const ObjectFeatures& features, const WarpResult& warp,
-                                       const Camera& camera, const ReconstructionOptions& options) {
+                                       const Camera& camera, const ReconstructionOptions& options,
+                                       const Deformation& deformation) {
   options.Check();
   ObjectReconstruction out;
+  out.deformation = deformation.kind;
   if (!warp.has_warp || warp.status != WarpStatus::kAccepted) {
     out.reason = warp.reason.empty() ? "no accepted warp" : warp.reason;
     return out;
   }
+  const std::unique_ptr<DeformationModel> model = MakeDeformationModel(deformation);
   const Eigen::Matrix3d Kinv = camera.K.inverse();
   const Eigen::Matrix2d Kinv2 = Kinv.topLeftCorner<2, 2>();
   Stopwatch clock;
+  std::vector<MeshObservation> observations;
+  for (const WarpMatch& m : warp.inliers) {
+    if (m.object_feature < 0 || m.object_feature >= static_cast<int>(features.size())) continue;
+    const SurfacePoint& s = features.locations[m.object_feature];
+    if (s.face < 0 || s.face >= static_cast<int>(templ.NumFaces())) continue;
+    observations.push_back({s.face, s.barycentric.cast<double>(), m.px_undistorted});
+  }
+  const std::vector<Eigen::Matrix2d> metric = VertexMetrics(templ, face_metric);
   // eta = K^-1 (W(p); 1) and d eta / dp = K^-1 (2x2 part) dW/dp: K is affine.
-  const auto sample = [&](const Eigen::Vector2d& p) {
-    const TpsWarp::Derivatives d = warp.warp.Evaluate(p);
-    WarpSample w;
-    w.eta = (Kinv * Eigen::Vector3d(d.value.x(), d.value.y(), 1.0)).head<2>();
-    w.jacobian = Kinv2 * d.jacobian;
-    return w;
-  };
-  AnalyticShape shape = SolveIsometricShape(templ, VertexMetrics(templ, face_metric), sample);
-  if (options.support_radius_mm >= 0) {
+  const SftInput input{templ,
+                       metric,
+                       [&](const Eigen::Vector2d& p) {
+                         const TpsWarp::Derivatives d = warp.warp.Evaluate(p);
+                         WarpSample w;
+                         w.eta = (Kinv * Eigen::Vector3d(d.value.x(), d.value.y(), 1.0)).head<2>();
+                         w.jacobian = Kinv2 * d.jacobian;
+                         return w;
+                       },
+                       observations,
+                       camera.K,
+                       options.max_reprojection_rms_px};
+  const bool rigid = deformation.kind == DeformationKind::kRigid;
+  std::string start_failure;
+  AnalyticShape shape = model->Start(input, &start_failure);
+  if (!rigid && options.support_radius_mm >= 0 && !shape.vertices.empty()) {
     const std::vector<char> supported =
         SupportedVertices(templ, warp.inliers, options.support_radius_mm, options.support_matches);
     out.supported_vertices = static_cast<int>(std::count(supported.begin(), supported.end(), 1));
@@ -119,18 +93,14 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   out.analytic = shape.vertices;
   out.valid_vertices = shape.num_valid;
   out.analytic_ms = clock.Ms();
-
-  std::vector<MeshObservation> observations;
-  for (const WarpMatch& m : warp.inliers) {
-    if (m.object_feature < 0 || m.object_feature >= static_cast<int>(features.size())) continue;
-    const SurfacePoint& s = features.locations[m.object_feature];
-    if (s.face < 0 || s.face >= static_cast<int>(templ.NumFaces())) continue;
-    observations.push_back({s.face, s.barycentric.cast<double>(), m.px_undistorted});
+  if (shape.vertices.empty()) {
+    out.reason = start_failure;
+    return out;
   }
   out.analytic_reprojection_rms_px = ReprojectionRms(templ, shape.vertices, observations, camera.K);
-  // Starting shapes: the analytical one, and the template posed rigidly unless it reprojects
-  // far worse (then the object clearly deformed). A degenerate warp rejects the hypothesis
-  // whatever the rigid pose says: the warp is what detect-warp accepted.
+  // Starting shapes: the model's analytical one, and the template posed rigidly unless it
+  // reprojects far worse (then the object clearly deformed). A degenerate warp rejects the
+  // hypothesis whatever the rigid pose says: the warp is what detect-warp accepted.
   struct Start {
     const char* name;
     std::vector<Eigen::Vector3d> vertices;
@@ -140,15 +110,16 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   const double valid_fraction =
       templ.NumVertices() ? static_cast<double>(shape.num_valid) / templ.NumVertices() : 0.0;
   if (valid_fraction >= options.min_valid_fraction)
-    starts.push_back({"analytic", shape.vertices, out.analytic_reprojection_rms_px});
-  if (options.rigid_hypothesis && !starts.empty()) {
-    std::optional<std::vector<Eigen::Vector3d>> rigid =
-        RigidTemplate(templ, observations, camera.K, options.max_reprojection_rms_px);
-    if (rigid) {
-      out.rigid_reprojection_rms_px = ReprojectionRms(templ, *rigid, observations, camera.K);
+    starts.push_back(
+        {rigid ? "rigid" : "analytic", shape.vertices, out.analytic_reprojection_rms_px});
+  if (rigid) out.rigid_reprojection_rms_px = out.analytic_reprojection_rms_px;
+  if (!rigid && options.rigid_hypothesis && !starts.empty()) {
+    std::vector<Eigen::Vector3d> posed = PoseTemplate(input);
+    if (!posed.empty()) {
+      out.rigid_reprojection_rms_px = ReprojectionRms(templ, posed, observations, camera.K);
       if (out.rigid_reprojection_rms_px <=
           options.rigid_max_rms_ratio * starts[0].reprojection_rms_px)
-        starts.push_back({"rigid", std::move(*rigid), out.rigid_reprojection_rms_px});
+        starts.push_back({"rigid", std::move(posed), out.rigid_reprojection_rms_px});
     }
   }
   char text[160];
@@ -178,8 +149,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     RefineOptions refine = options.refine_options;
     if (camera.IsDefault()) refine.isometry_weight = options.uncalibrated_isometry_weight;
     RefineReport report;
-    std::vector<Eigen::Vector3d> refined =
-        RefineShape(templ, start.vertices, observations, camera.K, refine, &report);
+    std::vector<Eigen::Vector3d> refined = model->Refine(input, start.vertices, refine, &report);
     if (report.final_cost < best) {
       best = report.final_cost;
       vertices = std::move(refined);

@@ -46,20 +46,22 @@ struct ObjectReconstruction {
   double analytic_reprojection_rms_px = 0;
   double rigid_reprojection_rms_px = -1;   // of the rigid hypothesis; -1 when none was found
   std::string initial_shape = "analytic";  // where the refinement started: analytic or rigid
+  DeformationKind deformation = DeformationKind::kIsometric;  // the model it was reconstructed with
   RefineReport refine;
   double analytic_ms = 0, refine_ms = 0;
 };
 
-// Isometric shape-from-template for one accepted warp: the analytical solution at every
-// template vertex (generalised eigenproblem with the template metric G: identity when
-// `face_metric` is empty), continued from the template where no inliers are near; then the
-// Ceres refinement with the warp's inlier matches seen through their barycentric positions
-// on the mesh, from that shape and from the template posed rigidly, the lower final cost
-// kept. `camera` is the photo's (the warp maps P to undistorted pixels, so K applies
-// directly).
+// Shape-from-template for one accepted warp with the object's deformation model (lib/sft
+// deformation_model.h): the model's analytical solution at every template vertex (with the
+// template metric G: identity when `face_metric` is empty), continued from the template
+// where no inliers are near; then the model's refinement with the warp's inlier matches seen
+// through their barycentric positions on the mesh, from that shape and from the template
+// posed rigidly, the lower final cost kept (a rigid object: its pose alone). `camera` is the
+// photo's (the warp maps P to undistorted pixels, so K applies directly).
 ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const std::vector<Eigen::Vector3f>& face_metric,
                                        const ObjectFeatures& features, const WarpResult& warp,
-                                       const Camera& camera, const ReconstructionOptions& options);
+                                       const Camera& camera, const ReconstructionOptions& options,
+                                       const Deformation& deformation = {});
 
 }  // namespace defrecon

@@ -20,6 +20,7 @@ namespace {
 struct Job {
   const WarpResult* warp = nullptr;
   ObjectRecord record;
+  Deformation deformation;  // the record's, or the override of the options
   TriMesh templ;
   std::vector<Eigen::Vector3f> face_metric;
   ObjectFeatures features;
@@ -32,7 +33,8 @@ void ReconstructAll(std::vector<Job>& jobs, const Camera& camera,
                     const ReconstructionOptions& options) {
   tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t i) {
     Job& j = jobs[i];
-    j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, options);
+    j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, options,
+                                 j.deformation);
   });
 }
 
@@ -74,17 +76,21 @@ std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
 // The figures result.json keeps for an object, accepted or rejected.
 Json Figures(const Job& j, bool refined) {
   const ObjectReconstruction& r = j.result;
-  return {{"analytic_reprojection_rms_px", r.analytic_reprojection_rms_px},
-          {"valid_vertices", r.valid_vertices},
-          {"supported_vertices", r.supported_vertices},
-          {"rigid_reprojection_rms_px", r.rigid_reprojection_rms_px},
-          {"initial_shape", r.initial_shape},
-          {"vertices", j.templ.NumVertices()},
-          {"refined", refined},
-          {"refine_iterations", r.refine.iterations},
-          {"isometry_rms", r.refine.isometry_rms},
-          {"analytic_ms", r.analytic_ms},
-          {"refine_ms", r.refine_ms}};
+  Json figures = {{"deformation", ToString(r.deformation)},
+                  {"analytic_reprojection_rms_px", r.analytic_reprojection_rms_px},
+                  {"valid_vertices", r.valid_vertices},
+                  {"supported_vertices", r.supported_vertices},
+                  {"rigid_reprojection_rms_px", r.rigid_reprojection_rms_px},
+                  {"initial_shape", r.initial_shape},
+                  {"vertices", j.templ.NumVertices()},
+                  {"refined", refined},
+                  {"refine_iterations", r.refine.iterations},
+                  {"isometry_rms", r.refine.isometry_rms},
+                  {"analytic_ms", r.analytic_ms},
+                  {"refine_ms", r.refine_ms}};
+  if (r.deformation == DeformationKind::kExtensible && r.refine.model_parameters.size() == 3)
+    figures["stretch"] = r.refine.model_parameters;
+  return figures;
 }
 
 // recognize's stages and detect-warp's totals (each the sum of its stages and what lies
@@ -108,7 +114,10 @@ std::vector<std::pair<std::string, double>> Timings(const PhotoInputs& in,
 
 }  // namespace
 
-void PhotoReconstructionOptions::Check() const { reconstruction.Check(); }
+void PhotoReconstructionOptions::Check() const {
+  reconstruction.Check();
+  if (deformation) deformation->Check("reconstruct --deformation");
+}
 
 PhotoInputs LoadPhotoInputs(const fs::path& dir) {
   PhotoInputs in;
@@ -159,6 +168,7 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
     Job job;
     job.warp = &w;
     job.record = *record;
+    job.deformation = o.deformation.value_or(record->deformation);
     job.templ = db.LoadMesh(record->id, &job.face_metric);
     job.features = db.LoadFeatures(record->id);
     if (o.load_textures) job.texture = db.LoadTexture(record->id);

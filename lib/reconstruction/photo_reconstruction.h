@@ -33,6 +33,8 @@ struct PhotoReconstructionOptions {
   // shapes when the refinement runs; false keeps the default one.
   bool refine_focal = true;
   bool load_textures = false;  // keep each object's texture (WritePhotoReconstruction's OBJs)
+  // Every object with this model instead of its database record's (to compare models).
+  std::optional<Deformation> deformation;
   void Check() const;
 };
 

@@ -1,3 +1,4 @@
 defrecon_module(sft
-  SOURCES isometric_sft.cc refinement.cc
-  DEPS defrecon_geometry Ceres::ceres Eigen3::Eigen TBB::tbb)
+  SOURCES isometric_sft.cc refinement.cc deformation_model.cc isometric_model.cc
+          extensible_model.cc conformal_model.cc rigid_model.cc
+  DEPS defrecon_geometry defrecon_model Ceres::ceres Eigen3::Eigen TBB::tbb opencv_calib3d)

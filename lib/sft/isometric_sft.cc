@@ -173,9 +173,9 @@ Eigen::VectorXd IntegrateLogDepths(const TriMesh& mesh,
                                    const std::vector<Eigen::Vector2d>& gradient,
                                    const std::vector<char>& has_gradient,
                                    const std::vector<char>& valid,
-                                   const std::vector<double>& log_depth) {
+                                   const std::vector<double>& log_depth, double data_weight_valid) {
   const int n = static_cast<int>(log_depth.size());
-  constexpr double kDataWeight = 0.05, kFillWeight = 1e-6;
+  constexpr double kFillWeight = 1e-6;
   constexpr double kDataScale = 0.02, kEdgeScale = 0.01;  // in log depth: 2%, 1%
   constexpr int kReweightings = 5;
   struct EdgeEquation {
@@ -211,7 +211,7 @@ Eigen::VectorXd IntegrateLogDepths(const TriMesh& mesh,
       rhs(a) -= w * target;
     }
     for (int i = 0; i < n; ++i) {
-      const double w = (valid[i] ? kDataWeight : kFillWeight) * data_weight[i];
+      const double w = (valid[i] ? data_weight_valid : kFillWeight) * data_weight[i];
       triplets.emplace_back(i, i, w);
       rhs(i) += w * log_depth[i];
     }
@@ -234,7 +234,7 @@ Eigen::VectorXd IntegrateLogDepths(const TriMesh& mesh,
 
 AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::Matrix2d>& metric,
                                   const std::function<WarpSample(const Eigen::Vector2d&)>& warp,
-                                  bool integrate_gradients) {
+                                  bool integrate_gradients, double pointwise_weight) {
   const int n = static_cast<int>(mesh.vertices.size());
   std::vector<IsometricPoint> points(n);
   std::vector<WarpSample> samples(n);
@@ -260,8 +260,8 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
   std::vector<Eigen::Vector2d> gradient(n, Eigen::Vector2d::Zero());
   std::vector<char> has_gradient(n, 0);
   ChooseGradients(mesh, neighbours, shape.valid, points, log_depth, gradient, has_gradient);
-  const Eigen::VectorXd l =
-      IntegrateLogDepths(mesh, edges, gradient, has_gradient, shape.valid, log_depth);
+  const Eigen::VectorXd l = IntegrateLogDepths(mesh, edges, gradient, has_gradient, shape.valid,
+                                               log_depth, std::max(pointwise_weight, 1e-6));
   for (int i = 0; i < n; ++i) shape.vertices[i] = PointAtLogDepth(samples[i], l(i));
   return shape;
 }

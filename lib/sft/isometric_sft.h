@@ -52,9 +52,12 @@ struct AnalyticShape {
 // least-squares sense, which is what makes the pointwise solution usable as a start.
 // `integrate_gradients` false keeps the pointwise depths (exact for an exact warp; the
 // integration adds a discretisation error of the order of the edge length squared).
+// `pointwise_weight` is the weight of the pointwise depths against the gradients: about 0
+// integrates the gradients alone, which is the conformal solution up to a global scale (the
+// gradients are the same for both models: Bartoli et al. TPAMI 2015, section 5).
 AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::Matrix2d>& metric,
                                   const std::function<WarpSample(const Eigen::Vector2d&)>& warp,
-                                  bool integrate_gradients = true);
+                                  bool integrate_gradients = true, double pointwise_weight = 0.05);
 
 // Vertices of `shape` not `supported` by matches (one flag per vertex) are placed by the
 // template's own shape T (mesh.vertices) moved rigidly onto their supported neighbours: for

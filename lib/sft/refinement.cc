@@ -139,11 +139,36 @@ void RefineOptions::Check() const {
   CheckAtLeast("RefineOptions", "focal_prior_weight", focal_prior_weight, 0);
 }
 
+void AddEdgeStrainEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x, double weight,
+                         double num_observations, ceres::Problem& problem) {
+  const auto edges = MeshEdges(mesh);
+  const double scale = std::sqrt(num_observations / std::max<size_t>(edges.size(), 1));
+  for (const auto& [a, b] : edges) {
+    const double rest = (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm();
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeLengthCost, 1, 3, 3>(
+                                 new EdgeLengthCost(rest, weight * scale)),
+                             nullptr, x[a].data(), x[b].data());
+  }
+}
+
 std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
                                          const std::vector<Eigen::Vector3d>& initial,
                                          const std::vector<MeshObservation>& observations,
                                          const Eigen::Matrix3d& K, const RefineOptions& options,
                                          RefineReport* report) {
+  return RefineVertices(
+      mesh, initial, observations, K, options,
+      [&](std::vector<Eigen::Vector3d>& x, double num_observations, ceres::Problem& problem) {
+        AddEdgeStrainEnergy(mesh, x, options.isometry_weight, num_observations, problem);
+      },
+      report);
+}
+
+std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
+                                            const std::vector<Eigen::Vector3d>& initial,
+                                            const std::vector<MeshObservation>& observations,
+                                            const Eigen::Matrix3d& K, const RefineOptions& options,
+                                            const DeformationEnergy& energy, RefineReport* report) {
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   std::vector<Eigen::Vector3d> x = initial;
@@ -158,7 +183,6 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
   // family is normalised by its count relative to the number of observations.
   const auto edges = MeshEdges(mesh);
   const double n_obs = std::max<size_t>(observations.size(), 1);
-  const double edge_scale = std::sqrt(n_obs / std::max<size_t>(edges.size(), 1));
   const double vertex_scale = std::sqrt(n_obs / std::max<size_t>(mesh.vertices.size(), 1));
 
   for (const MeshObservation& o : observations) {
@@ -168,14 +192,10 @@ std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
     problem.AddResidualBlock(cost, new ceres::HuberLoss(options.huber_px), x[f[0]].data(),
                              x[f[1]].data(), x[f[2]].data(), &focal_scale);
   }
+  energy(x, n_obs, problem);
   double mean_edge = 0;
-  for (const auto& [a, b] : edges) {
-    const double rest = (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm();
-    mean_edge += rest / edges.size();
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeLengthCost, 1, 3, 3>(
-                                 new EdgeLengthCost(rest, options.isometry_weight * edge_scale)),
-                             nullptr, x[a].data(), x[b].data());
-  }
+  for (const auto& [a, b] : edges)
+    mean_edge += (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm() / edges.size();
   std::vector<std::vector<int>> neighbours(mesh.vertices.size());
   for (const auto& [a, b] : edges) {
     neighbours[a].push_back(b);

@@ -1,9 +1,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <vector>
 
 #include "geometry/mesh.h"
+
+namespace ceres {
+class Problem;
+}
 
 namespace defrecon {
 
@@ -17,8 +22,10 @@ struct MeshObservation {
 
 struct RefineOptions {
   double huber_px = 2.0;  // robust loss scale of the reprojection residuals
-  // On (|Xi - Xj| - Lij) / Lij, so that 0.1% strain weighs about 1 px; 1000 is better than
-  // 100 in make eval and bench_reconstruct.
+  // The weight of the model's constraint: isometric, on (|Xi - Xj| - Lij) / Lij, so that
+  // 0.1% strain weighs about 1 px (1000 is better than 100 in make eval and
+  // bench_reconstruct); conformal, on the angle distortion of each face. Extensible objects
+  // have their own stiffness instead.
   double isometry_weight = 1000.0;
   // On the Laplacian over the mean edge length. Off by default: it makes each solver
   // iteration several times dearer, past the per-object time budget, for a smaller gain
@@ -43,8 +50,9 @@ struct RefineReport {
   double initial_cost = 0, final_cost = 0;
   double reprojection_rms_px = 0;  // over the observations, after refinement
   double initial_reprojection_rms_px = 0;
-  double isometry_rms = 0;   // RMS relative edge-length error, after
-  double focal_scale = 1.0;  // refined fx, fy over the given ones
+  double isometry_rms = 0;               // RMS relative edge-length error, after
+  double focal_scale = 1.0;              // refined fx, fy over the given ones
+  std::vector<double> model_parameters;  // the deformation model's own unknowns, refined
   double time_ms = 0;
 };
 
@@ -59,10 +67,27 @@ double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& 
 // RMS of (|Xi - Xj| - Lij) / Lij over the mesh edges, Lij from the template `mesh.vertices`.
 double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices);
 
+// Adds a deformation model's energy over the vertex blocks `x` (one per vertex, camera
+// frame). A family of n terms weighted by sqrt(num_observations / n) weighs as much as the
+// reprojection whatever the mesh density.
+using DeformationEnergy = std::function<void(std::vector<Eigen::Vector3d>& x,
+                                             double num_observations, ceres::Problem& problem)>;
+
+// (|Xa - Xb| - Lab) / Lab on every edge, times `weight`, Lab from the template T.
+void AddEdgeStrainEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x, double weight,
+                         double num_observations, ceres::Problem& problem);
+
 // Refines the vertex positions (camera frame, mm) with Ceres from `initial`: robust
-// reprojection of the observations through their barycentric positions, edge-length
-// isometry against the template T (`mesh.vertices`), and a bending term on the Laplacian
-// relative to the template's own (DefSLAM / SfT toolbox style).
+// reprojection of the observations through their barycentric positions, the model's
+// `energy`, and a bending term on the Laplacian relative to the template's own (DefSLAM /
+// SfT toolbox style) when options.bending_weight > 0.
+std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
+                                            const std::vector<Eigen::Vector3d>& initial,
+                                            const std::vector<MeshObservation>& observations,
+                                            const Eigen::Matrix3d& K, const RefineOptions& options,
+                                            const DeformationEnergy& energy, RefineReport* report);
+
+// RefineVertices with the isometric energy: edge strain weighted by options.isometry_weight.
 std::vector<Eigen::Vector3d> RefineShape(const TriMesh& mesh,
                                          const std::vector<Eigen::Vector3d>& initial,
                                          const std::vector<MeshObservation>& observations,
