@@ -137,9 +137,11 @@ TEST_F(Ingest, BuildsTheDatabaseAndIsIncremental) {
   EXPECT_EQ(r.out.find("graffiti"), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("mesh-and-flatten"), std::string::npos) << r.out;
 
-  // Changing a manifest's contents redoes that object, and the database is updated.
+  // Changing a manifest's contents (material, deformation model) redoes that object, and the
+  // database is updated.
   std::string manifest = testing::FileBytes(objects_ / "box" / "object.json");
   manifest.replace(manifest.find("cardboard"), 9, "plastic");
+  manifest.replace(manifest.find("\"rigid\""), 7, "\"extensible\", \"stiffness\": 30");
   WriteFileAtomic(objects_ / "box" / "object.json", manifest);
   fs::last_write_time(objects_ / "box" / "object.json",
                       fs::file_time_type::clock::now() + std::chrono::seconds(4));
@@ -149,7 +151,11 @@ TEST_F(Ingest, BuildsTheDatabaseAndIsIncremental) {
   EXPECT_EQ(r.out.find("graffiti"), std::string::npos) << r.out;
   ObjectDatabase db(db_, ObjectDatabase::Mode::kReadOnly);
   EXPECT_EQ(db.GetObject("box").material, "plastic");
+  EXPECT_EQ(db.GetObject("box").deformation.stiffness, 30.0);
   EXPECT_EQ(db.GetObject("graffiti").created_at, created);
+  r = testing::RunTool("objectdb", "--db " + db_.string() + " show box");
+  EXPECT_NE(r.out.find(R"("deformation": "extensible")"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(R"("stiffness": 30.0)"), std::string::npos) << r.out;
 }
 
 TEST_F(Ingest, ADeletedObjectFolderLeavesTheDatabase) {
