@@ -27,6 +27,66 @@ Eigen::Vector3d Truth(const Eigen::Vector2d& p) {
          Eigen::Vector3d(-20, 10, 600);
 }
 
+// The same sheet flat and tilted at 700 mm: a board, for the rigid model.
+Eigen::Vector3d BoardTruth(const Eigen::Vector2d& p) {
+  static const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.6, Eigen::Vector3d(1.0, 0.4, 0.1).normalized()).toRotationMatrix();
+  return R * Eigen::Vector3d(p.x() - 125, p.y() - 100, 0) + Eigen::Vector3d(30, -15, 700);
+}
+
+// 1500 features spread over the template, seen on `truth` with 1 px noise, and the TPS warp
+// of their matches.
+struct Scene {
+  ObjectFeatures features;
+  WarpResult warp;
+  double fit_ms = 0;
+};
+Scene MakeScene(const TriMesh& templ, const Camera& camera,
+                Eigen::Vector3d (*truth)(const Eigen::Vector2d&)) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 250), v(0, 200);
+  std::normal_distribution<double> noise(0, 1.0);
+  const UvLocator locator(templ);
+  Scene sc;
+  std::vector<Eigen::Vector2d> uv, px;
+  for (int i = 0; i < 1500; ++i) {
+    const Eigen::Vector2d p(u(rng), v(rng));
+    const auto where = locator.Locate(p.cast<float>());
+    if (!where) continue;
+    const Eigen::Vector3d x = camera.K * truth(p);
+    const Eigen::Vector2d pixel = x.head<2>() / x.z() + Eigen::Vector2d(noise(rng), noise(rng));
+    sc.features.keypoints.push_back({float(p.x()), float(p.y()), 1, 0});
+    sc.features.points.emplace_back(float(p.x()), float(p.y()), 0.0f);
+    sc.features.locations.push_back(*where);
+    WarpMatch m;
+    m.object_feature = static_cast<int>(sc.features.locations.size()) - 1;
+    m.uv = p;
+    m.px = m.px_undistorted = pixel;
+    sc.warp.inliers.push_back(m);
+    uv.push_back(p);
+    px.push_back(pixel);
+  }
+  sc.features.descriptors =
+      Descriptors::Zero(static_cast<Eigen::Index>(sc.features.keypoints.size()), kDescriptorDim);
+  TpsFit fit;
+  sc.fit_ms = MedianMs(1, [&] {
+    fit = FitTps(MakeTpsGrid({0, 0}, {250, 200}, 8), uv, px, TpsFitOptions());
+  });
+  sc.warp.name = "sheet";
+  sc.warp.status = WarpStatus::kAccepted;
+  sc.warp.has_warp = true;
+  sc.warp.warp = fit.warp;
+  return sc;
+}
+
+double RmseMm(const TriMesh& templ, const TriMesh& mesh,
+              Eigen::Vector3d (*truth)(const Eigen::Vector2d&)) {
+  double sum = 0;
+  for (size_t i = 0; i < templ.NumVertices(); ++i)
+    sum += (mesh.vertices[i].cast<double>() - truth(templ.uv[i].cast<double>())).squaredNorm();
+  return std::sqrt(sum / templ.NumVertices());
+}
+
 }  // namespace
 
 int main() {
@@ -34,41 +94,9 @@ int main() {
   camera.K(0, 0) = camera.K(1, 1) = 1000;
   camera.source = "bench_reconstruct";  // a known camera, not the uncalibrated guess
   TriMesh templ = MakeGridMesh(250, 200, GridSpacingFor(250, 200, 500));
-  // 1500 features spread over the sheet, seen with 1 px noise.
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(0, 250), v(0, 200);
-  std::normal_distribution<double> noise(0, 1.0);
-  const UvLocator locator(templ);
-  ObjectFeatures features;
-  std::vector<Eigen::Vector2d> uv, px;
-  WarpResult warp;
-  for (int i = 0; i < 1500; ++i) {
-    const Eigen::Vector2d p(u(rng), v(rng));
-    const auto where = locator.Locate(p.cast<float>());
-    if (!where) continue;
-    const Eigen::Vector3d x = camera.K * Truth(p);
-    const Eigen::Vector2d pixel = x.head<2>() / x.z() + Eigen::Vector2d(noise(rng), noise(rng));
-    features.keypoints.push_back({float(p.x()), float(p.y()), 1, 0});
-    features.points.emplace_back(float(p.x()), float(p.y()), 0.0f);
-    features.locations.push_back(*where);
-    WarpMatch m;
-    m.object_feature = static_cast<int>(features.locations.size()) - 1;
-    m.uv = p;
-    m.px = m.px_undistorted = pixel;
-    warp.inliers.push_back(m);
-    uv.push_back(p);
-    px.push_back(pixel);
-  }
-  features.descriptors =
-      Descriptors::Zero(static_cast<Eigen::Index>(features.keypoints.size()), kDescriptorDim);
-  TpsFit fit;
-  const double fit_ms = MedianMs(1, [&] {
-    fit = FitTps(MakeTpsGrid({0, 0}, {250, 200}, 8), uv, px, TpsFitOptions());
-  });
-  warp.name = "sheet";
-  warp.status = WarpStatus::kAccepted;
-  warp.has_warp = true;
-  warp.warp = fit.warp;
+  const Scene sheet = MakeScene(templ, camera, Truth);
+  const ObjectFeatures& features = sheet.features;
+  const WarpResult& warp = sheet.warp;
 
   // The floor: SIFT on a 1280x720 photo (one core, as the reconstruction).
   cv::setNumThreads(1);
@@ -80,7 +108,7 @@ int main() {
       MedianMs(1, [&] { num_features = ExtractFeatures(photo, SiftOptions()).size(); });
 
   std::printf("template: %zu vertices, %zu faces; %zu matches (1 px noise); TPS fit %.1f ms\n",
-              templ.NumVertices(), templ.NumFaces(), warp.inliers.size(), fit_ms);
+              templ.NumVertices(), templ.NumFaces(), warp.inliers.size(), sheet.fit_ms);
   std::printf("floor: SIFT on 1280x720, %zu features: %.1f ms\n", num_features, sift_ms);
   std::printf("%-24s %10s %10s %10s %12s %8s\n", "setting", "analytic", "refine", "total",
               "rmse mm", "ratio");
@@ -114,13 +142,29 @@ int main() {
     ObjectReconstruction r;
     const double total =
         MedianMs(5, [&] { r = ReconstructObject(templ, {}, features, warp, camera, options); });
-    double sum = 0;
-    for (size_t i = 0; i < templ.NumVertices(); ++i)
-      sum += (r.mesh.vertices[i].cast<double>() - Truth(templ.uv[i].cast<double>())).squaredNorm();
     if (&s == &settings[1]) default_total = total;
     std::printf("%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
-                total, std::sqrt(sum / templ.NumVertices()), total / sift_ms);
+                total, RmseMm(templ, r.mesh, Truth), total / sift_ms);
   }
+  // The rigid model on a board: PnP and the 6-DoF refinement (issue target: <= 5 ms, pose
+  // within 0.5% of the distance, shape within 0.3% of the diagonal).
+  const Scene board = MakeScene(templ, camera, BoardTruth);
+  ObjectReconstruction rigid;
+  const double rigid_ms = MedianMs(5, [&] {
+    rigid = ReconstructObject(templ, {}, board.features, board.warp, camera,
+                              ReconstructionOptions(), {DeformationKind::kRigid, std::nullopt});
+  });
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& v : rigid.mesh.vertices)
+    centre += v.cast<double>() / templ.NumVertices();
+  const Eigen::Vector3d true_centre = BoardTruth({125, 100});
+  std::printf("%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n", "rigid model (board)", rigid.analytic_ms,
+              rigid.refine_ms, rigid_ms, RmseMm(templ, rigid.mesh, BoardTruth), rigid_ms / sift_ms);
+  std::printf(
+      "bench_reconstruct: rigid %.2f ms per object (target <= 5), pose %.3f%% of the distance "
+      "(<= 0.5), shape %.3f%% of the diagonal (<= 0.3)\n",
+      rigid_ms, 100 * (centre - true_centre).norm() / true_centre.norm(),
+      100 * RmseMm(templ, rigid.mesh, BoardTruth) / std::hypot(250.0, 200.0));
   std::printf("bench_reconstruct: %.1f ms per object (target <= 50), %.2fx the SIFT floor\n",
               default_total, default_total / sift_ms);
   return 0;
