@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <map>
 
+#include "geometry/rigid_pose.h"
 #include "imageio/image_io.h"
 #include "model/object_export.h"
 #include "reconstruction/overlay.h"
@@ -90,6 +91,19 @@ Json Figures(const Job& j, bool refined) {
                   {"refine_ms", r.refine_ms}};
   if (r.deformation == DeformationKind::kExtensible && r.refine.model_parameters.size() == 3)
     figures["stretch"] = r.refine.model_parameters;
+  if (r.deformation == DeformationKind::kRigid && r.accepted) {
+    std::vector<Eigen::Vector3d> from, to;
+    for (size_t i = 0; i < j.templ.NumVertices(); ++i) {
+      from.push_back(j.templ.vertices[i].cast<double>());
+      to.push_back(r.mesh.vertices[i].cast<double>());
+    }
+    const RigidPose pose = FitRigidPose(from, to);
+    Json rotation = Json::array();
+    for (int row = 0; row < 3; ++row)
+      rotation.push_back({pose.R(row, 0), pose.R(row, 1), pose.R(row, 2)});
+    figures["pose"] = {{"rotation", rotation},
+                       {"translation_mm", {pose.t.x(), pose.t.y(), pose.t.z()}}};
+  }
   return figures;
 }
 
