@@ -1,6 +1,6 @@
 // evaluate: results OUT/<stem>/ against ground truth GT/<stem>/ (from synth-scene):
-// detection precision and recall, per object RMSE and median error over the visible part,
-// per-stage timings.
+// detection precision and recall, per object RMSE and median error over the visible part
+// (also after the best scale), the rigid pose's errors, per-stage timings.
 #include <cstdio>
 
 #include "common/tool_main.h"
@@ -16,7 +16,10 @@ int main(int argc, char** argv) {
       "Compares the results OUT/<stem>/result.json (+ meshes) with the ground truth "
       "GT/<stem>/ written by synth-scene: detection precision and recall, and per accepted "
       "object the RMSE and median distance of the reconstructed vertices to the true surface "
-      "over the visible part, in mm and % of the template diagonal; per-stage timings.",
+      "over the visible part, in mm and % of the template diagonal; the same after the best "
+      "scaling of the reconstruction about the camera centre (scaled_%, with that scale s*); "
+      "the error of the centroid in % of its distance and the rotation of the best rigid fit "
+      "onto the true points (centroid_%, rot_deg); per-stage timings.",
       argc, argv,
       [&](CLI::App& app) {
         app.add_option("out", out, "Results folder OUT")->required()->check(CLI::ExistingDirectory);

@@ -1,5 +1,6 @@
 #include "results/evaluation.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,8 @@
 namespace defrecon {
 
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 // Diagonal of the true surface's bounding box in its local frame (the template's size for a
 // sheet: a flat W x H rectangle).
@@ -23,6 +26,45 @@ double TemplateDiagonal(const GtObject& truth) {
       lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
     }
   return (hi - lo).norm();
+}
+
+// Centroid error and rotation of the best rigid fit (Kabsch) of points x onto y.
+void RigidErrors(const std::vector<Eigen::Vector3d>& x, const std::vector<Eigen::Vector3d>& y,
+                 ObjectError* e) {
+  Eigen::Vector3d cx = Eigen::Vector3d::Zero(), cy = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < x.size(); ++i) cx += x[i], cy += y[i];
+  cx /= static_cast<double>(x.size());
+  cy /= static_cast<double>(y.size());
+  e->centroid_error_percent = cy.norm() > 0 ? 100 * (cx - cy).norm() / cy.norm() : 0;
+  if (x.size() < 3) return;
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < x.size(); ++i) h += (x[i] - cx) * (y[i] - cy).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
+  const Eigen::Matrix3d r = svd.matrixV() * d * svd.matrixU().transpose();
+  const double cos_angle = std::clamp(0.5 * (r.trace() - 1), -1.0, 1.0);
+  e->rotation_error_deg = std::acos(cos_angle) * 180.0 / kPi;
+}
+
+// Minimum of a function over [lo, hi] by golden section, for a unimodal one.
+template <typename F>
+double GoldenSection(F f, double lo, double hi, double tolerance) {
+  const double g = 0.5 * (std::sqrt(5.0) - 1);
+  double a = hi - g * (hi - lo), b = lo + g * (hi - lo);
+  double fa = f(a), fb = f(b);
+  while (hi - lo > tolerance) {
+    if (fa < fb) {
+      hi = b, b = a, fb = fa;
+      a = hi - g * (hi - lo);
+      fa = f(a);
+    } else {
+      lo = a, a = b, fa = fb;
+      b = lo + g * (hi - lo);
+      fb = f(b);
+    }
+  }
+  return 0.5 * (lo + hi);
 }
 
 }  // namespace
@@ -45,24 +87,49 @@ ObjectError EvaluateMesh(const GtObject& truth, const TriMesh& mesh) {
   if (mesh.uv.size() != mesh.vertices.size() && truth.kind == "developable")
     Fail("", truth.name, "the mesh has no u v per vertex");
   std::vector<double> errors;
+  std::vector<Eigen::Vector3d> xs, ys;  // evaluated vertices and their true points
   for (size_t i = 0; i < mesh.NumVertices(); ++i) {
     const Eigen::Vector3d x = mesh.vertices[i].cast<double>();
     if (truth.kind == "developable") {
       const Eigen::Vector2d uv = mesh.uv[i].cast<double>();
       if (!IsVisible(truth, uv)) continue;
       errors.push_back((x - TrueSurfacePoint(truth, uv)).norm());
+      ys.push_back(TrueSurfacePoint(truth, uv));
     } else {
       const Eigen::Vector3d local = truth.pose.R.transpose() * (x - truth.pose.t);
       const Eigen::Vector2d uv = truth.surface.ClosestUv(local);
       if (!IsVisible(truth, uv)) continue;
       errors.push_back((truth.surface.Point(uv) - local).norm());
+      ys.push_back(TrueSurfacePoint(truth, uv));
     }
+    xs.push_back(x);
   }
   e.visible_vertices = static_cast<int>(errors.size());
   if (errors.empty()) return e;
   double sum2 = 0;
   for (double d : errors) sum2 += d * d;
   e.rmse_mm = std::sqrt(sum2 / errors.size());
+  // The scaled vertices are held to the same vertex set as the unscaled ones.
+  if (truth.kind == "developable") {
+    double xy = 0, xx = 0;
+    for (size_t i = 0; i < xs.size(); ++i) xy += xs[i].dot(ys[i]), xx += xs[i].squaredNorm();
+    e.scale = xx > 0 ? xy / xx : 1;
+    double s2 = 0;
+    for (size_t i = 0; i < xs.size(); ++i) s2 += (e.scale * xs[i] - ys[i]).squaredNorm();
+    e.rmse_scale_aligned_mm = std::sqrt(s2 / xs.size());
+  } else {
+    const auto scaled_sum2 = [&](double s) {
+      double d2 = 0;
+      for (const Eigen::Vector3d& x : xs) d2 += std::pow(DistanceToTrueSurface(truth, s * x), 2);
+      return d2;
+    };
+    e.scale = GoldenSection(scaled_sum2, 0.8, 1.25, 1e-5);
+    const double at_best = scaled_sum2(e.scale);
+    // Not unimodal after all (or the minimum at an end): never worse than as reconstructed.
+    if (at_best > sum2) e.scale = 1;
+    e.rmse_scale_aligned_mm = std::sqrt(std::min(at_best, sum2) / xs.size());
+  }
+  RigidErrors(xs, ys, &e);
   e.max_mm = *std::max_element(errors.begin(), errors.end());
   std::sort(errors.begin(), errors.end());
   const size_t n = errors.size();
@@ -151,7 +218,12 @@ Json EvaluationToJson(const Evaluation& e) {
                        {"max_mm", o.max_mm},
                        {"diagonal_mm", o.diagonal_mm},
                        {"rmse_percent", o.rmse_percent()},
-                       {"median_percent", o.median_percent()}});
+                       {"median_percent", o.median_percent()},
+                       {"rmse_scale_aligned_mm", o.rmse_scale_aligned_mm},
+                       {"rmse_scale_aligned_percent", o.rmse_scale_aligned_percent()},
+                       {"scale", o.scale},
+                       {"centroid_error_percent", o.centroid_error_percent},
+                       {"rotation_error_deg", o.rotation_error_deg}});
   Json stages = Json::array();
   for (const auto& s : e.stages)
     stages.push_back({{"stage", s.stage},
@@ -177,13 +249,17 @@ std::string EvaluationTable(const Evaluation& e) {
                 "recall %.3f\n\n",
                 e.true_positives, e.false_positives, e.false_negatives, e.precision(), e.recall());
   s += line;
-  std::snprintf(line, sizeof(line), "%-30s %-16s %-15s %8s %10s %10s %8s %8s\n", "image", "object",
-                "kind", "visible", "rmse_mm", "median_mm", "rmse_%", "median_%");
+  // scaled_%: rmse after the best scale s*; centroid_%, rot_deg: the rigid pose's errors.
+  std::snprintf(line, sizeof(line), "%-30s %-16s %-15s %8s %10s %10s %8s %8s %9s %7s %10s %8s\n",
+                "image", "object", "kind", "visible", "rmse_mm", "median_mm", "rmse_%", "median_%",
+                "scaled_%", "s*", "centroid_%", "rot_deg");
   s += line;
   for (const ObjectError& o : e.objects) {
-    std::snprintf(line, sizeof(line), "%-30s %-16s %-15s %8d %10.3f %10.3f %8.3f %8.3f\n",
+    std::snprintf(line, sizeof(line),
+                  "%-30s %-16s %-15s %8d %10.3f %10.3f %8.3f %8.3f %9.3f %7.4f %10.3f %8.3f\n",
                   o.image.c_str(), o.name.c_str(), o.kind.c_str(), o.visible_vertices, o.rmse_mm,
-                  o.median_mm, o.rmse_percent(), o.median_percent());
+                  o.median_mm, o.rmse_percent(), o.median_percent(), o.rmse_scale_aligned_percent(),
+                  o.scale, o.centroid_error_percent, o.rotation_error_deg);
     s += line;
   }
   for (const ImageEvaluation& i : e.images) {

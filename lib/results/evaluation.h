@@ -19,8 +19,18 @@ struct ObjectError {
   int visible_vertices = 0;  // those evaluated
   double rmse_mm = 0, median_mm = 0, max_mm = 0;
   double diagonal_mm = 0;  // of the template, for the relative figures
+  // After the best scaling of the reconstruction about the camera centre, the scale s* (a
+  // template of the wrong size, e.g. a stretched sheet, costs one scale): what is left is shape.
+  double rmse_scale_aligned_mm = 0, scale = 1;
+  // The rigid pose: centroid of the evaluated vertices against that of their true points, in
+  // % of the latter's distance from the camera; rotation of the best rigid fit of the
+  // vertices onto their true points (Kabsch).
+  double centroid_error_percent = 0, rotation_error_deg = 0;
   double rmse_percent() const { return diagonal_mm > 0 ? 100 * rmse_mm / diagonal_mm : 0; }
   double median_percent() const { return diagonal_mm > 0 ? 100 * median_mm / diagonal_mm : 0; }
+  double rmse_scale_aligned_percent() const {
+    return diagonal_mm > 0 ? 100 * rmse_scale_aligned_mm / diagonal_mm : 0;
+  }
 };
 
 struct ImageEvaluation {
@@ -51,7 +61,11 @@ constexpr double kMinVisibleFraction = 0.05;
 
 // Error of one reconstructed mesh against a ground-truth object: developable, vertex (u, v)
 // -> true 3D point; non-developable, distance to the true surface. Only vertices whose
-// template point is visible count (for non-developable, the closest true point's).
+// template point is visible count (for non-developable, the closest true point's). The
+// scale s* is closed-form for developable objects (sum x.y / sum x.x over vertex x, true
+// point y) and found by golden section over [0.8, 1.25] for non-developable ones (their true
+// points move with s); the true points of the rigid figures are, for non-developable objects,
+// the closest ones.
 ObjectError EvaluateMesh(const GtObject& truth, const TriMesh& mesh);
 
 // OUT/<stem>/ against GT/<stem>/ for every ground-truth folder under GT; a photo with no

@@ -17,6 +17,16 @@ Json SurfaceToJson(const SurfaceModel& s) {
     j["type"] = "generalised_cylinder";
     j["direction_deg"] = s.direction_deg();
     j["curvature_per_mm"] = s.curvature_per_mm();
+    const PlaneMap& m = s.plane_map();
+    if (m.type == PlaneMap::Type::kStretch)
+      j["plane_map"] = {{"type", "stretch"},
+                        {"scale", {m.scale.x(), m.scale.y()}},
+                        {"direction_deg", m.direction_deg}};
+    else if (m.type == PlaneMap::Type::kConformal)
+      j["plane_map"] = {{"type", "conformal"},
+                        {"scale_change", m.scale_change},
+                        {"direction_deg", m.direction_deg},
+                        {"k_per_mm", {m.k_per_mm.x(), m.k_per_mm.y()}}};
   } else {
     j["type"] = "heightfield";
     Json bumps = Json::array();
@@ -27,6 +37,29 @@ Json SurfaceToJson(const SurfaceModel& s) {
     j["bumps"] = bumps;
   }
   return j;
+}
+
+// k_per_mm is written for readers of the file; it follows from the size, c and a.
+PlaneMap PlaneMapFromJson(const Json& j, const Eigen::Vector2d& size, const std::string& where,
+                          const std::string& field) {
+  if (!j.is_object()) Fail(where, field, "expected an object");
+  const std::string w = where + ": " + field;
+  const std::string type = RequireString(RequireField(j, "type", w), where, field + ".type");
+  const double dir =
+      RequireNumber(RequireField(j, "direction_deg", w), where, field + ".direction_deg");
+  if (type == "stretch") {
+    const Eigen::Vector2d scale =
+        JsonVector(RequireField(j, "scale", w), where, field + ".scale", 2);
+    if (!(scale.minCoeff() > 0)) Fail(where, field + ".scale", "expected factors > 0");
+    return PlaneMap::Stretch(scale, dir);
+  }
+  if (type == "conformal") {
+    const double c =
+        RequireNumber(RequireField(j, "scale_change", w), where, field + ".scale_change");
+    if (!(c >= 0 && c < 1)) Fail(where, field + ".scale_change", "expected 0 <= c < 1");
+    return PlaneMap::Conformal(size, c, dir);
+  }
+  Fail(where, field + ".type", "expected \"stretch\" or \"conformal\", got \"" + type + "\"");
 }
 
 SurfaceModel SurfaceFromJson(const Json& j, const std::string& where, const std::string& field) {
@@ -41,7 +74,11 @@ SurfaceModel SurfaceFromJson(const Json& j, const std::string& where, const std:
                                      field + ".direction_deg");
     const Eigen::VectorXd c = JsonVector(RequireField(j, "curvature_per_mm", where + ": " + field),
                                          where, field + ".curvature_per_mm", -1);
-    return SurfaceModel::Cylinder(size, dir, std::vector<double>(c.data(), c.data() + c.size()));
+    return SurfaceModel::Cylinder(
+        size, dir, std::vector<double>(c.data(), c.data() + c.size()),
+        j.contains("plane_map")
+            ? PlaneMapFromJson(j["plane_map"], size, where, field + ".plane_map")
+            : PlaneMap());
   }
   if (type == "heightfield") {
     std::vector<GaussianBump> bumps =

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <functional>
 #include <random>
 #include <tuple>
 
@@ -57,7 +58,12 @@ TEST(Surface, NormalsArePerpendicularAndFaceTheFront) {
   const SurfaceModel sheet = SurfaceModel::Cylinder({200, 100}, -60, {0.01, 0.005});
   const SurfaceModel field =
       SurfaceModel::Heightfield({200, 150}, {{{100, 75}, 30, 40}, {{40, 40}, -10, 20}});
-  for (const SurfaceModel* s : {&sheet, &field})
+  // Mapped planes: the normal follows the bend at the mapped point.
+  const SurfaceModel stretched =
+      SurfaceModel::Cylinder({200, 100}, -60, {0.01, 0.005}, PlaneMap::Stretch({1.3, 0.9}, 40));
+  const SurfaceModel conformal = SurfaceModel::Cylinder({200, 100}, -60, {0.01, 0.005},
+                                                        PlaneMap::Conformal({200, 100}, 0.3, 10));
+  for (const SurfaceModel* s : {&sheet, &field, &stretched, &conformal})
     for (double u : {10.0, 70.0, 150.0})
       for (double v : {5.0, 60.0, 95.0}) {
         const Eigen::Vector2d uv(u, v), h(1e-5, 0), k(0, 1e-5);
@@ -186,6 +192,98 @@ TEST(Evaluation, TruthScoresZeroAndAKnownOffsetScoresItself) {
   EXPECT_EQ(e.false_negatives, 1);
   EXPECT_DOUBLE_EQ(e.precision(), 0);
   EXPECT_DOUBLE_EQ(e.recall(), 0);
+}
+
+// Must show, on analytic cases: a reconstruction that is the truth scaled by 1.05 about the
+// camera centre is only off by scale (s* = 1/1.05, 5% centroid error, no rotation); a
+// translated one has the translation's centroid error; a rotated one the rotation.
+TEST(Evaluation, ScaleAlignedAndRigidErrorsOfKnownTransforms) {
+  const GtObject truth = MakeTruth().objects[0];
+  const TriMesh mesh = MakeGridMesh(300, 200, 10);
+  const auto transformed = [&](const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& f) {
+    TriMesh m = mesh;
+    for (size_t i = 0; i < m.NumVertices(); ++i)
+      m.vertices[i] = f(TrueSurfacePoint(truth, m.uv[i].cast<double>())).cast<float>();
+    return m;
+  };
+  ObjectError e = EvaluateMesh(truth, transformed([](const Eigen::Vector3d& x) { return x; }));
+  EXPECT_NEAR(e.scale, 1, 1e-6);
+  EXPECT_LT(e.rmse_scale_aligned_mm, 1e-3);
+  EXPECT_LT(e.centroid_error_percent, 1e-4);
+  EXPECT_LT(e.rotation_error_deg, 1e-3);
+
+  e = EvaluateMesh(truth, transformed([](const Eigen::Vector3d& x) { return 1.05 * x; }));
+  EXPECT_GT(e.rmse_mm, 40);  // ~5% of ~900 mm
+  EXPECT_NEAR(e.scale, 1 / 1.05, 1e-6);
+  EXPECT_LT(e.rmse_scale_aligned_mm, 1e-3);
+  EXPECT_NEAR(e.rmse_scale_aligned_percent(), 100 * e.rmse_scale_aligned_mm / std::hypot(300, 200),
+              1e-12);
+  EXPECT_NEAR(e.centroid_error_percent, 5, 1e-4);
+  EXPECT_LT(e.rotation_error_deg, 1e-3);
+
+  // The visible vertices' true centroid, for the translation's expected relative error.
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i)
+    if (IsVisible(truth, mesh.uv[i].cast<double>()))
+      centroid += TrueSurfacePoint(truth, mesh.uv[i].cast<double>()), ++n;
+  centroid /= n;
+  const Eigen::Vector3d shift(6, -8, 24);
+  e = EvaluateMesh(truth, transformed([&](const Eigen::Vector3d& x) { return x + shift; }));
+  EXPECT_NEAR(e.rmse_mm, shift.norm(), 1e-3);
+  EXPECT_NEAR(e.centroid_error_percent, 100 * shift.norm() / centroid.norm(), 1e-4);
+  EXPECT_LT(e.rotation_error_deg, 1e-3);
+
+  const Eigen::Matrix3d turn = RotationFromEulerDeg({0, 3, 0});
+  e = EvaluateMesh(truth, transformed([&](const Eigen::Vector3d& x) {
+                     return Eigen::Vector3d(centroid + turn * (x - centroid));
+                   }));
+  EXPECT_NEAR(e.rotation_error_deg, 3, 1e-3);
+  EXPECT_LT(e.centroid_error_percent, 1e-4);
+}
+
+// Non-developable: the scale is searched (golden section), the true points are the closest.
+TEST(Evaluation, ScaleAlignedErrorOfAScaledHeightfield) {
+  GtObject truth;
+  truth.name = "cushion";
+  truth.kind = "non-developable";
+  truth.surface = SurfaceModel::Heightfield({240, 180}, {{{120, 90}, 38, 55}});
+  truth.pose.R = RotationFromEulerDeg({-30, 10, 5});
+  truth.pose.t = {10, -20, 600};
+  truth.visibility_mm_per_px = 240.0 / 64;
+  truth.visibility = cv::Mat(48, 64, CV_8U, cv::Scalar(255));
+  truth.visible_fraction = 1;
+  // Vertices well inside the footprint, so their scaled copies' closest points are too.
+  TriMesh mesh = MakeGridMesh(160, 120, 10);
+  for (size_t i = 0; i < mesh.NumVertices(); ++i)
+    mesh.vertices[i] =
+        (1.05 * TrueSurfacePoint(truth, mesh.uv[i].cast<double>() + Eigen::Vector2d(40, 30)))
+            .cast<float>();
+  const ObjectError e = EvaluateMesh(truth, mesh);
+  EXPECT_GT(e.rmse_mm, 5);
+  EXPECT_NEAR(e.scale, 1 / 1.05, 1e-4);
+  EXPECT_LT(e.rmse_scale_aligned_mm, 0.05);
+  EXPECT_LT(e.rmse_scale_aligned_mm, 0.01 * e.rmse_mm);
+}
+
+// Must show: a stretched or conformally mapped sheet survives the ground-truth file exactly.
+TEST(GroundTruth, PlaneMapsRoundTrip) {
+  TempDir tmp;
+  for (const PlaneMap& map :
+       {PlaneMap::Stretch({1.08, 1.03}, 25), PlaneMap::Conformal({300, 200}, 0.05, -40)}) {
+    GroundTruth gt = MakeTruth();
+    GtObject& o = gt.objects[0];
+    o.surface = SurfaceModel::Cylinder({300, 200}, 20, {0.004, 0.002}, map);
+    WriteGroundTruth(tmp / "p", gt);
+    const GtObject back = ReadGroundTruth(tmp / "p").objects[0];
+    EXPECT_EQ(back.surface.plane_map().type, map.type);
+    for (const Eigen::Vector2d& uv :
+         {Eigen::Vector2d(0, 0), Eigen::Vector2d(300, 200), Eigen::Vector2d(77, 150)})
+      EXPECT_NEAR((TrueSurfacePoint(back, uv) - TrueSurfacePoint(o, uv)).norm(), 0, 1e-9);
+    // Mapped: the corner is not where the isometric sheet's is.
+    const SurfaceModel plain = SurfaceModel::Cylinder({300, 200}, 20, {0.004, 0.002});
+    EXPECT_GT((back.surface.Point({300, 200}) - plain.Point({300, 200})).norm(), 3);
+  }
 }
 
 TEST(ResultFile, RoundTripKeepsExtraFieldsAndRejectsBadOnes) {

@@ -31,19 +31,90 @@ Eigen::Matrix3d RotationFromEulerDeg(const Eigen::Vector3d& xyz_deg) {
       .toRotationMatrix();
 }
 
+PlaneMap PlaneMap::Stretch(const Eigen::Vector2d& scale, double direction_deg) {
+  if (!(scale.minCoeff() > 0)) Fail("", "plane_map.scale", "expected factors > 0");
+  PlaneMap m;
+  m.type = Type::kStretch;
+  m.scale = scale;
+  m.direction_deg = direction_deg;
+  const Eigen::Matrix2d r = Eigen::Rotation2Dd(direction_deg * kPi / 180.0).toRotationMatrix();
+  m.linear = r * scale.asDiagonal() * r.transpose();
+  return m;
+}
+
+PlaneMap PlaneMap::Conformal(const Eigen::Vector2d& size_mm, double scale_change,
+                             double direction_deg) {
+  // c < 1 keeps Re f' > 0 over the sheet's disk, so f is one to one on the (convex) sheet.
+  if (!(scale_change >= 0 && scale_change < 1))
+    Fail("", "plane_map.scale_change", "expected 0 <= c < 1");
+  PlaneMap m;
+  m.type = Type::kConformal;
+  m.scale_change = scale_change;
+  m.direction_deg = direction_deg;
+  const double a = direction_deg * kPi / 180.0;
+  m.k_per_mm = scale_change / size_mm.norm() * Eigen::Vector2d(std::cos(a), -std::sin(a));
+  return m;
+}
+
+Eigen::Vector2d PlaneMap::Apply(const Eigen::Vector2d& p) const {
+  switch (type) {
+    case Type::kNone:
+      return p;
+    case Type::kStretch:
+      return linear * p;
+    case Type::kConformal: {
+      const double re = p.x() * p.x() - p.y() * p.y(), im = 2 * p.x() * p.y();  // z^2
+      return {p.x() + k_per_mm.x() * re - k_per_mm.y() * im,
+              p.y() + k_per_mm.x() * im + k_per_mm.y() * re};
+    }
+  }
+  return p;
+}
+
+Eigen::Matrix2d PlaneMap::Jacobian(const Eigen::Vector2d& p) const {
+  switch (type) {
+    case Type::kNone:
+      return Eigen::Matrix2d::Identity();
+    case Type::kStretch:
+      return linear;
+    case Type::kConformal: {
+      // f'(z) = 1 + 2 k z = a + i b acts as the scaled rotation [a -b; b a].
+      const double a = 1 + 2 * (k_per_mm.x() * p.x() - k_per_mm.y() * p.y());
+      const double b = 2 * (k_per_mm.x() * p.y() + k_per_mm.y() * p.x());
+      return (Eigen::Matrix2d() << a, -b, b, a).finished();
+    }
+  }
+  return Eigen::Matrix2d::Identity();
+}
+
 SurfaceModel SurfaceModel::Cylinder(const Eigen::Vector2d& size_mm, double direction_deg,
-                                    std::vector<double> curvature_per_mm) {
+                                    std::vector<double> curvature_per_mm, PlaneMap plane_map) {
   if (!(size_mm.x() > 0 && size_mm.y() > 0)) Fail("", "size_mm", "expected W, H > 0");
   SurfaceModel m;
   m.type_ = Type::kGeneralisedCylinder;
   m.size_ = size_mm;
   m.direction_deg_ = direction_deg;
   m.curvature_ = std::move(curvature_per_mm);
+  m.plane_ = plane_map;
   const double a = direction_deg * kPi / 180.0;
   m.d_ = {std::cos(a), std::sin(a)};
   m.e_ = {-std::sin(a), std::cos(a)};
   const Eigen::Vector2d half = 0.5 * size_mm;
-  m.half_length_ = std::abs(m.d_.x()) * half.x() + std::abs(m.d_.y()) * half.y();
+  if (m.plane_.type == PlaneMap::Type::kNone) {
+    m.half_length_ = std::abs(m.d_.x()) * half.x() + std::abs(m.d_.y()) * half.y();
+  } else {
+    // Along the mapped boundary: the corners for a stretch, close to the extremes (which may
+    // lie between corners) for a conformal map; beyond, Curve() integrates past the table.
+    constexpr int kSteps = 256;
+    m.half_length_ = 0;
+    for (int i = 0; i <= kSteps; ++i) {
+      const double t = -1.0 + 2.0 * i / kSteps;
+      for (const Eigen::Vector2d& p :
+           {Eigen::Vector2d(t * half.x(), -half.y()), Eigen::Vector2d(t * half.x(), half.y()),
+            Eigen::Vector2d(-half.x(), t * half.y()), Eigen::Vector2d(half.x(), t * half.y())})
+        m.half_length_ = std::max(m.half_length_, std::abs(m.plane_.Apply(p).dot(m.d_)));
+    }
+  }
   m.BuildCurveTable();
   return m;
 }
@@ -121,7 +192,8 @@ double SurfaceModel::Height(const Eigen::Vector2d& uv, Eigen::Vector2d* gradient
 Eigen::Vector3d SurfaceModel::Point(const Eigen::Vector2d& uv) const {
   const Eigen::Vector2d p = uv - 0.5 * size_;
   if (type_ == Type::kHeightfield) return {p.x(), p.y(), -Height(uv)};
-  const double s = p.dot(d_), t = p.dot(e_);
+  const Eigen::Vector2d q = plane_.Apply(p);
+  const double s = q.dot(d_), t = q.dot(e_);
   const Eigen::Vector2d xz = Curve(s);
   const Eigen::Vector2d planar = xz.x() * d_ + t * e_;
   return {planar.x(), planar.y(), -xz.y()};
@@ -133,7 +205,7 @@ Eigen::Vector3d SurfaceModel::Normal(const Eigen::Vector2d& uv) const {
     Height(uv, &g);
     return Eigen::Vector3d(-g.x(), -g.y(), -1.0).normalized();
   }
-  const double s = (uv - 0.5 * size_).dot(d_);
+  const double s = plane_.Apply(uv - 0.5 * size_).dot(d_);
   const double phi = Angle(s);
   // Perpendicular to the curve tangent (cos phi d, -sin phi) and to e; -z when flat.
   return {-std::sin(phi) * d_.x(), -std::sin(phi) * d_.y(), -std::cos(phi)};

@@ -64,8 +64,8 @@ std::vector<GaussianBump> ParseBumps(const Json& bj, const std::string& where,
 
 SceneObject ParseObject(const Json& j, const std::string& where, const std::string& f) {
   CheckKeys(j,
-            {"name", "kind", "material", "in_database", "texture", "size_mm", "bumps",
-             "sheet_photo", "views"},
+            {"name", "kind", "material", "deformation", "stiffness", "in_database", "texture",
+             "size_mm", "bumps", "sheet_photo", "views"},
             where, f);
   SceneObject o;
   o.name = RequireObjectName(RequireField(j, "name", where + ": " + f), where, f + ".name");
@@ -73,6 +73,15 @@ SceneObject ParseObject(const Json& j, const std::string& where, const std::stri
   if (o.kind != "developable" && o.kind != "non-developable")
     Fail(where, f + ".kind", "expected \"developable\" or \"non-developable\"");
   o.material = StringOr(j, "material", o.kind == "developable" ? "paper" : "cloth", where, f);
+  o.deformation = StringOr(j, "deformation", "", where, f);
+  if (!o.deformation.empty() && o.deformation != "isometric" && o.deformation != "extensible" &&
+      o.deformation != "conformal" && o.deformation != "rigid")
+    Fail(where, f + ".deformation",
+         "expected \"isometric\", \"extensible\", \"conformal\" or \"rigid\"");
+  if (j.contains("stiffness")) {
+    o.stiffness = RequireNumber(j["stiffness"], where, f + ".stiffness");
+    if (!(*o.stiffness >= 0)) Fail(where, f + ".stiffness", "expected >= 0");
+  }
   if (j.contains("in_database")) {
     if (!j["in_database"].is_boolean()) Fail(where, f + ".in_database", "expected true or false");
     o.in_database = j["in_database"].get<bool>();
@@ -119,7 +128,10 @@ SceneObject ParseObject(const Json& j, const std::string& where, const std::stri
 }
 
 SceneInstance ParseInstance(const Json& j, const std::string& where, const std::string& f) {
-  CheckKeys(j, {"object", "rotation_deg", "center_px", "depth_mm", "bend", "bumps"}, where, f);
+  CheckKeys(
+      j,
+      {"object", "rotation_deg", "center_px", "depth_mm", "bend", "stretch", "conformal", "bumps"},
+      where, f);
   SceneInstance s;
   s.object = RequireString(RequireField(j, "object", where + ": " + f), where, f + ".object");
   s.rotation_deg = Vector3Or(j, "rotation_deg", s.rotation_deg, where, f);
@@ -134,6 +146,29 @@ SceneInstance ParseInstance(const Json& j, const std::string& where, const std::
     const Eigen::VectorXd c = JsonVector(RequireField(b, "curvature_per_mm", where + ": " + f),
                                          where, f + ".bend.curvature_per_mm", -1);
     s.curvature_per_mm.assign(c.data(), c.data() + c.size());
+  }
+  // Factors in 0.5..2 already exceed real materials' stretch: the range only catches typos.
+  if (j.contains("stretch")) {
+    const Json& st = j["stretch"];
+    const std::string sf = f + ".stretch";
+    CheckKeys(st, {"scale", "direction_deg"}, where, sf);
+    s.stretch_scale =
+        JsonVector(RequireField(st, "scale", where + ": " + sf), where, sf + ".scale", 2);
+    if (!(s.stretch_scale->minCoeff() >= 0.5 && s.stretch_scale->maxCoeff() <= 2))
+      Fail(where, sf + ".scale", "expected factors in [0.5, 2]");
+    s.stretch_direction_deg = NumberOr(st, "direction_deg", 0, where, sf);
+  }
+  if (j.contains("conformal")) {
+    const Json& cj = j["conformal"];
+    const std::string cf = f + ".conformal";
+    if (j.contains("stretch")) Fail(where, cf, "give either stretch or conformal, not both");
+    CheckKeys(cj, {"scale_change", "direction_deg"}, where, cf);
+    s.conformal_scale_change = RequireNumber(RequireField(cj, "scale_change", where + ": " + cf),
+                                             where, cf + ".scale_change");
+    if (!(*s.conformal_scale_change >= 0 && *s.conformal_scale_change <= 0.5))
+      Fail(where, cf + ".scale_change", "expected 0 <= c <= 0.5");
+    if (cj.contains("direction_deg"))
+      s.conformal_direction_deg = RequireNumber(cj["direction_deg"], where, cf + ".direction_deg");
   }
   if (j.contains("bumps")) s.bumps = ParseBumps(j["bumps"], where, f + ".bumps");
   return s;
@@ -294,6 +329,15 @@ SceneSpec ReadSceneSpec(const fs::path& path) {
             spec.Find(p.instances[k].object)->kind != "non-developable")
           Fail(where, f + ".instances[" + std::to_string(k) + "].bumps",
                "only a non-developable object's heightfield can be deformed");
+        // A heightfield deforms through its bumps; a plane map under it would also have to
+        // carry its heights and normals along.
+        if ((p.instances[k].stretch_scale || p.instances[k].conformal_scale_change) &&
+            spec.Find(p.instances[k].object)->kind != "developable")
+          Fail(where,
+               f + ".instances[" + std::to_string(k) + "]." +
+                   (p.instances[k].stretch_scale ? "stretch" : "conformal"),
+               "only a developable sheet's plane can be stretched or mapped; deform a "
+               "heightfield with bumps");
       }
       if (p.instances.size() > 254) Fail(where, f + ".instances", "at most 254 objects");
       for (const ScenePhoto& q : spec.photos)
@@ -308,8 +352,16 @@ SurfaceModel InstanceSurface(const SceneObject& object, const SceneInstance& ins
   if (object.kind == "non-developable")
     return SurfaceModel::Heightfield(object.size_mm,
                                      instance.bumps.empty() ? object.bumps : instance.bumps);
+  PlaneMap map;
+  if (instance.stretch_scale)
+    map = PlaneMap::Stretch(*instance.stretch_scale, instance.stretch_direction_deg);
+  else if (instance.conformal_scale_change)
+    map =
+        PlaneMap::Conformal(object.size_mm, *instance.conformal_scale_change,
+                            instance.conformal_direction_deg.value_or(
+                                std::atan2(object.size_mm.y(), object.size_mm.x()) * 180.0 / kPi));
   return SurfaceModel::Cylinder(object.size_mm, instance.bend_direction_deg,
-                                instance.curvature_per_mm);
+                                instance.curvature_per_mm, map);
 }
 
 double PrincipalExtentMm(const SurfaceModel& surface) {
@@ -345,6 +397,8 @@ void WriteObjectFolder(const SceneSpec& spec, const SceneObject& object,
                                       "objects." + object.name + ".texture");
   const uint64_t seed = spec.seed * 1000003ull + Fnv1a(object.name);
   Json manifest = {{"name", object.name}, {"kind", object.kind}, {"material", object.material}};
+  if (!object.deformation.empty()) manifest["deformation"] = object.deformation;
+  if (object.stiffness) manifest["stiffness"] = *object.stiffness;
   ReplaceDirectory(objects_dir / object.name, [&](const fs::path& tmp) {
     RenderOptions ro;
     ro.supersampling = 3;

@@ -38,6 +38,9 @@ struct SceneObject {
   std::string name;
   std::string kind;  // developable | non-developable
   std::string material = "paper";
+  // The manifest's deformation model and stiffness; empty / unset: not written.
+  std::string deformation;
+  std::optional<double> stiffness;
   bool in_database = true;  // false: a distractor, no object folder
   std::filesystem::path texture;
   Eigen::Vector2d size_mm = Eigen::Vector2d::Ones();
@@ -54,6 +57,11 @@ struct SceneInstance {
   // Developable: the bend (generalised cylinder); empty curvature = flat.
   double bend_direction_deg = 0;
   std::vector<double> curvature_per_mm;
+  // Developable: a stretch or a conformal map of the flat plane before the bend (PlaneMap).
+  std::optional<Eigen::Vector2d> stretch_scale;
+  double stretch_direction_deg = 0;
+  std::optional<double> conformal_scale_change;
+  std::optional<double> conformal_direction_deg;  // unset: towards the corner (W, H)
   // Non-developable: the heightfield in this photo (a deformed object); empty = the object's.
   std::vector<GaussianBump> bumps;
 };
@@ -108,7 +116,8 @@ void WriteTruthAsResult(const GroundTruth& gt, const std::filesystem::path& out_
 // The surface of an object instance (bend or heightfield) and its pose for a photo's camera.
 SurfaceModel InstanceSurface(const SceneObject& object, const SceneInstance& instance);
 
-// Longest side of the principal-axes bounding box of a surface (extent_mm of schemas/object.schema.json).
+// Longest side of the principal-axes bounding box of a surface (extent_mm of
+// schemas/object.schema.json).
 double PrincipalExtentMm(const SurfaceModel& surface);
 
 }  // namespace defrecon

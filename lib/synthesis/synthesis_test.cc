@@ -382,6 +382,129 @@ TEST(Scene, BadSpecsNameTheField) {
             std::string::npos);
 }
 
+// Metric tensor J^T J of the map (u, v) -> 3D by central differences.
+Eigen::Matrix2d Metric(const SurfaceModel& s, const Eigen::Vector2d& uv) {
+  const double h = 1e-4;
+  Eigen::Matrix<double, 3, 2> J;
+  J.col(0) = (s.Point(uv + Eigen::Vector2d(h, 0)) - s.Point(uv - Eigen::Vector2d(h, 0))) / (2 * h);
+  J.col(1) = (s.Point(uv + Eigen::Vector2d(0, h)) - s.Point(uv - Eigen::Vector2d(0, h))) / (2 * h);
+  return J.transpose() * J;
+}
+
+// Must show: a stretched sheet's corners project where R diag(sx, sy) R^T of the template
+// corner does, the photo covers the stretched sheet (not the template), and the ground truth
+// carries the stretch.
+TEST(Scene, AStretchedFlatSheetProjectsItsCornersAnalytically) {
+  TempDir tmp;
+  const SceneSpec spec = WriteSpec(tmp.path(), R"({"objects": [
+        {"name": "rubber", "kind": "developable", "deformation": "extensible", "stiffness": 20,
+         "texture": )" + Textures("fruits.jpg") + R"(, "size_mm": [200, 150]}],
+       "photos": [{"stem": "a", "width": 320, "height": 240, "fx": 400,
+         "instances": [{"object": "rubber", "center_px": [160, 120], "depth_mm": 900,
+                        "rotation_deg": [10, -15, 5],
+                        "stretch": {"scale": [1.3, 1.05], "direction_deg": 30}}]}]})");
+  const GroundTruth gt = WritePhoto(spec, 0, tmp / "images", tmp / "gt");
+  const GroundTruth back = ReadGroundTruth(tmp / "gt" / "a");
+  ASSERT_EQ(back.objects.size(), 1u);
+  const PlaneMap& map = back.objects[0].surface.plane_map();
+  EXPECT_EQ(map.type, PlaneMap::Type::kStretch);
+  EXPECT_EQ(map.scale, Eigen::Vector2d(1.3, 1.05));
+  EXPECT_EQ(map.direction_deg, 30);
+
+  const double a = 30 * 3.14159265358979323846 / 180;
+  const Eigen::Vector2d d(std::cos(a), std::sin(a)), e(-std::sin(a), std::cos(a));
+  const Eigen::Matrix3d R = RotationFromEulerDeg({10, -15, 5});
+  const Eigen::Vector3d t(0, 0, 900);  // the centre projects to the principal point
+  for (const Eigen::Vector2d& c : {Eigen::Vector2d(0, 0), Eigen::Vector2d(200, 0),
+                                   Eigen::Vector2d(200, 150), Eigen::Vector2d(0, 150)}) {
+    const Eigen::Vector2d p = c - Eigen::Vector2d(100, 75);
+    const Eigen::Vector2d q = 1.3 * p.dot(d) * d + 1.05 * p.dot(e) * e;
+    const Eigen::Vector3d X = R * Eigen::Vector3d(q.x(), q.y(), 0) + t;
+    const Eigen::Vector2d expected(400 * X.x() / X.z() + 160, 400 * X.y() / X.z() + 120);
+    EXPECT_LT((Project(back.camera, TrueSurfacePoint(back.objects[0], c)) - expected).norm(), 1e-9);
+    // Just inside the stretched corner, outside the template's own outline: drawn.
+    const Eigen::Vector2d inner =
+        Project(back.camera, R * Eigen::Vector3d(0.97 * q.x(), 0.97 * q.y(), 0) + t);
+    EXPECT_EQ(gt.id_mask.at<uint8_t>(static_cast<int>(std::lround(inner.y())),
+                                     static_cast<int>(std::lround(inner.x()))),
+              1);
+  }
+  // The flat stretched sheet has the metric A^T A = A^2 everywhere.
+  const Eigen::Matrix2d A = 1.3 * d * d.transpose() + 1.05 * e * e.transpose();
+  EXPECT_TRUE(Metric(back.objects[0].surface, {40, 120}).isApprox(A * A, 1e-6));
+  // The deformation model goes into the manifest.
+  WriteObjectFolder(spec, spec.objects[0], tmp / "objects");
+  const Json manifest = ReadJsonFile(tmp / "objects" / "rubber" / "object.json");
+  EXPECT_EQ(manifest["deformation"], "extensible");
+  EXPECT_EQ(manifest["stiffness"], 20);
+}
+
+// Must show: a conformal sheet keeps angles (its metric is lambda^2 I, also bent), its local
+// scale lambda stays within [1 - c, 1 + c] and reaches both ends at the corners along a.
+TEST(Scene, AConformalSheetKeepsAnglesWithinItsScaleRange) {
+  SceneObject balloon;
+  balloon.size_mm = {240, 160};
+  SceneInstance flat, bent;
+  flat.conformal_scale_change = bent.conformal_scale_change = 0.05;
+  bent.bend_direction_deg = 20;
+  bent.curvature_per_mm = {0.004, 0.002};
+  const SurfaceModel f = InstanceSurface(balloon, flat), b = InstanceSurface(balloon, bent);
+  EXPECT_EQ(f.plane_map().type, PlaneMap::Type::kConformal);
+  double lo = 10, hi = 0;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 240), v(0, 160);
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector2d uv(u(rng), v(rng));
+    for (const SurfaceModel* s : {&f, &b}) {
+      const Eigen::Matrix2d m = Metric(*s, uv);
+      const double lambda2 = 0.5 * m.trace();
+      EXPECT_NEAR(m(0, 1), 0, 1e-6 * lambda2);
+      EXPECT_NEAR(m(0, 0), m(1, 1), 1e-6 * lambda2);
+      lo = std::min(lo, std::sqrt(lambda2)), hi = std::max(hi, std::sqrt(lambda2));
+    }
+    // The analytic Jacobian is the scaled rotation whose scale |1 + 2 k z| the metric shows.
+    const Eigen::Matrix2d J = f.plane_map().Jacobian(uv - Eigen::Vector2d(120, 80));
+    EXPECT_NEAR(J(0, 0), J(1, 1), 1e-15);
+    EXPECT_NEAR(J(0, 1), -J(1, 0), 1e-15);
+    EXPECT_NEAR(J.col(0).squaredNorm(), 0.5 * Metric(f, uv).trace(), 1e-6);
+  }
+  EXPECT_GE(lo, 0.95 - 1e-9);
+  EXPECT_LE(hi, 1.05 + 1e-9);
+  EXPECT_GT(hi - lo, 0.06);  // random points come near the corners' 0.95 .. 1.05
+  EXPECT_NEAR(std::sqrt(0.5 * Metric(f, {240, 160}).trace()), 1.05, 1e-6);
+  EXPECT_NEAR(std::sqrt(0.5 * Metric(f, {0, 0}).trace()), 0.95, 1e-6);
+}
+
+TEST(Scene, PlaneMapsAreRefusedOutOfRangeAndOnHeightfields) {
+  TempDir tmp;
+  const std::string sheet =
+      R"({"objects": [{"name": "s", "kind": "developable", "texture": "t.jpg", "size_mm": [1, 1]},
+      {"name": "c", "kind": "non-developable", "texture": "t.jpg", "size_mm": [1, 1],
+       "bumps": [{"center_mm": [0, 0], "height_mm": 1, "sigma_mm": 1}]}],
+      "photos": [{"stem": "a", "instances": [)";
+  const auto spec = [&](const std::string& instance) {
+    return [&, instance] { WriteSpec(tmp.path(), sheet + instance + "]}]}"); };
+  };
+  testing::ExpectError(spec(R"({"object": "s", "center_px": [1, 1], "depth_mm": 5,
+      "stretch": {"scale": [2.5, 1]}})"),
+                       "photos[0].instances[0].stretch.scale: expected factors in [0.5, 2]");
+  testing::ExpectError(spec(R"({"object": "s", "center_px": [1, 1], "depth_mm": 5,
+      "conformal": {"scale_change": 0.7}})"),
+                       "photos[0].instances[0].conformal.scale_change");
+  testing::ExpectError(spec(R"({"object": "s", "center_px": [1, 1], "depth_mm": 5,
+      "stretch": {"scale": [1, 1]}, "conformal": {"scale_change": 0.1}})"),
+                       "photos[0].instances[0].conformal: give either");
+  testing::ExpectError(spec(R"({"object": "c", "center_px": [1, 1], "depth_mm": 5,
+      "stretch": {"scale": [1.1, 1]}})"),
+                       "photos[0].instances[0].stretch: only a developable");
+  testing::ExpectError(
+      [&] {
+        WriteSpec(tmp.path(), R"({"objects": [{"name": "s", "kind": "developable",
+          "deformation": "elastic", "texture": "t.jpg", "size_mm": [1, 1]}]})");
+      },
+      "objects[0].deformation");
+}
+
 TEST(Scene, AnInstanceHeightfieldReplacesTheObjects) {
   SceneObject cushion;
   cushion.kind = "non-developable";
