@@ -20,7 +20,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libgtest-dev colmap opencv-doc python3-skimage time \
   clang libclang-rt-14-dev
 
-.PHONY: all deps build test test-sanitize fuzz demo eval install bench format clean
+.PHONY: all deps build test test-sanitize fuzz demo eval eval-models install bench format clean
 
 all: build
 
@@ -105,6 +105,10 @@ eval: build
 	$(MAKE) --no-print-directory -f pipelines/reconstruct.mk IMAGES=sample_data/eval/images \
 	  DB=$(EVAL_OUT)/objects.db OUT=$(EVAL_OUT)/out BIN=$(BIN) -j$(JOBS)
 	$(BIN)/evaluate $(EVAL_OUT)/out sample_data/eval/gt --write-json $(EVAL_OUT)/evaluation.json
+
+# The deformation models against the isometric one on the photos made for them (after eval).
+eval-models: eval
+	bench/eval_models.sh $(EVAL_OUT) $(BIN)
 
 bench: build
 	cmake --build $(BUILD_DIR) -j$(JOBS) --target benchmarks

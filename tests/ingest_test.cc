@@ -234,6 +234,14 @@ TEST_F(Ingest, UnknownKind) {
                 "bad/object.json: kind: expected \"developable\" or \"non-developable\"");
 }
 
+TEST_F(Ingest, ExtensibleWithoutItsStiffness) {
+  ExpectRefused(BadObject(R"({"name": "bad", "kind": "developable", "material": "rubber",
+                              "deformation": "extensible", "images": ["bad.png"],
+                              "size_mm": [100, 100]})",
+                          Photo("objects/box/box.png")),
+                "bad/object.json: stiffness: required for \"deformation\": \"extensible\"");
+}
+
 TEST_F(Ingest, UnreadablePhoto) {
   ExpectRefused(BadObject(R"({"name": "bad", "kind": "developable", "material": "paper",
                               "images": ["bad.png"], "size_mm": [100, 100]})",
