@@ -65,7 +65,10 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     if (s.face < 0 || s.face >= static_cast<int>(templ.NumFaces())) continue;
     observations.push_back({s.face, s.barycentric.cast<double>(), m.px_undistorted});
   }
-  const std::vector<Eigen::Matrix2d> metric = VertexMetrics(templ, face_metric);
+  const bool rigid = deformation.kind == DeformationKind::kRigid;
+  // A rigid pose needs no metric (the analytical starts do).
+  const std::vector<Eigen::Matrix2d> metric =
+      rigid ? std::vector<Eigen::Matrix2d>() : VertexMetrics(templ, face_metric);
   // eta = K^-1 (W(p); 1) and d eta / dp = K^-1 (2x2 part) dW/dp: K is affine.
   const SftInput input{templ,
                        metric,
@@ -79,7 +82,6 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
                        observations,
                        camera.K,
                        options.max_reprojection_rms_px};
-  const bool rigid = deformation.kind == DeformationKind::kRigid;
   std::string start_failure;
   AnalyticShape shape = model->Start(input, &start_failure);
   if (!rigid && options.support_radius_mm >= 0 && !shape.vertices.empty()) {

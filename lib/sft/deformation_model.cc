@@ -36,7 +36,7 @@ std::unique_ptr<DeformationModel> MakeDeformationModel(const Deformation& deform
   Fail("deformation model", "kind", "not registered: " + ToString(deformation.kind));
 }
 
-std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input) {
+std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input, bool refine) {
   constexpr int kMinPoints = 6;
   const TriMesh& templ = input.templ;
   if (static_cast<int>(input.observations.size()) < kMinPoints) return {};
@@ -58,13 +58,15 @@ std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input) {
                           input.inlier_threshold_px, 0.999, agree, cv::SOLVEPNP_AP3P) ||
       static_cast<int>(agree.size()) < kMinPoints)
     return {};
-  std::vector<cv::Point3d> object_in;
-  std::vector<cv::Point2d> image_in;
-  for (int i : agree) {
-    object_in.push_back(object[static_cast<size_t>(i)]);
-    image_in.push_back(image[static_cast<size_t>(i)]);
+  if (refine) {
+    std::vector<cv::Point3d> object_in;
+    std::vector<cv::Point2d> image_in;
+    for (int i : agree) {
+      object_in.push_back(object[static_cast<size_t>(i)]);
+      image_in.push_back(image[static_cast<size_t>(i)]);
+    }
+    cv::solvePnPRefineLM(object_in, image_in, k, cv::noArray(), rvec, tvec);
   }
-  cv::solvePnPRefineLM(object_in, image_in, k, cv::noArray(), rvec, tvec);
   cv::Matx33d R;
   cv::Rodrigues(rvec, R);
   for (Eigen::Vector3d& v : T) {

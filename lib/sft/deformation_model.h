@@ -58,7 +58,8 @@ std::unique_ptr<DeformationModel> MakeRigidModel();
 // The template T posed rigidly by PnP on the observations (RANSAC on minimal sets, then
 // Levenberg-Marquardt on the consensus): what the rigid model starts from, and the second
 // start the other models try. Empty when too few observations agree or the pose puts part of
-// the surface behind the camera.
-std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input);
+// the surface behind the camera. `refine` false skips the Levenberg-Marquardt step (for a
+// caller that refines the pose itself).
+std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input, bool refine = true);
 
 }  // namespace defrecon

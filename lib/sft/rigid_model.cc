@@ -43,7 +43,7 @@ class RigidModel : public DeformationModel {
   DeformationKind kind() const override { return DeformationKind::kRigid; }
   AnalyticShape Start(const SftInput& input, std::string* reason) const override {
     AnalyticShape shape;
-    shape.vertices = PoseTemplate(input);
+    shape.vertices = PoseTemplate(input, false);  // Refine does the least squares
     if (shape.vertices.empty()) {
       if (reason)
         *reason = "rigid pose: fewer than 6 matches agree on a pose in front of the camera";
@@ -92,10 +92,11 @@ std::vector<Eigen::Vector3d> RigidModel::Refine(const SftInput& input,
     problem.SetParameterBlockConstant(&scale);
   }
   ceres::Solver::Options solver;
-  solver.linear_solver_type = ceres::DENSE_QR;
+  // 7 unknowns: the normal equations are tiny, and the pose converges in a few steps.
+  solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   solver.max_num_iterations = 50;
   solver.num_threads = 1;
-  solver.function_tolerance = 1e-8;
+  solver.function_tolerance = 1e-7;
   ceres::Solver::Summary summary;
   if (!input.observations.empty()) ceres::Solve(solver, &problem, &summary);
 
