@@ -23,12 +23,12 @@ std::string SizeText(const ObjectRecord& r) {
 }
 
 std::string ListLine(const std::string& name, const std::string& kind, const std::string& material,
-                     const std::string& size, const std::string& features,
+                     const std::string& model, const std::string& size, const std::string& features,
                      const std::string& vertices, const std::string& created) {
   const auto print = [&](char* out, size_t room) {
-    return std::snprintf(out, room, "%-24s %-16s %-12s %-18s %9s %9s  %s", name.c_str(),
-                         kind.c_str(), material.c_str(), size.c_str(), features.c_str(),
-                         vertices.c_str(), created.c_str());
+    return std::snprintf(out, room, "%-24s %-16s %-12s %-16s %-18s %9s %9s  %s", name.c_str(),
+                         kind.c_str(), material.c_str(), model.c_str(), size.c_str(),
+                         features.c_str(), vertices.c_str(), created.c_str());
   };
   std::string line(static_cast<size_t>(print(nullptr, 0)), '\0');
   print(&line[0], line.size() + 1);
@@ -84,12 +84,19 @@ Json ObjectEntryJson(const ObjectEntry& e) {
 }
 
 std::string ObjectListHeader() {
-  return ListLine("NAME", "KIND", "MATERIAL", "SIZE", "FEATURES", "VERTICES", "CREATED");
+  return ListLine("NAME", "KIND", "MATERIAL", "DEFORMATION", "SIZE", "FEATURES", "VERTICES",
+                  "CREATED");
 }
 
 std::string ObjectListLine(const ObjectRecord& r, size_t features, size_t vertices) {
-  return ListLine(r.name, ToString(r.kind), r.material, SizeText(r), std::to_string(features),
-                  std::to_string(vertices), r.created_at);
+  std::string model = ToString(r.deformation.kind);
+  if (r.deformation.stiffness) {
+    char k[32];
+    std::snprintf(k, sizeof(k), " k=%g", *r.deformation.stiffness);
+    model += k;
+  }
+  return ListLine(r.name, ToString(r.kind), r.material, model, SizeText(r),
+                  std::to_string(features), std::to_string(vertices), r.created_at);
 }
 
 }  // namespace defrecon

@@ -23,6 +23,10 @@ TEST(ObjectExport, ListLinesKeepTheirColumns) {
   const std::string header = ObjectListHeader(), line = ObjectListLine(Sheet(), 1234, 56);
   EXPECT_EQ(header.find("KIND"), line.find("developable"));
   EXPECT_EQ(header.find("SIZE"), line.find("200x100 mm"));
+  EXPECT_EQ(header.find("DEFORMATION"), line.find("isometric"));
+  ObjectRecord rubber = Sheet();
+  rubber.deformation = {DeformationKind::kExtensible, 20.0};
+  EXPECT_EQ(header.find("DEFORMATION"), ObjectListLine(rubber, 1, 1).find("extensible k=20"));
   // Counts are right-aligned under their titles.
   EXPECT_EQ(header.find("FEATURES") + 8, line.find("1234") + 4);
   EXPECT_EQ(header.find("VERTICES") + 8, line.find("56") + 2);
