@@ -150,7 +150,7 @@ int main() {
   // within 0.5% of the distance, shape within 0.3% of the diagonal).
   const Scene board = MakeScene(templ, camera, BoardTruth);
   ObjectReconstruction rigid;
-  const double rigid_ms = MedianMs(5, [&] {
+  const double rigid_ms = MedianMs(21, [&] {
     rigid = ReconstructObject(templ, {}, board.features, board.warp, camera,
                               ReconstructionOptions(), {DeformationKind::kRigid, std::nullopt});
   });
