@@ -53,6 +53,10 @@ Features ReadFeatureFile(const std::filesystem::path& path) {
     Fail(where, "size",
          "expected " + std::to_string(expected) + " bytes for " + std::to_string(count) +
              " features, got " + std::to_string(in.size()));
+  // Checked before the cast: an image is at most 200 megapixels (imageio), so no side
+  // reaches 2^20 in a sane file, and 2^31 would turn negative as an int.
+  if (GetU32(in, 16) > (1u << 20) || GetU32(in, 20) > (1u << 20))
+    Fail(where, "image_width/height", "expected at most 1048576 pixels a side");
   Features f;
   f.image_width = static_cast<int>(GetU32(in, 16));
   f.image_height = static_cast<int>(GetU32(in, 20));

@@ -61,5 +61,15 @@ TEST(FeatureFile, NonFiniteOrAbsurdKeypointsAreRefused) {
   }
 }
 
+// 2^31 pixels turned into a negative int image size.
+TEST(FeatureFile, AbsurdImageSizesAreRefused) {
+  testing::TempDir dir;
+  Features f = Example();
+  f.image_width = std::numeric_limits<int>::max();
+  WriteFeatureFile(dir / "big.feat", f);
+  testing::ExpectError([&] { ReadFeatureFile(dir / "big.feat"); },
+                       "big.feat: image_width/height: expected at most 1048576");
+}
+
 }  // namespace
 }  // namespace defrecon

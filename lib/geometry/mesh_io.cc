@@ -26,8 +26,7 @@ struct PlyElement {
 size_t TypeSize(const std::string& t, const std::string& where) {
   if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
   if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" ||
-      t == "float32")
+  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32")
     return 4;
   if (t == "double" || t == "float64") return 8;
   Fail(where, "header", "unknown PLY type '" + t + "'");
@@ -40,14 +39,22 @@ double ReadBinary(const char*& p, const std::string& t) {
     p += sizeof(x);
     return static_cast<double>(x);
   };
-  if (t == "char" || t == "int8") v = take(int8_t{});
-  else if (t == "uchar" || t == "uint8") v = take(uint8_t{});
-  else if (t == "short" || t == "int16") v = take(int16_t{});
-  else if (t == "ushort" || t == "uint16") v = take(uint16_t{});
-  else if (t == "int" || t == "int32") v = take(int32_t{});
-  else if (t == "uint" || t == "uint32") v = take(uint32_t{});
-  else if (t == "float" || t == "float32") v = take(float{});
-  else v = take(double{});
+  if (t == "char" || t == "int8")
+    v = take(int8_t{});
+  else if (t == "uchar" || t == "uint8")
+    v = take(uint8_t{});
+  else if (t == "short" || t == "int16")
+    v = take(int16_t{});
+  else if (t == "ushort" || t == "uint16")
+    v = take(uint16_t{});
+  else if (t == "int" || t == "int32")
+    v = take(int32_t{});
+  else if (t == "uint" || t == "uint32")
+    v = take(uint32_t{});
+  else if (t == "float" || t == "float32")
+    v = take(float{});
+  else
+    v = take(double{});
   return v;
 }
 
@@ -154,6 +161,10 @@ TriMesh ReadPly(const std::filesystem::path& path) {
         }
         const double v = next(prop.type);
         if (e.name != "vertex") continue;
+        // A coordinate that a float cannot hold, or NaN, would poison every figure after.
+        if (!(std::abs(v) <= 1e30))
+          Fail(where, "vertex[" + std::to_string(i) + "]." + prop.name,
+               "is " + std::to_string(v) + ", expected a finite coordinate");
         if (prop.name == "x") xyz.x() = static_cast<float>(v);
         if (prop.name == "y") xyz.y() = static_cast<float>(v);
         if (prop.name == "z") xyz.z() = static_cast<float>(v);

@@ -40,7 +40,9 @@ TEST(Ply, CountsAndIndicesBeyondTheFileAreRefused) {
            {ply("3", "1", points + "1e12 0 1 2\n"), "face.vertex_indices: list of"},
            {ply("3", "1", points + "3 0 1 1e300\n"), "face: vertex index out of range"},
            {ply("3", "1", points + "3 0 1 -2\n"), "face: vertex index out of range"},
-           {ply("-1", "0", points), "element vertex: count 18446744073709551615"}}) {
+           {ply("-1", "0", points), "element vertex: count 18446744073709551615"},
+           {ply("3", "1", "0 0 0\n1 1e39 0\n0 1 0\n3 0 1 2\n"), "vertex[1].y: is"},
+           {ply("3", "1", "0 0 0\n1 0 0\n0 1 1e300\n3 0 1 2\n"), "vertex[2].z: is"}}) {
     WriteFileAtomic(dir / "bad.ply", text);
     testing::ExpectError([&] { ReadPly(dir / "bad.ply"); }, "bad.ply: " + what);
   }

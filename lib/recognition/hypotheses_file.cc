@@ -1,5 +1,7 @@
 #include "recognition/hypotheses_file.h"
 
+#include <limits>
+
 #include "results/camera_json.h"
 #include "util/error.h"
 #include "util/json_io.h"
@@ -9,7 +11,8 @@ namespace {
 
 int RequireInt(const Json& value, const std::string& where, const std::string& field) {
   if (!value.is_number_integer()) Fail(where, field, "expected an integer, got " + value.dump());
-  return value.get<int>();
+  return static_cast<int>(RequireInteger(value, where, field, std::numeric_limits<int>::min(),
+                                         std::numeric_limits<int>::max()));
 }
 
 const Json& RequireArray(const Json& value, size_t size, const std::string& where,

@@ -24,7 +24,12 @@ std::string RunIndexVocab(const ObjectDatabase& db, const std::string& flags = "
 // The tree's parameters as index-vocab stores them (vocab_tree.params): a JSON object, with a
 // string tree_id and a count training_descriptors when they are there. Fails naming the field.
 Json TreeParams(const ObjectDatabase& db, const std::string& text) {
-  Json params = Json::parse(text, nullptr, false);
+  Json params;  // ParseJson: nesting limited, so a hostile row cannot exhaust the stack
+  try {
+    params = ParseJson(text, db.path().string() + ": vocab_tree.params");
+  } catch (const Error&) {
+    params = Json();  // named below with the command that rewrites it
+  }
   if (!params.is_object() || (params.contains("tree_id") && !params["tree_id"].is_string()) ||
       (params.contains("training_descriptors") &&
        !params["training_descriptors"].is_number_unsigned()))

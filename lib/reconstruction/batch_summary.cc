@@ -1,6 +1,7 @@
 #include "reconstruction/batch_summary.h"
 
 #include <algorithm>
+#include <limits>
 
 #include "model/object_model.h"
 #include "results/result_file.h"
@@ -11,10 +12,8 @@ namespace defrecon {
 namespace {
 
 int RequireCount(const Json& j, const std::string& key, const std::string& where) {
-  const double v = RequireNumber(RequireField(j, key, where), where, key);
-  if (v < 0 || v != static_cast<double>(static_cast<long long>(v)))
-    Fail(where, key, "expected a count (integer >= 0)");
-  return static_cast<int>(v);
+  return static_cast<int>(
+      RequireInteger(RequireField(j, key, where), where, key, 0, std::numeric_limits<int>::max()));
 }
 
 std::map<std::string, double> RequireTimings(const Json& j, const std::string& key,

@@ -184,8 +184,7 @@ GroundTruth ReadGroundTruth(const fs::path& dir) {
     GtObject o;
     o.name = RequireObjectName(RequireField(oj, "name", w), where, f + ".name");
     if (gt.Find(o.name)) Fail(where, f + ".name", "duplicate object \"" + o.name + "\"");
-    o.id = static_cast<int>(RequireNumber(RequireField(oj, "id", w), where, f + ".id"));
-    if (o.id < 1 || o.id > 255) Fail(where, f + ".id", "expected 1..255");
+    o.id = static_cast<int>(RequireInteger(RequireField(oj, "id", w), where, f + ".id", 1, 255));
     o.kind = RequireString(RequireField(oj, "kind", w), where, f + ".kind");
     if (o.kind != "developable" && o.kind != "non-developable")
       Fail(where, f + ".kind", "expected \"developable\" or \"non-developable\"");

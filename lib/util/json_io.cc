@@ -60,6 +60,25 @@ double RequireNumber(const Json& value, const std::string& where, const std::str
   return v;
 }
 
+int64_t RequireInteger(const Json& value, const std::string& where, const std::string& field,
+                       int64_t lo, int64_t hi) {
+  const std::string expected =
+      "expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got ";
+  if (!value.is_number()) Fail(where, field, expected + value.dump());
+  const double v = value.get<double>();
+  if (!(v >= static_cast<double>(lo) && v <= static_cast<double>(hi)) || v != std::floor(v))
+    Fail(where, field, expected + value.dump());
+  // Integers beyond 2^53 lose digits as doubles: compare them as the integers they are.
+  if (value.is_number_integer()) {
+    const bool negative = value.is_number_unsigned() ? false : value.get<int64_t>() < 0;
+    if (!negative && value.get<uint64_t>() > static_cast<uint64_t>(hi))
+      Fail(where, field, expected + value.dump());
+    if (negative && value.get<int64_t>() < lo) Fail(where, field, expected + value.dump());
+    return negative ? value.get<int64_t>() : static_cast<int64_t>(value.get<uint64_t>());
+  }
+  return static_cast<int64_t>(v);
+}
+
 std::string RequireString(const Json& value, const std::string& where, const std::string& field) {
   if (!value.is_string()) Fail(where, field, "expected a string, got " + value.dump());
   return value.get<std::string>();

@@ -21,6 +21,9 @@ void WriteJsonFile(const fs::path& path, const Json& value);
 const Json& RequireField(const Json& object, const std::string& key, const std::string& where);
 // Numbers must be finite and of magnitude up to 1e12 (nothing of ours is sane beyond).
 double RequireNumber(const Json& value, const std::string& where, const std::string& field);
+// An integer within [lo, hi], checked before any cast (a count of 1e12 does not fit an int).
+int64_t RequireInteger(const Json& value, const std::string& where, const std::string& field,
+                       int64_t lo, int64_t hi);
 std::string RequireString(const Json& value, const std::string& where, const std::string& field);
 // An object name: [a-z0-9_-]+ (names become folder, file and database keys).
 bool IsObjectName(const std::string& name);

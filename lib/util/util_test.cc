@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "testing.h"
 #include "util/error.h"
@@ -184,6 +185,18 @@ TEST(Json, NestingDeeperThanAHundredLevelsIsRefused) {
               std::string::npos)
         << e.what();
   }
+}
+
+// Counts and ids are range-checked before the cast: 1e11 passed RequireNumber and did not fit
+// an int.
+TEST(Json, IntegersAreCheckedBeforeTheyAreCast) {
+  EXPECT_EQ(RequireInteger(Json(7), "f", "n", 0, 10), 7);
+  EXPECT_EQ(RequireInteger(Json(7.0), "f", "n", 0, 10), 7);
+  EXPECT_EQ(RequireInteger(Json(-3), "f", "n", -5, 10), -3);
+  for (const Json& bad : {Json(7.5), Json(11), Json(-1), Json(1e11), Json("3"),
+                          Json(std::numeric_limits<uint64_t>::max())})
+    testing::ExpectError([&] { RequireInteger(bad, "f.json", "n", 0, 10); },
+                         "f.json: n: expected an integer in 0..10");
 }
 
 TEST(Json, ObjectNamesAreLowercaseWordsOnly) {

@@ -1,5 +1,7 @@
 #include "warp/warp_file.h"
 
+#include <limits>
+
 #include "util/error.h"
 #include "util/files.h"
 #include "util/json_io.h"
@@ -47,6 +49,11 @@ class Reader {
       Fail(where_, Join(prefix, key), "expected an integer, got " + v.dump());
     return v.get<int64_t>();
   }
+  // A count or index that must fit an int: checked before the cast.
+  int Count(const Json& object, const std::string& key, const std::string& prefix) const {
+    return static_cast<int>(RequireInteger(Field(object, key, prefix), where_, Join(prefix, key), 0,
+                                           std::numeric_limits<int>::max()));
+  }
   std::string String(const Json& object, const std::string& key, const std::string& prefix) const {
     return RequireString(Field(object, key, prefix), where_, Join(prefix, key));
   }
@@ -81,8 +88,8 @@ class Reader {
     for (size_t i = 0; i < a.size(); ++i) {
       const std::string f = key + "[" + std::to_string(i) + "]";
       WarpMatch m;
-      m.object_feature = static_cast<int>(Integer(a[i], "object_feature", f));
-      m.query_feature = static_cast<int>(Integer(a[i], "query_feature", f));
+      m.object_feature = Count(a[i], "object_feature", f);
+      m.query_feature = Count(a[i], "query_feature", f);
       if (m.object_feature < 0 || m.object_feature >= num_object_features)
         Fail(where_, f + ".object_feature", "expected an index below num_object_features");
       if (m.query_feature < 0 || m.query_feature >= num_query_features)
@@ -166,7 +173,7 @@ WarpResult ReadWarpFile(const std::filesystem::path& path) {
   if (!IsObjectName(r.name))
     Fail(in.where(), "name", "\"" + r.name + "\" is not an object name ([a-z0-9_-]+)");
   r.object_id = in.Integer(j, "object_id", "");
-  r.rank = static_cast<int>(in.Integer(j, "rank", ""));
+  r.rank = in.Count(j, "rank", "");
   r.score = in.Number(j, "score", "");
   const std::string status = in.String(j, "status", "");
   if (status == "accepted") {
@@ -180,9 +187,9 @@ WarpResult ReadWarpFile(const std::filesystem::path& path) {
   const Json& box = in.Array(j, "template_box_mm", "", 2);
   r.box_min = in.Vector(box[0], "template_box_mm[0]");
   r.box_max = in.Vector(box[1], "template_box_mm[1]");
-  r.num_query_features = static_cast<int>(in.Integer(j, "num_query_features", ""));
-  r.num_object_features = static_cast<int>(in.Integer(j, "num_object_features", ""));
-  r.num_putative = static_cast<int>(in.Integer(j, "num_putative", ""));
+  r.num_query_features = in.Count(j, "num_query_features", "");
+  r.num_object_features = in.Count(j, "num_object_features", "");
+  r.num_putative = in.Count(j, "num_putative", "");
 
   if (j.contains("warp")) {
     const Json& w = j["warp"];
@@ -192,8 +199,8 @@ WarpResult ReadWarpFile(const std::filesystem::path& path) {
     const Json& grid = in.Array(w, "grid", "warp", 2);
     if (!grid[0].is_number_integer() || !grid[1].is_number_integer())
       Fail(in.where(), "warp.grid", "expected [nx, ny] integers");
-    r.grid_nx = grid[0].get<int>();
-    r.grid_ny = grid[1].get<int>();
+    r.grid_nx = static_cast<int>(RequireInteger(grid[0], in.where(), "warp.grid[0]", 2, 1000));
+    r.grid_ny = static_cast<int>(RequireInteger(grid[1], in.where(), "warp.grid[1]", 2, 1000));
     std::vector<Eigen::Vector2d> centres = in.VectorList(w, "centres", "warp");
     if (centres.size() != static_cast<size_t>(r.grid_nx) * r.grid_ny || centres.size() < 4)
       Fail(in.where(), "warp.centres", "expected grid[0] x grid[1] centres");
