@@ -102,4 +102,7 @@ if(DEFRECON_FUZZ)
 endif()
 
 install(DIRECTORY schemas/ DESTINATION share/defrecon/schemas)
-install(DIRECTORY pipelines/ DESTINATION share/defrecon/pipelines)
+# bin.mk: written by the installation for the prefix (packaging/Packaging.cmake), never copied.
+install(DIRECTORY pipelines/ DESTINATION share/defrecon/pipelines PATTERN bin.mk EXCLUDE)
+# Man pages, copyright, changelog, and 'make package' (the Debian package, CPack).
+include(packaging/Packaging.cmake)

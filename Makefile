@@ -18,9 +18,9 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
   libjpeg62-turbo-dev libpng-dev libtiff-dev \
   libgtest-dev colmap opencv-doc python3-skimage time \
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev help2man lintian
 
-.PHONY: all deps build test test-sanitize fuzz demo eval eval-models install bench format clean
+.PHONY: all deps build test test-sanitize fuzz demo eval eval-models install package bench format clean
 
 all: build
 
@@ -117,6 +117,13 @@ bench: build
 
 install: build
 	cmake --install $(BUILD_DIR) --prefix $(PREFIX)
+
+# The Debian package (CPack): $(BUILD_DIR)/defrecon_<version>_<arch>.deb, installed into /usr
+# with the tools, pipelines, schemas and man pages, depending on the Debian packages it needs.
+package: build
+	cmake --build $(BUILD_DIR) --target package -j$(JOBS)
+	@if command -v lintian >/dev/null; then lintian $(BUILD_DIR)/defrecon_*.deb; fi
+	@echo "package: $$(ls $(BUILD_DIR)/defrecon_*.deb); install with apt-get install ./<file>"
 
 format:
 	find lib tools tests bench -name '*.h' -o -name '*.cc' | xargs clang-format -i

@@ -11,6 +11,10 @@
 # and make exits non-zero at the end.
 
 PIPELINES := $(dir $(lastword $(MAKEFILE_LIST)))
+# The tools, unless BIN= is given: installed pipelines have a bin.mk beside them (written at
+# installation) naming the tools installed with them, else those on PATH; the source tree's
+# pipelines have none and take the build folder's.
+-include $(PIPELINES)bin.mk
 BIN ?= $(abspath $(PIPELINES)../build/bin)
 ifndef IMAGES
 $(error set IMAGES=<folder of photos>)

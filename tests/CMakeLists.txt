@@ -22,6 +22,19 @@ foreach(what ingest batch)
   set_tests_properties(KillResume.${what} PROPERTIES PROCESSORS 2 TIMEOUT 600)
 endforeach()
 
+# The Debian package built (CPack), checked by lintian, installed on this machine, the sample
+# ingest and batch run from the installed files alone and compared with the build tree's, then
+# removed (tests/package_test.sh): as root with dpkg, skipped otherwise. It installs into /usr,
+# so alone (and under a machine-wide lock against other build folders). Not for sanitized or
+# fuzzing builds, whose tools are no product.
+if(NOT DEFRECON_SANITIZE AND NOT DEFRECON_FUZZ)
+  add_test(NAME Package.InstallRunRemove
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_test.sh ${CMAKE_BINARY_DIR}
+                   ${CMAKE_CPACK_COMMAND})
+  set_tests_properties(Package.InstallRunRemove PROPERTIES LABELS package SKIP_RETURN_CODE 77
+                       RUN_SERIAL TRUE TIMEOUT 400)
+endif()
+
 # Module order, <sqlite3.h> only in objectdb, thin tools (tests/architecture_check.py).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME Architecture.ModuleOrderSqliteAndThinTools

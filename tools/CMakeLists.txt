@@ -13,6 +13,8 @@ function(defrecon_tool name)
   add_dependencies(all_tools ${name})
   target_link_libraries(${name} PRIVATE defrecon_toolkit ${ARGN} defrecon_warnings)
   install(TARGETS ${name} RUNTIME DESTINATION bin)
+  # The tools of the package, each with its man page (packaging/Packaging.cmake).
+  set_property(GLOBAL APPEND PROPERTY DEFRECON_TOOLS ${name})
 endfunction()
 
 defrecon_tool(objectdb defrecon_objects defrecon_objectdb)
