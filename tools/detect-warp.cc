@@ -73,7 +73,12 @@ int main(int argc, char** argv) {
         app.add_option("--rejection", o.rejection,
                        "Outlier rejection: neighbourhood, spline or neighbourhood+spline")
             ->capture_default_str();
-        app.add_flag("--force", o.force, "Redo photos whose warps are newer than their inputs");
+        app.add_flag("-f,--force", o.force, "Redo photos whose warps are newer than their inputs");
+        app.add_flag("--guided,!--no-guided", o.detect.guided.enabled,
+                     "A second matching pass near where the first warp puts the template features "
+                     "it left unmatched (default: off)");
+        app.add_option("--guided-radius", o.detect.guided.radius_px, "Its window, pixels")
+            ->capture_default_str();
       },
       [&]() {
         o.detect.rejection.method = ParseRejectionMethod(o.rejection, "--rejection");

@@ -207,7 +207,7 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
     obj.name = j.warp->name;
     obj.kind = ToString(j.record.kind);
     obj.score = j.warp->score;
-    obj.matches = j.warp->num_putative;
+    obj.matches = j.warp->num_putative + j.warp->num_guided;  // both passes' candidates
     obj.inliers = static_cast<int>(j.warp->inliers.size());
     obj.mesh = j.warp->name + ".ply";
     obj.reprojection_rms_px = j.result.refine.reprojection_rms_px;

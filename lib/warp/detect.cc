@@ -70,12 +70,49 @@ double MinJacobianDet(const TpsWarp& warp, const std::vector<WarpMatch>& inliers
   return best;
 }
 
+// The guided second pass (guided_matching.h) against the first fit, then the warp refitted
+// with every match; a guided match the refit does not explain is dropped and the warp
+// refitted once more. `r.inliers` and `fit` are updated, `r.num_guided` counts what was added.
+void AddGuidedMatches(const PreparedObject& object, const QueryFeatures& query, const TpsGrid& grid,
+                      const DetectOptions& options, WarpResult& r, TpsFit& fit) {
+  std::vector<Eigen::Vector2d> template_uv;
+  template_uv.reserve(object.features.size());
+  for (const Keypoint& k : object.features.keypoints) template_uv.emplace_back(k.x, k.y);
+  std::vector<WarpMatch> guided =
+      GuidedMatches(fit.warp, template_uv, object.features.descriptors, query.px_undistorted,
+                    query.features.descriptors, r.inliers, options.guided);
+  if (guided.empty()) return;
+  const auto refit = [&](const std::vector<WarpMatch>& extra) {
+    std::vector<Eigen::Vector2d> uv, px;
+    for (const std::vector<WarpMatch>* set :
+         {static_cast<const std::vector<WarpMatch>*>(&r.inliers), &extra})
+      for (const WarpMatch& m : *set) {
+        uv.push_back(m.uv);
+        px.push_back(m.px_undistorted);
+      }
+    return FitTps(grid, uv, px, options.fit);
+  };
+  TpsFit all = refit(guided);
+  std::vector<WarpMatch> kept;
+  for (WarpMatch& m : guided) {
+    m.residual_px = (all.warp(m.uv) - m.px_undistorted).norm();
+    if (m.residual_px <= options.guided.max_residual_px) kept.push_back(m);
+  }
+  if (kept.empty()) return;
+  fit = kept.size() == guided.size() ? std::move(all) : refit(kept);
+  for (WarpMatch& m : kept) m.px = query.px[static_cast<size_t>(m.query_feature)];
+  r.num_guided = static_cast<int>(kept.size());
+  r.inliers.insert(r.inliers.end(), kept.begin(), kept.end());
+  for (WarpMatch& m : r.inliers) m.residual_px = (fit.warp(m.uv) - m.px_undistorted).norm();
+}
+
 }  // namespace
 
 void DetectOptions::Check() const {
   match.Check();
   rejection.Check();
   fit.Check();
+  guided.Check();
   const char* where = "DetectOptions";
   CheckAtLeast(where, "grid_long_side", grid_long_side, 2);
   CheckAtLeast(where, "min_inliers", min_inliers, 3);
@@ -227,13 +264,19 @@ WarpResult DetectWarp(const PreparedObject& object, const QueryFeatures& query, 
     r.timings_ms["total"] = total.Ms();
     return r;
   }
+  TpsFit fit = rejection.fit;
+  if (options.guided.enabled) {
+    const Stopwatch guided_time;
+    AddGuidedMatches(object, query, grid, options, r, fit);
+    r.timings_ms["guided_matching"] = guided_time.Ms();
+  }
   r.has_warp = true;
-  r.warp = rejection.fit.warp;
+  r.warp = fit.warp;
   r.grid_nx = grid.nx;
   r.grid_ny = grid.ny;
-  r.mu = rejection.fit.mu;
-  r.smoothing = rejection.fit.method;
-  r.cv_score_px2 = rejection.fit.cv_score;
+  r.mu = fit.mu;
+  r.smoothing = fit.method;
+  r.cv_score_px2 = fit.cv_score;
   r.matched_region = Hull(r.inliers);
   Eigen::Vector2d fold_at = Eigen::Vector2d::Zero();
   double folded = 0;

@@ -9,6 +9,7 @@
 #include "geometry/camera.h"
 #include "objectdb/object_database.h"
 #include "recognition/hypotheses_file.h"
+#include "warp/guided_matching.h"
 #include "warp/matching.h"
 #include "warp/outlier_rejection.h"
 #include "warp/tps_warp.h"
@@ -20,8 +21,9 @@ struct DetectOptions {
   MatchOptions match;
   RejectionOptions rejection;
   TpsFitOptions fit;
-  int grid_long_side = 8;  // spline centres along the template's longer side
-  int min_inliers = 25;    // the seed's range is about 20-30
+  GuidedMatchOptions guided;  // the second pass, near where the first warp puts features
+  int grid_long_side = 8;     // spline centres along the template's longer side
+  int min_inliers = 25;       // the seed's range is about 20-30
   // Hypotheses with fewer matches inside visual words (recognize) are rejected unmatched.
   // Word matches fall as the database grows (more descriptors compete in each leaf) while
   // inliers do not, so the bound is the check below's own: RejectionOptions::min_points

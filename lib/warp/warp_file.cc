@@ -128,6 +128,7 @@ void WriteWarpFile(const std::filesystem::path& path, const WarpResult& r) {
             {"num_query_features", r.num_query_features},
             {"num_object_features", r.num_object_features},
             {"num_putative", r.num_putative},
+            {"num_guided", r.num_guided},
             {"num_inliers", r.inliers.size()}};
   if (r.status == WarpStatus::kRejected) j["reason"] = r.reason;
   if (r.has_warp) {
@@ -190,6 +191,7 @@ WarpResult ReadWarpFile(const std::filesystem::path& path) {
   r.num_query_features = in.Count(j, "num_query_features", "");
   r.num_object_features = in.Count(j, "num_object_features", "");
   r.num_putative = in.Count(j, "num_putative", "");
+  if (j.contains("num_guided")) r.num_guided = in.Count(j, "num_guided", "");
 
   if (j.contains("warp")) {
     const Json& w = j["warp"];

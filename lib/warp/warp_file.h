@@ -54,6 +54,7 @@ struct WarpResult {
   int num_query_features = 0;
   int num_object_features = 0;
   int num_putative = 0;  // matches passing the ratio test
+  int num_guided = 0;    // inliers added by the guided second pass (among `inliers`)
   std::vector<WarpMatch> inliers, outliers;
   std::map<std::string, double> timings_ms;
 };
