@@ -93,8 +93,9 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # defrecon_<version>_<arch>.deb
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-# COLMAP: sfm-template's non-developable objects; make: the pipelines.
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "colmap, make")
+# COLMAP: sfm-template's non-developable objects; make: the pipelines; python3: the summary
+# job of CLUSTER=slurm (pipelines/slurm_summary.py).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "colmap, make, python3")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
     "deformable 3D reconstruction of known objects from single photos")
 # The extended description (the synopsis, its first line in the control file, is the summary).

@@ -9,6 +9,8 @@
 # outputs are newer than their inputs. A photo that fails does not stop the others: its error
 # is printed, the other chunks and photos go on, OUT/summary.json lists it under "failed",
 # and make exits non-zero at the end.
+# CLUSTER=slurm (default: local) runs the chunks as a SLURM job array and the summary as a last
+# job, SLURM_FLAGS= passed to sbatch, NO_WAIT=1 not waiting for them (pipelines/slurm.mk).
 
 PIPELINES := $(dir $(lastword $(MAKEFILE_LIST)))
 # The tools, unless BIN= is given: installed pipelines have a bin.mk beside them (written at
@@ -29,6 +31,7 @@ INDEX ?= $(DB).rindex
 RECOGNIZE_FLAGS ?=
 DETECT_FLAGS ?=
 RECONSTRUCT_FLAGS ?=
+CLUSTER ?= local
 include $(PIPELINES)chunks.mk
 
 PHOTO_PATTERNS := *.jpg *.jpeg *.png *.JPG *.JPEG *.PNG *.tif *.tiff *.TIF *.TIFF
@@ -44,11 +47,24 @@ STATE := $(OUT)/.chunks
 
 UNNAMEABLE := $(filter-out 0,$(shell $(call unnameable,$(IMAGES),$(PHOTO_PATTERNS)) | wc -l))
 
+# The batch: the chunks and the summary, here (make -j) or as SLURM jobs. A CLUSTER of some
+# other meaning in the environment is not ours: local.
+ifeq ($(CLUSTER),slurm)
+BATCH := slurm-batch
+else
+ifneq ($(CLUSTER)$(filter environment,$(origin CLUSTER)),local)
+ifneq ($(origin CLUSTER),environment)
+$(error CLUSTER=$(CLUSTER): expected local or slurm)
+endif
+endif
+BATCH := $(OUT)/summary.json
+endif
+
 .PHONY: all refused
-all: $(OUT)/summary.json $(if $(SAME_STEM)$(UNNAMEABLE),refused)
+all: $(BATCH) $(if $(SAME_STEM)$(UNNAMEABLE),refused)
 
 # Named on every run (a second run has nothing else to say), after the others are done.
-refused: $(OUT)/summary.json
+refused: $(BATCH)
 	@for f in $(SAME_STEM); do \
 	  echo "reconstruct.mk: error: $(IMAGES)/$$f: another photo has the stem '$${f%.*}' (their results would share $(OUT)/$${f%.*}/); rename one" >&2; done; \
 	$(call unnameable,$(IMAGES),$(PHOTO_PATTERNS)) | while IFS= read -r f; do \
@@ -84,3 +100,8 @@ $(OUT)/summary.json: $(CHUNK_NAMES:%=$(STATE)/%.done)
 
 .PHONY: FORCE
 FORCE:
+
+ifeq ($(CLUSTER),slurm)
+SLURM_PIPELINE := $(lastword $(filter %reconstruct.mk,$(MAKEFILE_LIST)))
+include $(PIPELINES)slurm.mk
+endif

@@ -1,0 +1,189 @@
+#!/bin/bash
+# pipelines/reconstruct.mk with CLUSTER=slurm on a single-node SLURM cluster of this machine
+# (tests/slurm/start-cluster, stopped at the end): the sample objects ingested locally, then
+# sample_data/real as a job array of one-photo chunks and a summary job gives the same files
+# (timings aside) as the local 'make -j2'; a second submission runs no chunk; NO_WAIT=1 prints
+# a collect command that works; a photo broken into garbage fails its run, the summary naming
+# its chunk's SLURM job id and log tail; once repaired, a re-submission redoes that chunk only;
+# a task cancelled mid-run (scancel) is named the same way (state CANCELLED), and a
+# re-submission redoes that chunk only, with the same files as locally in the end.
+#   tests/slurm_test.sh BIN
+# Skipped (exit 77, with the reason) when not root or when SLURM cannot start here.
+set -u
+BIN=$(realpath "$1")
+SRC=$(realpath "$(dirname "$0")/..")
+START=$SECONDS
+skip() { echo "slurm_test: SKIPPED: $*"; exit 77; }
+fail() {
+  echo "slurm_test: FAILED: $*" >&2
+  for f in "$T"/cluster/log/slurmctld.log "$T"/cluster/log/slurmd.log; do
+    [ -s "$f" ] && { echo "--- $f (tail)" >&2; tail -n 10 "$f" >&2; }
+  done
+  exit 1
+}
+step() { echo "slurm_test: $(( SECONDS - START )) s: $*"; }
+[ "$(id -u)" = 0 ] || skip "not root: the test cluster's daemons run as root"
+
+T=$(mktemp -d "${TMPDIR:-/tmp}/defrecon-slurm-XXXXXX")
+export DEFRECON_SLURM_DIR=$T/cluster
+# Two free ports (slurmctld, slurmd), so that another cluster on this machine is no obstacle.
+DEFRECON_SLURM_PORT=$(python3 - <<'EOF'
+import socket
+for p in range(6917, 7917, 2):
+    try:
+        for q in (p, p + 1):
+            s = socket.socket(); s.bind(("127.0.0.1", q)); s.close()
+        print(p); break
+    except OSError:
+        pass
+EOF
+)
+export DEFRECON_SLURM_PORT
+cleanup() { "$SRC/tests/slurm/stop-cluster" "$DEFRECON_SLURM_DIR"; rm -rf "$T"; }
+trap cleanup EXIT
+trap 'exit 143' TERM INT HUP
+
+step "starting the cluster in $DEFRECON_SLURM_DIR (ports $DEFRECON_SLURM_PORT-$(( DEFRECON_SLURM_PORT + 1 )))"
+"$SRC/tests/slurm/start-cluster" "$DEFRECON_SLURM_DIR" >"$T/start.log" 2>&1 ||
+  skip "SLURM cannot start here: $(grep -m1 'error:' "$T/start.log" || tail -3 "$T/start.log")"
+cat "$T/start.log"
+export SLURM_CONF=$DEFRECON_SLURM_DIR/slurm.conf PATH=$PATH:/usr/sbin
+
+step "sample ingest (local)"
+make --no-print-directory -f "$SRC/pipelines/ingest.mk" OBJECTS="$SRC/sample_data/objects" \
+  DB="$T/objects.db" WORK="$T/work" BIN="$BIN" -j2 >"$T/ingest.log" 2>&1 ||
+  fail "ingest: $(tail -5 "$T/ingest.log")"
+mkdir -p "$T/real" && cp -p "$SRC"/sample_data/real/* "$T/real/"
+
+batch() {  # $1: output folder, then make's other arguments
+  local out=$1; shift
+  make --no-print-directory -f "$SRC/pipelines/reconstruct.mk" IMAGES="$T/real" DB="$T/objects.db" \
+    OUT="$out" BIN="$BIN" CHUNK=1 "$@"
+}
+# The files of an output folder as "file digest" lines, JSON without its timings, its folder
+# and date, and the summary's "cluster" part; the state folders left out.
+contents() {
+  python3 - "$1" <<'EOF'
+import hashlib, json, os, sys
+def strip(j):
+    if isinstance(j, dict):
+        return {k: strip(v) for k, v in j.items()
+                if not k.endswith("_ms") and k not in ("created_at", "out", "cluster")}
+    if isinstance(j, list): return [strip(v) for v in j]
+    return j
+root = sys.argv[1]
+for d, dirs, files in os.walk(root):
+    dirs[:] = sorted(x for x in dirs if x not in (".chunks", ".slurm"))
+    for f in sorted(files):
+        p = os.path.join(d, f)
+        data = open(p, "rb").read()
+        if f.endswith(".json"): data = json.dumps(strip(json.loads(data)), sort_keys=True).encode()
+        print(os.path.relpath(p, root), hashlib.md5(data).hexdigest())
+EOF
+}
+# The objects found per photo, from summary.json.
+objects() {
+  python3 -c 'import json,sys; j=json.load(open(sys.argv[1]))
+for p in sorted(j["per_photo"], key=lambda p: p["photo"]): print(p["photo"], json.dumps(p["objects"], sort_keys=True))' "$1/summary.json"
+}
+last_chunks() { cat "$T/slurm/.slurm/last/chunks"; }
+
+step "local batch (make -j2)"
+batch "$T/local" -j2 >"$T/local.log" 2>&1 || fail "local batch: $(tail -5 "$T/local.log")"
+contents "$T/local" >"$T/local.contents"
+objects "$T/local" >"$T/local.objects"
+grep -q . "$T/local.objects" || fail "the local batch found nothing"
+
+step "CLUSTER=slurm batch"
+s=$SECONDS
+batch "$T/slurm" CLUSTER=slurm >"$T/slurm.log" 2>&1 || fail "slurm batch: $(tail -20 "$T/slurm.log")"
+cat "$T/slurm.log"
+step "CLUSTER=slurm batch took $(( SECONDS - s )) s"
+[ "$(last_chunks | wc -l)" = 2 ] || fail "expected 2 chunks in the array: $(last_chunks)"
+grep -q 'job array [0-9]*, summary job [0-9]*' "$T/slurm.log" || fail "no job ids printed"
+objects "$T/slurm" >"$T/slurm.objects"
+diff "$T/local.objects" "$T/slurm.objects" || fail "objects per photo differ from the local run's"
+contents "$T/slurm" >"$T/slurm.contents"
+diff "$T/local.contents" "$T/slurm.contents" || fail "results differ from the local run's"
+echo "slurm_test: same objects per photo and same files as locally:"; sed 's/^/  /' "$T/slurm.objects"
+python3 -c 'import json,sys; c=json.load(open(sys.argv[1]))["cluster"]; assert c["scheduler"]=="slurm" and c["failed_chunks"]==[] and c["chunks_submitted"]==2, c' \
+  "$T/slurm/summary.json" || fail "summary.json's cluster part"
+
+step "second submission: nothing to redo"
+batch "$T/slurm" CLUSTER=slurm >"$T/again.log" 2>&1 || fail "second submission: $(tail -5 "$T/again.log")"
+grep -q '0 of 2 chunk(s) to run' "$T/again.log" || fail "second submission ran chunks: $(cat "$T/again.log")"
+
+step "NO_WAIT=1, then the printed collect command"
+batch "$T/slurm" CLUSTER=slurm NO_WAIT=1 >"$T/nowait.log" 2>&1 || fail "NO_WAIT=1: $(cat "$T/nowait.log")"
+collect=$(grep -A1 'to wait and collect' "$T/nowait.log" | tail -1)
+[ -n "$collect" ] || fail "NO_WAIT=1 printed no collect command: $(cat "$T/nowait.log")"
+eval "$collect" >"$T/collect.log" 2>&1 || fail "collect: $(cat "$T/collect.log")"
+grep -q 'summary in' "$T/collect.log" || fail "collect printed no summary: $(cat "$T/collect.log")"
+
+step "a photo broken: its chunk fails, named with its job id and log tail"
+cp -p "$T/real/graf3.png" "$T/graf3.png.good"
+sleep 1
+kept=$(stat -c %Y "$T/slurm/box_in_scene/result.json")
+head -c 3000 /dev/urandom >"$T/real/graf3.png"
+batch "$T/slurm" CLUSTER=slurm >"$T/broken.log" 2>&1 && fail "the run with a garbage photo succeeded: $(cat "$T/broken.log")"
+cat "$T/broken.log"
+[ "$(last_chunks)" = graf3..graf3 ] || fail "chunks submitted: $(last_chunks), expected graf3..graf3 only"
+read -r array _ <"$T/slurm/.slurm/last/jobs"
+grep -q "chunk graf3..graf3 failed: SLURM job ${array}_1" "$T/broken.log" ||
+  fail "the failure does not name job ${array}_1"
+python3 - "$T/slurm/summary.json" "${array}_1" <<'EOF' || fail "summary.json does not list the failed chunk"
+import json, sys
+c = json.load(open(sys.argv[1]))["cluster"]
+f = c["failed_chunks"]
+assert len(f) == 1 and f[0]["chunk"] == "graf3..graf3" and f[0]["job_id"] == sys.argv[2], f
+assert "graf3" in f[0]["log_tail"] and f[0]["errors"], f
+print("slurm_test: summary.json names", f[0]["job_id"], "log", f[0]["log"], "state", f[0]["state"])
+EOF
+[ "$(stat -c %Y "$T/slurm/box_in_scene/result.json")" = "$kept" ] || fail "box_in_scene was redone"
+
+step "the photo repaired: the re-submission redoes its chunk only"
+cp "$T/graf3.png.good" "$T/real/graf3.png"
+batch "$T/slurm" CLUSTER=slurm >"$T/fixed.log" 2>&1 || fail "re-submission: $(tail -20 "$T/fixed.log")"
+cat "$T/fixed.log"
+[ "$(last_chunks)" = graf3..graf3 ] || fail "chunks re-submitted: $(last_chunks), expected graf3..graf3 only"
+[ "$(stat -c %Y "$T/slurm/box_in_scene/result.json")" = "$kept" ] || fail "box_in_scene was redone"
+contents "$T/slurm" >"$T/fixed.contents"
+diff "$T/local.contents" "$T/fixed.contents" || fail "results after the re-submission differ from the local run's"
+
+step "a task cancelled mid-run (scancel): the summary names it, a re-submission redoes it only"
+# The same tools, recognize held back while $T/slow exists, so that the task is cancelled
+# while it runs.
+mkdir -p "$T/slowbin"
+for t in "$BIN"/*; do ln -s "$t" "$T/slowbin/"; done
+rm "$T/slowbin/recognize"
+printf '#!/bin/sh\n[ -e %s ] && sleep 120\nexec %s "$@"\n' "$T/slow" "$BIN/recognize" >"$T/slowbin/recognize"
+chmod +x "$T/slowbin/recognize"
+touch "$T/slow" "$T/real/box_in_scene.png"
+kept=$(stat -c %Y "$T/slurm/graf3/result.json")
+batch "$T/slurm" CLUSTER=slurm BIN="$T/slowbin" NO_WAIT=1 >"$T/cancel.log" 2>&1 ||
+  fail "NO_WAIT=1 submission: $(cat "$T/cancel.log")"
+[ "$(last_chunks)" = box_in_scene..box_in_scene ] || fail "chunks submitted: $(last_chunks)"
+read -r array _ <"$T/slurm/.slurm/last/jobs"
+for _ in $(seq 120); do
+  grep -q 'chunk box_in_scene..box_in_scene: 1 photo' "$T/slurm/.slurm/last/chunk-1.log" 2>/dev/null && break
+  sleep 0.5
+done
+[ "$(squeue -h -j "${array}_1" -o %T)" = RUNNING ] || fail "task ${array}_1 is not running"
+scancel "${array}_1" || fail "scancel ${array}_1"
+rm -f "$T/slow"
+collect=$(grep -A1 'to wait and collect' "$T/cancel.log" | tail -1)
+eval "$collect" >"$T/cancelled.log" 2>&1 && fail "collect after a cancelled task succeeded: $(cat "$T/cancelled.log")"
+cat "$T/cancelled.log"
+grep -q "chunk box_in_scene..box_in_scene failed: SLURM job ${array}_1, CANCELLED" "$T/cancelled.log" ||
+  fail "the report does not name the cancelled job ${array}_1"
+python3 -c 'import json,sys; f=json.load(open(sys.argv[1]))["cluster"]["failed_chunks"]
+assert len(f)==1 and f[0]["job_id"]==sys.argv[2] and f[0]["state"].startswith("CANCELLED"), f' \
+  "$T/slurm/summary.json" "${array}_1" || fail "summary.json does not list the cancelled task"
+batch "$T/slurm" CLUSTER=slurm >"$T/resubmit.log" 2>&1 || fail "re-submission: $(tail -20 "$T/resubmit.log")"
+cat "$T/resubmit.log"
+[ "$(last_chunks)" = box_in_scene..box_in_scene ] || fail "chunks re-submitted: $(last_chunks)"
+[ "$(stat -c %Y "$T/slurm/graf3/result.json")" = "$kept" ] || fail "graf3 was redone"
+contents "$T/slurm" >"$T/resubmit.contents"
+diff "$T/local.contents" "$T/resubmit.contents" || fail "results after the re-submission differ from the local run's"
+
+step "passed"
