@@ -47,8 +47,12 @@ std::vector<WarpMatch> GuidedMatches(const TpsWarp& warp, const std::vector<Eige
   // Photo features bucketed by cells of the window's size: a window of twice the radius
   // spans at most 5 x 5 cells.
   const double cell = options.radius_px;
-  const auto key = [&](long x, long y) { return (x << 32) ^ (y & 0xffffffff); };
-  std::unordered_map<long, std::vector<int>> grid;
+  // Cells of positions off the photo are negative: combined as unsigned (a negative left
+  // shift is undefined).
+  const auto key = [](long x, long y) {
+    return (static_cast<uint64_t>(x) << 32) ^ static_cast<uint64_t>(static_cast<uint32_t>(y));
+  };
+  std::unordered_map<uint64_t, std::vector<int>> grid;
   for (size_t i = 0; i < px.size(); ++i)
     if (!photo_used[i])
       grid[key(std::lround(std::floor(px[i].x() / cell)),

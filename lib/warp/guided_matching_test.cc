@@ -11,7 +11,8 @@
 namespace defrecon {
 namespace {
 
-// A 200 x 150 mm template seen through a known warp (2.5 px per mm, shifted): its features
+// A 200 x 150 mm template seen through a known warp (2.5 px per mm, shifted so that part of
+// it falls off the photo, at negative pixels, as a warp's predictions may): its features
 // are in the photo 1.5 px from W(uv) with noisy copies of their descriptors, and decoys (other
 // descriptors) sit right at W(uv), closer than them; a third were matched by the first pass.
 struct Scene {
@@ -32,7 +33,7 @@ Scene MakeScene() {
   std::uniform_real_distribution<double> u(0, 200), v(0, 150), angle(0, 6.283);
   std::normal_distribution<double> noise(0, 0.3);
   const auto W = [](const Eigen::Vector2d& p) {
-    return Eigen::Vector2d(40 + 2.5 * p.x(), 30 + 2.5 * p.y());
+    return Eigen::Vector2d(-200 + 2.5 * p.x(), -150 + 2.5 * p.y());
   };
   std::vector<Eigen::Vector2d> fit_uv, fit_px;
   for (int i = 0; i < n; ++i) {
