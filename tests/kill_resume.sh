@@ -49,7 +49,7 @@ def strip(j):
     if isinstance(j, list): return [strip(v) for v in j]
     return j
 root = sys.argv[1]
-for d, dirs, files in sorted(os.walk(root)):
+for d, dirs, files in os.walk(root):  # top-down: the pruning below takes effect
     dirs[:] = sorted(x for x in dirs if x != ".chunks")
     for f in sorted(files):
         p = os.path.join(d, f)
