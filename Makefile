@@ -17,15 +17,18 @@ DEB_PACKAGES := build-essential cmake pkg-config \
   libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libssl-dev \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
   libjpeg62-turbo-dev libpng-dev libtiff-dev \
-  libgtest-dev colmap opencv-doc python3-skimage time \
-  clang libclang-rt-14-dev help2man lintian
+  libgtest-dev colmap opencv-doc python3-skimage time help2man lintian
+# Only for make fuzz (clang with libFuzzer, ~300 MB): not installed by deps.
+FUZZ_PACKAGES := clang libclang-rt-14-dev
 
-.PHONY: all deps build test test-sanitize fuzz demo eval eval-models install package bench format clean
+.PHONY: all deps fuzz-deps build test test-sanitize fuzz demo eval eval-models install package bench format clean
 
 all: build
 
-deps:
-	@missing=$$(for p in $(DEB_PACKAGES); do \
+# $(call install_packages,LIST): the Debian packages of LIST that are missing, installed as
+# root, else the apt-get line to run.
+define install_packages
+	@missing=$$(for p in $(1); do \
 	    dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; \
 	  done); \
 	if [ -z "$$missing" ]; then echo "deps: all Debian packages present"; \
@@ -36,6 +39,13 @@ deps:
 	  echo "deps: missing packages; run as root:"; \
 	  echo "  apt-get update && apt-get install -y --no-install-recommends $$missing"; exit 1; \
 	fi
+endef
+
+deps:
+	$(call install_packages,$(DEB_PACKAGES))
+
+fuzz-deps:
+	$(call install_packages,$(FUZZ_PACKAGES))
 
 $(BUILD_DIR)/CMakeCache.txt:
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(CMAKE_FLAGS)
@@ -65,7 +75,7 @@ test-sanitize: deps
 FUZZ_DIR ?= build-fuzz
 FUZZ_SECONDS ?= 600
 FUZZ_TARGETS := $(patsubst fuzz/fuzz_%.cc,%,$(filter-out fuzz/fuzz_target.cc,$(wildcard fuzz/fuzz_*.cc)))
-fuzz: build
+fuzz: build fuzz-deps
 	CC=clang CXX=clang++ cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEFRECON_FUZZ=ON
 	cmake --build $(FUZZ_DIR) --target fuzzers -j$(JOBS)
 	JOBS=$(JOBS) fuzz/make_seeds.sh $(BIN) $(FUZZ_DIR)/seeds
