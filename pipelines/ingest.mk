@@ -9,6 +9,10 @@
 # unchanged and mesh-and-flatten the templates already in the database. An object that fails
 # does not stop the others: the recognition index is brought up to date over every object
 # that went in, then the failures are listed and make exits non-zero.
+# CLUSTER=slurm (default: local) runs the chunks' templates (sfm-template) as a SLURM job array,
+# each task writing only its objects' WORK/<name>/, then one writer job puts them into the
+# database, prunes and indexes (the only job writing the database); SLURM_FLAGS= passed to
+# sbatch, NO_WAIT=1 not waiting for them (pipelines/slurm.mk).
 
 PIPELINES := $(dir $(lastword $(MAKEFILE_LIST)))
 # The tools, unless BIN= is given: installed pipelines have a bin.mk beside them (written at
@@ -27,6 +31,7 @@ INDEX ?= $(DB).rindex
 SFM_FLAGS ?=
 MESH_FLAGS ?=
 INDEX_FLAGS ?=
+CLUSTER ?= local
 include $(PIPELINES)chunks.mk
 
 # Object folders (those with an object.json) whose names are not object names ([a-z0-9_-]+,
@@ -47,11 +52,24 @@ endif
 
 REFUSED := $(filter-out 0,$(shell ($(object_folders)) | LC_ALL=C grep -cvE '$(object_name_re)'))
 
+# The batch: the chunks, the pruning and the index, here (make -j) or as SLURM jobs. A CLUSTER
+# of some other meaning in the environment is not ours: local.
+ifeq ($(CLUSTER),slurm)
+BATCH := slurm-batch
+else
+ifneq ($(CLUSTER)$(filter environment,$(origin CLUSTER)),local)
+ifneq ($(origin CLUSTER),environment)
+$(error CLUSTER=$(CLUSTER): expected local or slurm)
+endif
+endif
+BATCH := $(if $(NAMES),$(INDEXED))
+endif
+
 .PHONY: all refused
-all: $(if $(NAMES),$(INDEXED)) $(if $(REFUSED),refused)
+all: $(BATCH) $(if $(REFUSED),refused)
 
 # Named on every run (a second run has nothing else to say), after the others went in.
-refused: $(if $(NAMES),$(INDEXED))
+refused: $(BATCH)
 	@($(object_folders)) | LC_ALL=C grep -vE '$(object_name_re)' | while IFS= read -r f; do \
 	  echo "ingest.mk: error: $(OBJECTS)/$$f: not an object name (expected [a-z0-9_-]+, the name of its object); rename the folder" >&2; done; \
 	echo "ingest.mk: $(REFUSED) object folder(s) refused, listed above; the others are in" >&2; exit 1
@@ -75,8 +93,66 @@ $(STATE)/$(1).done: $(foreach n,$(2),$(call object_inputs,$(n)))
 	fi; \
 	$$(call finish_chunk,$(STATE)/$(1))
 endef
+# CLUSTER=slurm: a chunk in two parts, with the same prerequisites (so the same chunks are
+# redone as locally). The array task of a chunk (slurm-templates-<chunk>) runs its
+# sfm-template, which writes only WORK/<name>/ of its objects, its errors into the
+# submission's <chunk>.err and its exit status into <chunk>.templated (none: the task did not
+# complete, e.g. cancelled). The writer job, after the array, makes the index as locally, the
+# chunk's recipe there being the second part: mesh-and-flatten over the chunk's templates newer
+# than their stamp, in one transaction, when its task completed; the chunk fails when its task
+# did not complete or any of its tools failed. A state folder of the submission, not STATE,
+# since a make starting without the database clears STATE.
+ifeq ($(CLUSTER),slurm)
+define slurm_chunk_rule
+.PHONY: slurm-templates-$(1)
+slurm-templates-$(1):
+	@rm -f $(SLURM_SUB)/$(1).err $(SLURM_SUB)/$(1).templated
+	@echo "ingest.mk: chunk $(1): $(words $(2)) object(s): templates"
+	@rc=0; sfm="$(BIN)/sfm-template -q -j $$(THREADS) $(SFM_FLAGS) --work $(WORK) $(2:%=$(OBJECTS)/%)"; \
+	echo "$$$$sfm"; $$$$sfm 2>>$(SLURM_SUB)/$(1).err || rc=1; \
+	cat $(SLURM_SUB)/$(1).err >&2; echo $$$$rc >$(SLURM_SUB)/$(1).templated; exit $$$$rc
+
+$(STATE)/$(1).done: $(foreach n,$(2),$(call object_inputs,$(n)))
+	@mkdir -p $(STATE) && rm -f $(STATE)/$(1).failed $(STATE)/$(1).err
+	@echo "ingest.mk: chunk $(1): $(words $(2)) object(s): into the database"
+	@rc=0; s=$(SLURM_SUB)/$(1); \
+	if [ ! -f $$$$s.templated ]; then rc=1; \
+	  echo "ingest.mk: error: chunk $(1): its templates task did not complete (log: $(SLURM_SUB)/chunk-$$$$(grep -nxF '$(1)' $(SLURM_SUB)/chunks | cut -d: -f1).log)" >>$(STATE)/$(1).err; \
+	else \
+	  cat $$$$s.err >>$(STATE)/$(1).err 2>/dev/null; [ "$$$$(cat $$$$s.templated)" = 0 ] || rc=1; \
+	  todo=$$$$(for n in $(2); do t=$(WORK)/$$$$n/template.json; \
+	    [ -f $$$$t ] && ! [ $(WORK)/$$$$n/.ingested -nt $$$$t ] && echo $(WORK)/$$$$n; done); \
+	  if [ -n "$$$$todo" ]; then \
+	    mesh="$(BIN)/mesh-and-flatten -q -j $$(THREADS) $(MESH_FLAGS) --db $(DB) --stamp .ingested"; \
+	    echo "$$$$mesh" $$$$todo; $$$$mesh $$$$todo 2>>$(STATE)/$(1).err || rc=1; \
+	  fi; \
+	fi; \
+	$$(call finish_chunk,$(STATE)/$(1))
+endef
+
+# The writer job: the chunks into the database, the pruning and the index (the local targets,
+# in a make of their own), then the report of this submission's failed chunks.
+.PHONY: slurm-writer
+slurm-writer:
+	@rc=0; $(if $(NAMES),$(slurm_run) SLURM_ARRAY=$(SLURM_ARRAY) $(INDEXED) || rc=$$?;) \
+	SLURM_PIPELINE_NAME=ingest.mk SLURM_WRITER_RC=$$rc SLURM_WRITER_LOG=$(SLURM_SUB)/writer.log \
+	  python3 $(SLURM_PIPELINES)slurm_summary.py $(SLURM_SUB) $(STATE) - "$(SLURM_ARRAY)" \
+	  "$(words $(NAMES)) object(s) in $(words $(CHUNK_NAMES)) chunk(s) of up to $(CHUNK) into $(DB), index $(INDEX)"
+endif
+
 CHUNK_NAMES := $(call chunk_names_of,$(NAMES))
+ifeq ($(CLUSTER),slurm)
+SLURM_PIPELINE := $(lastword $(filter %ingest.mk,$(MAKEFILE_LIST)))
+SLURM_OUT := $(WORK)
+SLURM_VARS := OBJECTS DB WORK BIN INDEX CHUNK SFM_FLAGS MESH_FLAGS INDEX_FLAGS
+SLURM_TASK := slurm-templates-%
+SLURM_LAST := slurm-writer
+SLURM_LAST_NAME := writer
+include $(PIPELINES)slurm.mk
+$(call define_chunks,$(NAMES),slurm_chunk_rule)
+else
 $(call define_chunks,$(NAMES),chunk_rule)
+endif
 
 # Objects whose folder was deleted leave the database (the folder of folders changes when one
 # goes), after the ingestion so the database exists, and only when every chunk went in: a

@@ -35,10 +35,10 @@ if(NOT DEFRECON_SANITIZE AND NOT DEFRECON_FUZZ)
                        RUN_SERIAL TRUE TIMEOUT 400)
 endif()
 
-# reconstruct.mk with CLUSTER=slurm on a single-node SLURM cluster of this machine
-# (tests/slurm/start-cluster, which installs slurm-wlm and munge when missing): the same results
-# as locally, a failed chunk named with its job id and log, only it redone on re-submission
-# (tests/slurm_test.sh). As root, skipped otherwise or when SLURM cannot start; it runs daemons
+# ingest.mk and reconstruct.mk with CLUSTER=slurm on a single-node SLURM cluster of this machine
+# (tests/slurm/start-cluster, which installs slurm-wlm and munge when missing): the same objects
+# and results as locally, a failed or cancelled chunk named with its job id and log, only it
+# redone on re-submission (tests/slurm_test.sh). As root, skipped otherwise or when SLURM cannot start; it runs daemons
 # on two ports of localhost, so alone.
 add_test(NAME Slurm.ReconstructArray
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh ${CMAKE_BINARY_DIR}/bin)

@@ -1,6 +1,9 @@
 #!/bin/bash
 # pipelines/reconstruct.mk with CLUSTER=slurm on a single-node SLURM cluster of this machine
-# (tests/slurm/start-cluster, stopped at the end): the sample objects ingested locally, then
+# (tests/slurm/start-cluster, stopped at the end): the sample objects ingested locally, and
+# with ingest.mk's CLUSTER=slurm (templates as a job array of one-object chunks, one writer job)
+# into the same objects, a second submission running no chunk, a broken object's and a
+# cancelled task's chunk named with its job id and redone alone once re-submitted; then
 # sample_data/real as a job array of one-photo chunks and a summary job gives the same files
 # (timings aside) as the local 'make -j2'; a second submission runs no chunk; NO_WAIT=1 prints
 # a collect command that works; a photo broken into garbage fails its run, the summary naming
@@ -54,6 +57,94 @@ make --no-print-directory -f "$SRC/pipelines/ingest.mk" OBJECTS="$SRC/sample_dat
   DB="$T/objects.db" WORK="$T/work" BIN="$BIN" -j2 >"$T/ingest.log" 2>&1 ||
   fail "ingest: $(tail -5 "$T/ingest.log")"
 mkdir -p "$T/real" && cp -p "$SRC"/sample_data/real/* "$T/real/"
+
+# ingest.mk with CLUSTER=slurm: the templates as a job array of one-object chunks, then the
+# writer job (the only one writing the database), prune and index. The same objects as the
+# local ingest: names, kinds and feature counts, the developable ones' export byte for byte
+# (COLMAP's pillow varies from run to run: by name and kind only).
+ingest_slurm() {  # $1: objects folder, $2: DB and WORK prefix, then make's other arguments
+  local objs=$1 db=$2; shift 2
+  make --no-print-directory -f "$SRC/pipelines/ingest.mk" OBJECTS="$objs" DB="$db.db" \
+    WORK="$db.work" BIN="$BIN" CHUNK=1 CLUSTER=slurm "$@"
+}
+listing() {  # objectdb list as "name kind features" (only name and kind for non-developable)
+  "$BIN/objectdb" -q --db "$1" list | awk 'NR > 1 { print $1, $2, ($2 == "developable" ? $(NF-2) : "") }'
+}
+exports() {  # $1: DB, $2: folder: the developable objects exported
+  rm -rf "$2"; mkdir -p "$2"
+  for n in $(listing "$1" | awk '$2 == "developable" { print $1 }'); do
+    "$BIN/objectdb" -q --db "$1" export -o "$2" "$n" || return 1
+  done
+}
+same_objects() {  # $1: DB: the same objects as the local ingest's
+  diff <(listing "$T/objects.db") <(listing "$1") || return 1
+  exports "$1" "$1.export" && diff -r "$T/local.export" "$1.export"
+}
+ing_last() { cat "$1.work/.slurm/last/chunks"; }
+step "CLUSTER=slurm ingest (CHUNK=1)"
+listing "$T/objects.db" >"$T/local.listing"
+exports "$T/objects.db" "$T/local.export" || fail "export of the local ingest"
+[ "$(grep -c developable "$T/local.listing")" = 4 ] && grep -q '^pillow non-developable' "$T/local.listing" ||
+  fail "unexpected local objects: $(cat "$T/local.listing")"
+s=$SECONDS
+ingest_slurm "$SRC/sample_data/objects" "$T/sing" >"$T/sing.log" 2>&1 || fail "slurm ingest: $(tail -20 "$T/sing.log")"
+cat "$T/sing.log"
+step "CLUSTER=slurm ingest took $(( SECONDS - s )) s"
+grep -q '4 of 4 chunk(s) to run in job array [0-9]*, writer job [0-9]*' "$T/sing.log" || fail "no job ids printed"
+same_objects "$T/sing.db" || fail "the objects differ from the local ingest's"
+[ -s "$T/sing.db.rindex" ] || fail "no index written"
+echo "slurm_test: same objects as the local ingest:"; sed 's/^/  /' "$T/local.listing"
+# Only the writer wrote the database: the array tasks' logs name no mesh-and-flatten.
+grep -l 'mesh-and-flatten\|objectdb\|index-vocab' "$T/sing.work/.slurm/last"/chunk-*.log &&
+  fail "an array task ran a database tool"
+step "second ingest submission: nothing to redo"
+ingest_slurm "$SRC/sample_data/objects" "$T/sing" >"$T/sing2.log" 2>&1 || fail "second submission: $(tail -5 "$T/sing2.log")"
+grep -q '0 of 4 chunk(s) to run' "$T/sing2.log" || fail "second submission ran chunks: $(cat "$T/sing2.log")"
+
+step "an object broken: its chunk fails, named with its job id and log tail; repaired, only it is redone"
+cp -rp "$SRC/sample_data/objects" "$T/objs"
+ingest_slurm "$T/objs" "$T/sbrk" >"$T/sbrk.log" 2>&1 || fail "slurm ingest of the copy: $(tail -20 "$T/sbrk.log")"
+cp -p "$T/objs/sudoku/sudoku.png" "$T/sudoku.png.good"
+sleep 1
+head -c 3000 /dev/urandom >"$T/objs/sudoku/sudoku.png"
+kept=$(stat -c %Y "$T/sbrk.work/box/.ingested")
+ingest_slurm "$T/objs" "$T/sbrk" >"$T/sbrk2.log" 2>&1 && fail "the ingest of a garbage photo succeeded: $(cat "$T/sbrk2.log")"
+cat "$T/sbrk2.log"
+[ "$(ing_last "$T/sbrk")" = sudoku..sudoku ] || fail "chunks submitted: $(ing_last "$T/sbrk"), expected sudoku..sudoku only"
+read -r array _ <"$T/sbrk.work/.slurm/last/jobs"
+grep -q "chunk sudoku..sudoku failed: SLURM job ${array}_1" "$T/sbrk2.log" || fail "the failure does not name job ${array}_1"
+grep -q '  | .*sudoku' "$T/sbrk2.log" || fail "no log tail in the report"
+[ "$(stat -c %Y "$T/sbrk.work/box/.ingested")" = "$kept" ] || fail "box was redone"
+cp -p "$T/sudoku.png.good" "$T/objs/sudoku/sudoku.png"; touch "$T/objs/sudoku/sudoku.png"
+ingest_slurm "$T/objs" "$T/sbrk" >"$T/sbrk3.log" 2>&1 || fail "re-submission: $(tail -20 "$T/sbrk3.log")"
+[ "$(ing_last "$T/sbrk")" = sudoku..sudoku ] || fail "chunks re-submitted: $(ing_last "$T/sbrk"), expected sudoku..sudoku only"
+same_objects "$T/sbrk.db" || fail "the objects after the re-submission differ from the local ingest's"
+
+step "a templates task cancelled mid-run (scancel): named with its job id; re-submitted, only it is redone"
+mkdir -p "$T/slowsfm"
+for t in "$BIN"/*; do ln -s "$t" "$T/slowsfm/"; done
+rm "$T/slowsfm/sfm-template"
+printf '#!/bin/sh\n[ -e %s ] && sleep 120\nexec %s "$@"\n' "$T/slowing" "$BIN/sfm-template" >"$T/slowsfm/sfm-template"
+chmod +x "$T/slowsfm/sfm-template"
+touch "$T/slowing" "$T/objs/graffiti/object.json"
+ingest_slurm "$T/objs" "$T/sbrk" BIN="$T/slowsfm" NO_WAIT=1 >"$T/scancel.log" 2>&1 || fail "NO_WAIT=1 ingest: $(cat "$T/scancel.log")"
+[ "$(ing_last "$T/sbrk")" = graffiti..graffiti ] || fail "chunks submitted: $(ing_last "$T/sbrk")"
+read -r array _ <"$T/sbrk.work/.slurm/last/jobs"
+for _ in $(seq 120); do
+  grep -q 'chunk graffiti..graffiti: 1 object(s): templates' "$T/sbrk.work/.slurm/last/chunk-1.log" 2>/dev/null && break
+  sleep 0.5
+done
+[ "$(squeue -h -j "${array}_1" -o %T)" = RUNNING ] || fail "task ${array}_1 is not running"
+scancel "${array}_1" || fail "scancel ${array}_1"
+rm -f "$T/slowing"
+collect=$(grep -A1 'to wait and collect' "$T/scancel.log" | tail -1)
+eval "$collect" >"$T/scancelled.log" 2>&1 && fail "collect after a cancelled task succeeded: $(cat "$T/scancelled.log")"
+cat "$T/scancelled.log"
+grep -q "chunk graffiti..graffiti failed: SLURM job ${array}_1, CANCELLED" "$T/scancelled.log" ||
+  fail "the report does not name the cancelled job ${array}_1"
+ingest_slurm "$T/objs" "$T/sbrk" >"$T/sresub.log" 2>&1 || fail "re-submission: $(tail -20 "$T/sresub.log")"
+[ "$(ing_last "$T/sbrk")" = graffiti..graffiti ] || fail "chunks re-submitted: $(ing_last "$T/sbrk")"
+same_objects "$T/sbrk.db" || fail "the objects after the re-submission differ from the local ingest's"
 
 batch() {  # $1: output folder, then make's other arguments
   local out=$1; shift
