@@ -21,7 +21,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
 # Only for make fuzz (clang with libFuzzer, ~300 MB): not installed by deps.
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 
-.PHONY: all deps fuzz-deps build test test-sanitize fuzz demo eval eval-models install package bench format clean
+.PHONY: all deps fuzz-deps build test test-sanitize fuzz demo eval eval-models install package bench bench-slurm format clean
 
 all: build
 
@@ -124,6 +124,10 @@ bench: build
 	cmake --build $(BUILD_DIR) -j$(JOBS) --target benchmarks
 	@for b in $(BUILD_DIR)/bench/bench_*; do [ -x $$b ] && $$b; done
 	bench/bench_scale.sh $(BUILD_DIR)
+
+# The cluster's overhead on the evaluation batch (root: starts a single-node SLURM cluster).
+bench-slurm: build
+	bench/bench_slurm.sh $(BUILD_DIR)
 
 install: build
 	cmake --install $(BUILD_DIR) --prefix $(PREFIX)

@@ -54,14 +54,15 @@ slurm_run = env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL $(SLURM_MAKE) --no-print-dir
 slurm_collect_command = $(SLURM_MAKE) --no-print-directory -f $$sub/vars.mk -f $(SLURM_SELF) \
   CLUSTER=slurm SLURM_SUB=$$sub slurm-collect
 
-# Waits for the submission's jobs (squeue lists them until they end), then prints its report
+# Waits for the submission's jobs (squeue lists them until they end: polled every 0.2 s for
+# the first 10 s, a short batch's end is seen at once, then every 1 s, then 5 s), then prints its report
 # and fails unless every chunk succeeded.
 define slurm_collect
 sub=$(SLURM_SUB); jobs=$$(cat $$sub/jobs 2>/dev/null) || { \
   echo "$(SLURM_NAME): no SLURM submission in $$sub" >&2; exit 1; }; \
 polls=0; for j in $$jobs; do \
   while [ -n "$$(squeue -h -j $$j -o %i 2>/dev/null)" ]; do \
-    polls=$$((polls + 1)); if [ $$polls -lt 60 ]; then sleep 0.5; else sleep 5; fi; \
+    polls=$$((polls + 1)); if [ $$polls -lt 50 ]; then sleep 0.2; elif [ $$polls -lt 150 ]; then sleep 1; else sleep 5; fi; \
   done; \
 done; \
 if [ ! -f $$sub/status ]; then \
