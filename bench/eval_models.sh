@@ -3,10 +3,10 @@
 # group of photos reconstructed with its objects' own model and with the isometric one (and
 # the puffed cushion p11 as extensible), evaluated against the truth as reconstructed and
 # scale-aligned (the best scaling about the camera centre), with the medians per group.
-# Usage: bench/eval_models.sh [EVAL_OUT (default /tmp/defrecon-eval)] [BIN (default build/bin)]
+# Usage: bench/eval_models.sh [EVAL_OUT (default eval_out, as make eval)] [BIN (default build/bin)]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-EVAL_OUT=${1:-/tmp/defrecon-eval}
+EVAL_OUT=${1:-eval_out}
 BIN=$(realpath "${2:-build/bin}")
 GT=sample_data/eval/gt
 [ -f "$EVAL_OUT/objects.db" ] || { echo "eval_models: run 'make eval EVAL_OUT=$EVAL_OUT' first" >&2; exit 1; }
