@@ -2,7 +2,7 @@
 # Cluster overhead: the evaluation batch (sample_data/eval, 21 photos) through reconstruct.mk
 # locally with make -j2 and with CLUSTER=slurm on a single-node SLURM cluster of this machine
 # (tests/slurm/start-cluster), fresh OUT each time, REPS alternating runs each (medians); the
-# results must be the same files (result.json without *_ms keys and paths, PLYs byte for byte).
+# results must be the same files (every output file; JSON without timings, paths and dates).
 # Issue target: slurm <= 1.3x local. As root (the cluster's daemons).
 #   bench/bench_slurm.sh [BUILD_DIR (default build)]   (REPS=3)
 set -euo pipefail
@@ -34,17 +34,11 @@ for r in $(seq "$REPS"); do
   local_s+=("$(run local -j2)")
   slurm_s+=("$(run slurm CLUSTER=slurm)")
 done
-strip='walk(if type == "object" then with_entries(select(.key | (endswith("_ms") or . == "image") | not)) else . end)'
-n=0 d=0
-for f in $(cd "$T/local" && find . \( -name result.json -o -name '*.ply' \) | sort); do
-  n=$((n + 1))
-  if [[ $f == *.json ]]; then
-    cmp -s <(jq -S "$strip" "$T/local/$f") <(jq -S "$strip" "$T/slurm/$f") || { echo "differs: $f"; d=$((d + 1)); }
-  else
-    cmp -s "$T/local/$f" "$T/slurm/$f" || { echo "differs: $f"; d=$((d + 1)); }
-  fi
-done
+# Every output file, JSON without timings, paths and dates (tests/support/tree_digest.py).
+d=$(diff <("$SRC/tests/support/tree_digest.py" "$T/local") <("$SRC/tests/support/tree_digest.py" "$T/slurm") |
+  grep -c '^>' || true)
+n=$("$SRC/tests/support/tree_digest.py" "$T/local" | wc -l)
 L=$(printf '%s\n' "${local_s[@]}" | median) S=$(printf '%s\n' "${slurm_s[@]}" | median)
 echo "bench_slurm: 21 photos, local make -j2: ${local_s[*]} s (median $L); CLUSTER=slurm: ${slurm_s[*]} s (median $S)"
-echo "bench_slurm: slurm / local = $(awk -v s="$S" -v l="$L" 'BEGIN {printf "%.2f", s / l}') (target <= 1.3); $n result files compared, $d differ"
+echo "bench_slurm: slurm / local = $(awk -v s="$S" -v l="$L" 'BEGIN {printf "%.2f", s / l}') (target <= 1.3); $n output files compared, $d differ"
 [ "$d" = 0 ]

@@ -26,6 +26,19 @@ chunk_names_of = $(foreach c,$(call chunk_ids,$(words $(1)),$(CHUNK)),$(call chu
 define_chunks = $(foreach c,$(call chunk_ids,$(words $(1)),$(CHUNK)),\
   $(eval $(call $(2),$(call chunk_name,$(c),$(1)),$(call chunk_items,$(c),$(1)))))
 
+# Where the batch runs: CLUSTER=slurm as SLURM jobs (pipelines/slurm.mk, target slurm-batch),
+# else here with make -j, the local target $(1). A CLUSTER of some other meaning in the
+# environment is not ours: local.
+CLUSTER ?= local
+ifneq ($(CLUSTER),slurm)
+ifneq ($(CLUSTER),local)
+ifneq ($(origin CLUSTER),environment)
+$(error CLUSTER=$(CLUSTER): expected local or slurm)
+endif
+endif
+endif
+batch_target = $(if $(filter slurm,$(CLUSTER)),slurm-batch,$(1))
+
 # End of a chunk's recipe, after its tools set rc (0: all items succeeded): a complete chunk
 # is stamped done; a failed one keeps its errors in <chunk>.failed, and the recipe still
 # succeeds, so the later steps (index, summary) run over what did work; 'report_failures'

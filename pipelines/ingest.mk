@@ -31,7 +31,6 @@ INDEX ?= $(DB).rindex
 SFM_FLAGS ?=
 MESH_FLAGS ?=
 INDEX_FLAGS ?=
-CLUSTER ?= local
 include $(PIPELINES)chunks.mk
 
 # Object folders (those with an object.json) whose names are not object names ([a-z0-9_-]+,
@@ -52,18 +51,8 @@ endif
 
 REFUSED := $(filter-out 0,$(shell ($(object_folders)) | LC_ALL=C grep -cvE '$(object_name_re)'))
 
-# The batch: the chunks, the pruning and the index, here (make -j) or as SLURM jobs. A CLUSTER
-# of some other meaning in the environment is not ours: local.
-ifeq ($(CLUSTER),slurm)
-BATCH := slurm-batch
-else
-ifneq ($(CLUSTER)$(filter environment,$(origin CLUSTER)),local)
-ifneq ($(origin CLUSTER),environment)
-$(error CLUSTER=$(CLUSTER): expected local or slurm)
-endif
-endif
-BATCH := $(if $(NAMES),$(INDEXED))
-endif
+# The batch: the chunks, the pruning and the index, here (make -j) or as SLURM jobs.
+BATCH := $(call batch_target,$(if $(NAMES),$(INDEXED)))
 
 .PHONY: all refused
 all: $(BATCH) $(if $(REFUSED),refused)
@@ -77,20 +66,23 @@ refused: $(BATCH)
 # Every file of an object folder is an input of its chunk.
 object_inputs = $(OBJECTS)/$(1)/object.json $(wildcard $(OBJECTS)/$(1)/*)
 
-# Templates newer than their stamp (or without one) go into the database; mesh-and-flatten
-# stamps each object it committed.
+# Recipe part: the templates of chunk $(1) (objects $(2)) newer than their stamp, or without
+# one, into the database in one transaction; mesh-and-flatten stamps each object it committed,
+# and a failure sets rc=1.
+mesh_new_templates = todo=$$(for n in $(2); do t=$(WORK)/$$n/template.json; \
+    [ -f $$t ] && ! [ $(WORK)/$$n/.ingested -nt $$t ] && echo $(WORK)/$$n; done); \
+  if [ -n "$$todo" ]; then \
+    mesh="$(BIN)/mesh-and-flatten -q -j $(THREADS) $(MESH_FLAGS) --db $(DB) --stamp .ingested"; \
+    echo "$$mesh" $$todo; $$mesh $$todo 2>>$(STATE)/$(1).err || rc=1; \
+  fi
+
 define chunk_rule
 $(STATE)/$(1).done: $(foreach n,$(2),$(call object_inputs,$(n)))
 	@mkdir -p $(STATE) && rm -f $(STATE)/$(1).failed $(STATE)/$(1).err
 	@echo "ingest.mk: chunk $(1): $(words $(2)) object(s)"
 	@rc=0; sfm="$(BIN)/sfm-template -q -j $$(THREADS) $(SFM_FLAGS) --work $(WORK) $(2:%=$(OBJECTS)/%)"; \
 	echo "$$$$sfm"; $$$$sfm 2>>$(STATE)/$(1).err || rc=1; \
-	todo=$$$$(for n in $(2); do t=$(WORK)/$$$$n/template.json; \
-	  [ -f $$$$t ] && ! [ $(WORK)/$$$$n/.ingested -nt $$$$t ] && echo $(WORK)/$$$$n; done); \
-	if [ -n "$$$$todo" ]; then \
-	  mesh="$(BIN)/mesh-and-flatten -q -j $$(THREADS) $(MESH_FLAGS) --db $(DB) --stamp .ingested"; \
-	  echo "$$$$mesh" $$$$todo; $$$$mesh $$$$todo 2>>$(STATE)/$(1).err || rc=1; \
-	fi; \
+	$$(call mesh_new_templates,$(1),$(2)); \
 	$$(call finish_chunk,$(STATE)/$(1))
 endef
 # CLUSTER=slurm: a chunk in two parts, with the same prerequisites (so the same chunks are
@@ -120,12 +112,7 @@ $(STATE)/$(1).done: $(foreach n,$(2),$(call object_inputs,$(n)))
 	  echo "ingest.mk: error: chunk $(1): its templates task did not complete (log: $(SLURM_SUB)/chunk-$$$$(grep -nxF '$(1)' $(SLURM_SUB)/chunks | cut -d: -f1).log)" >>$(STATE)/$(1).err; \
 	else \
 	  cat $$$$s.err >>$(STATE)/$(1).err 2>/dev/null; [ "$$$$(cat $$$$s.templated)" = 0 ] || rc=1; \
-	  todo=$$$$(for n in $(2); do t=$(WORK)/$$$$n/template.json; \
-	    [ -f $$$$t ] && ! [ $(WORK)/$$$$n/.ingested -nt $$$$t ] && echo $(WORK)/$$$$n; done); \
-	  if [ -n "$$$$todo" ]; then \
-	    mesh="$(BIN)/mesh-and-flatten -q -j $$(THREADS) $(MESH_FLAGS) --db $(DB) --stamp .ingested"; \
-	    echo "$$$$mesh" $$$$todo; $$$$mesh $$$$todo 2>>$(STATE)/$(1).err || rc=1; \
-	  fi; \
+	  $$(call mesh_new_templates,$(1),$(2)); \
 	fi; \
 	$$(call finish_chunk,$(STATE)/$(1))
 endef

@@ -31,7 +31,6 @@ INDEX ?= $(DB).rindex
 RECOGNIZE_FLAGS ?=
 DETECT_FLAGS ?=
 RECONSTRUCT_FLAGS ?=
-CLUSTER ?= local
 include $(PIPELINES)chunks.mk
 
 PHOTO_PATTERNS := *.jpg *.jpeg *.png *.JPG *.JPEG *.PNG *.tif *.tiff *.TIF *.TIFF
@@ -47,18 +46,8 @@ STATE := $(OUT)/.chunks
 
 UNNAMEABLE := $(filter-out 0,$(shell $(call unnameable,$(IMAGES),$(PHOTO_PATTERNS)) | wc -l))
 
-# The batch: the chunks and the summary, here (make -j) or as SLURM jobs. A CLUSTER of some
-# other meaning in the environment is not ours: local.
-ifeq ($(CLUSTER),slurm)
-BATCH := slurm-batch
-else
-ifneq ($(CLUSTER)$(filter environment,$(origin CLUSTER)),local)
-ifneq ($(origin CLUSTER),environment)
-$(error CLUSTER=$(CLUSTER): expected local or slurm)
-endif
-endif
-BATCH := $(OUT)/summary.json
-endif
+# The batch: the chunks and the summary, here (make -j) or as SLURM jobs.
+BATCH := $(call batch_target,$(OUT)/summary.json)
 
 .PHONY: all refused
 all: $(BATCH) $(if $(SAME_STEM)$(UNNAMEABLE),refused)

@@ -39,24 +39,7 @@ contents() {
         (cd "$1/export" && md5sum -- *) || echo "$n: export failed"
     done
   else
-    python3 - "$1/out" <<'EOF'
-import hashlib, json, os, sys
-# Times, and the summary's own folder and date, differ between any two runs.
-def strip(j):
-    if isinstance(j, dict):
-        return {k: strip(v) for k, v in j.items()
-                if not k.endswith("_ms") and k not in ("created_at", "out")}
-    if isinstance(j, list): return [strip(v) for v in j]
-    return j
-root = sys.argv[1]
-for d, dirs, files in os.walk(root):  # top-down: the pruning below takes effect
-    dirs[:] = sorted(x for x in dirs if x != ".chunks")
-    for f in sorted(files):
-        p = os.path.join(d, f)
-        data = open(p, "rb").read()
-        if f.endswith(".json"): data = json.dumps(strip(json.loads(data)), sort_keys=True).encode()
-        print(os.path.relpath(p, root), hashlib.md5(data).hexdigest())
-EOF
+    "$SRC/tests/support/tree_digest.py" "$1/out"
   fi
 }
 

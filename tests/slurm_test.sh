@@ -52,6 +52,34 @@ step "starting the cluster in $DEFRECON_SLURM_DIR (ports $DEFRECON_SLURM_PORT-$(
 cat "$T/start.log"
 export SLURM_CONF=$DEFRECON_SLURM_DIR/slurm.conf PATH=$PATH:/usr/sbin
 
+# A copy of BIN in $1 whose tool $2 waits while the file $3 exists (a task to cancel mid-run).
+slowed_bin() {
+  mkdir -p "$1"
+  for t in "$BIN"/*; do ln -s "$t" "$1/"; done
+  rm "$1/$2"
+  printf '#!/bin/sh\n[ -e %s ] && sleep 120\nexec %s "$@"\n' "$3" "$BIN/$2" >"$1/$2"
+  chmod +x "$1/$2"
+}
+# Cancels task 1 of the submission folder $1 once its log shows $2, releases the file $3, then
+# runs the collect command the submission printed into $4: it must fail (output into $6),
+# naming chunk $5's job as CANCELLED. Leaves the array's job id in `array`.
+cancel_and_collect() {
+  local sub=$1 started=$2 flag=$3 submitted=$4 chunk=$5 out=$6 collect
+  read -r array _ <"$sub/jobs"
+  for _ in $(seq 120); do
+    grep -q "$started" "$sub/chunk-1.log" 2>/dev/null && break
+    sleep 0.5
+  done
+  [ "$(squeue -h -j "${array}_1" -o %T)" = RUNNING ] || fail "task ${array}_1 is not running"
+  scancel "${array}_1" || fail "scancel ${array}_1"
+  rm -f "$flag"
+  collect=$(grep -A1 'to wait and collect' "$submitted" | tail -1)
+  eval "$collect" >"$out" 2>&1 && fail "collect after a cancelled task succeeded: $(cat "$out")"
+  cat "$out"
+  grep -q "chunk $chunk failed: SLURM job ${array}_1, CANCELLED" "$out" ||
+    fail "the report does not name the cancelled job ${array}_1"
+}
+
 step "sample ingest (local)"
 make --no-print-directory -f "$SRC/pipelines/ingest.mk" OBJECTS="$SRC/sample_data/objects" \
   DB="$T/objects.db" WORK="$T/work" BIN="$BIN" -j2 >"$T/ingest.log" 2>&1 ||
@@ -121,27 +149,12 @@ ingest_slurm "$T/objs" "$T/sbrk" >"$T/sbrk3.log" 2>&1 || fail "re-submission: $(
 same_objects "$T/sbrk.db" || fail "the objects after the re-submission differ from the local ingest's"
 
 step "a templates task cancelled mid-run (scancel): named with its job id; re-submitted, only it is redone"
-mkdir -p "$T/slowsfm"
-for t in "$BIN"/*; do ln -s "$t" "$T/slowsfm/"; done
-rm "$T/slowsfm/sfm-template"
-printf '#!/bin/sh\n[ -e %s ] && sleep 120\nexec %s "$@"\n' "$T/slowing" "$BIN/sfm-template" >"$T/slowsfm/sfm-template"
-chmod +x "$T/slowsfm/sfm-template"
+slowed_bin "$T/slowsfm" sfm-template "$T/slowing"
 touch "$T/slowing" "$T/objs/graffiti/object.json"
 ingest_slurm "$T/objs" "$T/sbrk" BIN="$T/slowsfm" NO_WAIT=1 >"$T/scancel.log" 2>&1 || fail "NO_WAIT=1 ingest: $(cat "$T/scancel.log")"
 [ "$(ing_last "$T/sbrk")" = graffiti..graffiti ] || fail "chunks submitted: $(ing_last "$T/sbrk")"
-read -r array _ <"$T/sbrk.work/.slurm/last/jobs"
-for _ in $(seq 120); do
-  grep -q 'chunk graffiti..graffiti: 1 object(s): templates' "$T/sbrk.work/.slurm/last/chunk-1.log" 2>/dev/null && break
-  sleep 0.5
-done
-[ "$(squeue -h -j "${array}_1" -o %T)" = RUNNING ] || fail "task ${array}_1 is not running"
-scancel "${array}_1" || fail "scancel ${array}_1"
-rm -f "$T/slowing"
-collect=$(grep -A1 'to wait and collect' "$T/scancel.log" | tail -1)
-eval "$collect" >"$T/scancelled.log" 2>&1 && fail "collect after a cancelled task succeeded: $(cat "$T/scancelled.log")"
-cat "$T/scancelled.log"
-grep -q "chunk graffiti..graffiti failed: SLURM job ${array}_1, CANCELLED" "$T/scancelled.log" ||
-  fail "the report does not name the cancelled job ${array}_1"
+cancel_and_collect "$T/sbrk.work/.slurm/last" "chunk graffiti..graffiti: 1 object(s): templates" \
+  "$T/slowing" "$T/scancel.log" graffiti..graffiti "$T/scancelled.log"
 ingest_slurm "$T/objs" "$T/sbrk" >"$T/sresub.log" 2>&1 || fail "re-submission: $(tail -20 "$T/sresub.log")"
 [ "$(ing_last "$T/sbrk")" = graffiti..graffiti ] || fail "chunks re-submitted: $(ing_last "$T/sbrk")"
 same_objects "$T/sbrk.db" || fail "the objects after the re-submission differ from the local ingest's"
@@ -153,25 +166,7 @@ batch() {  # $1: output folder, then make's other arguments
 }
 # The files of an output folder as "file digest" lines, JSON without its timings, its folder
 # and date, and the summary's "cluster" part; the state folders left out.
-contents() {
-  python3 - "$1" <<'EOF'
-import hashlib, json, os, sys
-def strip(j):
-    if isinstance(j, dict):
-        return {k: strip(v) for k, v in j.items()
-                if not k.endswith("_ms") and k not in ("created_at", "out", "cluster")}
-    if isinstance(j, list): return [strip(v) for v in j]
-    return j
-root = sys.argv[1]
-for d, dirs, files in os.walk(root):
-    dirs[:] = sorted(x for x in dirs if x not in (".chunks", ".slurm"))
-    for f in sorted(files):
-        p = os.path.join(d, f)
-        data = open(p, "rb").read()
-        if f.endswith(".json"): data = json.dumps(strip(json.loads(data)), sort_keys=True).encode()
-        print(os.path.relpath(p, root), hashlib.md5(data).hexdigest())
-EOF
-}
+contents() { "$SRC/tests/support/tree_digest.py" "$1"; }
 # The objects found per photo, from summary.json.
 objects() {
   python3 -c 'import json,sys; j=json.load(open(sys.argv[1]))
@@ -244,29 +239,14 @@ diff "$T/local.contents" "$T/fixed.contents" || fail "results after the re-submi
 step "a task cancelled mid-run (scancel): the summary names it, a re-submission redoes it only"
 # The same tools, recognize held back while $T/slow exists, so that the task is cancelled
 # while it runs.
-mkdir -p "$T/slowbin"
-for t in "$BIN"/*; do ln -s "$t" "$T/slowbin/"; done
-rm "$T/slowbin/recognize"
-printf '#!/bin/sh\n[ -e %s ] && sleep 120\nexec %s "$@"\n' "$T/slow" "$BIN/recognize" >"$T/slowbin/recognize"
-chmod +x "$T/slowbin/recognize"
+slowed_bin "$T/slowbin" recognize "$T/slow"
 touch "$T/slow" "$T/real/box_in_scene.png"
 kept=$(stat -c %Y "$T/slurm/graf3/result.json")
 batch "$T/slurm" CLUSTER=slurm BIN="$T/slowbin" NO_WAIT=1 >"$T/cancel.log" 2>&1 ||
   fail "NO_WAIT=1 submission: $(cat "$T/cancel.log")"
 [ "$(last_chunks)" = box_in_scene..box_in_scene ] || fail "chunks submitted: $(last_chunks)"
-read -r array _ <"$T/slurm/.slurm/last/jobs"
-for _ in $(seq 120); do
-  grep -q 'chunk box_in_scene..box_in_scene: 1 photo' "$T/slurm/.slurm/last/chunk-1.log" 2>/dev/null && break
-  sleep 0.5
-done
-[ "$(squeue -h -j "${array}_1" -o %T)" = RUNNING ] || fail "task ${array}_1 is not running"
-scancel "${array}_1" || fail "scancel ${array}_1"
-rm -f "$T/slow"
-collect=$(grep -A1 'to wait and collect' "$T/cancel.log" | tail -1)
-eval "$collect" >"$T/cancelled.log" 2>&1 && fail "collect after a cancelled task succeeded: $(cat "$T/cancelled.log")"
-cat "$T/cancelled.log"
-grep -q "chunk box_in_scene..box_in_scene failed: SLURM job ${array}_1, CANCELLED" "$T/cancelled.log" ||
-  fail "the report does not name the cancelled job ${array}_1"
+cancel_and_collect "$T/slurm/.slurm/last" "chunk box_in_scene..box_in_scene: 1 photo" "$T/slow" \
+  "$T/cancel.log" box_in_scene..box_in_scene "$T/cancelled.log"
 python3 -c 'import json,sys; f=json.load(open(sys.argv[1]))["cluster"]["failed_chunks"]
 assert len(f)==1 and f[0]["job_id"]==sys.argv[2] and f[0]["state"].startswith("CANCELLED"), f' \
   "$T/slurm/summary.json" "${array}_1" || fail "summary.json does not list the cancelled task"

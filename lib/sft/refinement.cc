@@ -8,25 +8,21 @@
 #include <cstdlib>
 #include <string>
 
+#include "sft/projection_residual.h"
 #include "util/option_check.h"
 
 namespace defrecon {
 namespace {
 
-// Reprojection of sum_k b_k X_k through K (no skew assumed beyond K(0,1)).
+// Reprojection of sum_k b_k X_k (ProjectionResidual).
 struct ReprojectionCost {
   ReprojectionCost(const Eigen::Vector3d& b, const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K)
       : b_(b), pixel_(pixel), K_(K) {}
-  // `scale` multiplies fx and fy: 1 for a calibrated camera, free when the focal length is
-  // refined for a photo without calibration.
   template <typename T>
   bool operator()(const T* x0, const T* x1, const T* x2, const T* scale, T* r) const {
     T p[3];
     for (int c = 0; c < 3; ++c) p[c] = T(b_[0]) * x0[c] + T(b_[1]) * x1[c] + T(b_[2]) * x2[c];
-    if (p[2] <= T(1e-9)) p[2] = T(1e-9);  // behind the camera: keep finite, loss is large
-    const T x = p[0] / p[2], y = p[1] / p[2];
-    r[0] = scale[0] * (T(K_(0, 0)) * x + T(K_(0, 1)) * y) + T(K_(0, 2)) - T(pixel_.x());
-    r[1] = scale[0] * T(K_(1, 1)) * y + T(K_(1, 2)) - T(pixel_.y());
+    ProjectionResidual(K_, pixel_, scale, p, r);
     return true;
   }
   Eigen::Vector3d b_;

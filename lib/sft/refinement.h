@@ -23,9 +23,9 @@ struct MeshObservation {
 struct RefineOptions {
   double huber_px = 2.0;  // robust loss scale of the reprojection residuals
   // The weight of the model's constraint: isometric, on (|Xi - Xj| - Lij) / Lij, so that
-  // 0.1% strain weighs about 1 px (1000 is better than 100 in make eval and
-  // bench_reconstruct); conformal, on the angle distortion of each face. Extensible objects
-  // have their own stiffness instead.
+  // 0.1% strain weighs about 1 px (bench_reconstruct prints 100 and 10000 beside it);
+  // conformal, on the angle distortion of each face. Extensible objects have their own
+  // stiffness instead.
   double isometry_weight = 1000.0;
   // On the Laplacian over the mean edge length. Off by default: it makes each solver
   // iteration several times dearer, past the per-object time budget, for a smaller gain

@@ -11,12 +11,13 @@
 
 #include "geometry/rigid_pose.h"
 #include "sft/deformation_model.h"
+#include "sft/projection_residual.h"
 
 namespace defrecon {
 namespace {
 
-// The observation's template point moved by the pose (angle-axis, translation) and seen
-// through K, fx and fy times `scale` (the focal refined for a photo without calibration).
+// The observation's template point moved by the pose (angle-axis, translation), reprojected
+// (ProjectionResidual).
 struct PoseReprojectionCost {
   PoseReprojectionCost(const Eigen::Vector3d& point, const Eigen::Vector2d& pixel,
                        const Eigen::Matrix3d& K)
@@ -27,10 +28,7 @@ struct PoseReprojectionCost {
     T q[3];
     ceres::AngleAxisRotatePoint(rotation, local, q);
     for (int c = 0; c < 3; ++c) q[c] += translation[c];
-    if (q[2] <= T(1e-9)) q[2] = T(1e-9);
-    const T x = q[0] / q[2], y = q[1] / q[2];
-    r[0] = scale[0] * (T(K_(0, 0)) * x + T(K_(0, 1)) * y) + T(K_(0, 2)) - T(pixel_.x());
-    r[1] = scale[0] * T(K_(1, 1)) * y + T(K_(1, 2)) - T(pixel_.y());
+    ProjectionResidual(K_, pixel_, scale, q, r);
     return true;
   }
   Eigen::Vector3d p_;

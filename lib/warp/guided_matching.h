@@ -15,8 +15,8 @@ namespace defrecon {
 // looser and only among the few features of the window; far or low-texture objects, whose
 // descriptors are too weak for a photo-wide ratio test, get the support their area allows.
 struct GuidedMatchOptions {
-  // Off by default: on make eval it helped p09's magazine (5.51% -> 4.83%) and lost as much
-  // elsewhere (p05's leaflet 0.30% -> 0.35%, p16's balloon 0.79% -> 1.09%).
+  // Off by default: on make eval it gains on some objects what it loses on others (README,
+  // measured accuracy, gives the figures).
   bool enabled = false;
   double radius_px = 4;  // the window around the predicted position (undistorted pixels)
   // Nearest / second nearest descriptor distance among the photo features within twice the
