@@ -21,7 +21,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
 # Only for make fuzz (clang with libFuzzer, ~300 MB): not installed by deps.
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 
-.PHONY: all deps fuzz-deps build test test-sanitize fuzz demo eval eval-models install package bench bench-slurm format clean
+.PHONY: all deps fuzz-deps build test test-sanitize fuzz demo eval eval-models calibrate-confidence eval-confidence install package bench bench-slurm format clean
 
 all: build
 
@@ -119,6 +119,18 @@ eval: build
 # The deformation models against the isometric one on the photos made for them (after eval).
 eval-models: eval
 	bench/eval_models.sh $(EVAL_OUT) $(BIN)
+
+# The confidence model (lib/reconstruction/confidence.h): fitted on synth-scene sets of the
+# calibration seeds (bench/calibrate_confidence.sh rewrites confidence_model.json; rebuild
+# after), measured on a held-out seed never used in fitting.
+CONFIDENCE_OUT ?= confidence_out
+HELDOUT_SEED ?= 9001
+HELDOUT_PHOTOS ?= 100
+calibrate-confidence: build
+	bench/calibrate_confidence.sh $(CONFIDENCE_OUT) $(BIN)
+eval-confidence: build
+	bench/confidence_set.sh $(CONFIDENCE_OUT)/heldout-$(HELDOUT_SEED) $(BIN) $(HELDOUT_SEED) \
+	  $(HELDOUT_PHOTOS) | sed -n '/^detection/p;/^confidence/,$$p'
 
 bench: build
 	cmake --build $(BUILD_DIR) -j$(JOBS) --target benchmarks

@@ -106,6 +106,27 @@ TEST_F(SfmTemplateTool, CushionViewsBecomeAMeshedFlattenedObject) {
   EXPECT_NE(again.err.find("up to date"), std::string::npos) << again.err;
 }
 
+// Two fresh runs on the same views give the same template, byte for byte (points, their
+// features, the COLMAP model), with the tool itself on two threads: COLMAP runs on one
+// (--colmap-threads 1, the default), where its RANSAC draws are in a fixed order.
+TEST_F(SfmTemplateTool, TwoFreshRunsGiveTheSameTemplate) {
+  const fs::path object = Cushion({0, 1, 2, 3, 4, 5});
+  std::vector<fs::path> works;
+  for (const char* run : {"run1", "run2"}) {
+    works.push_back(tmp_ / run);
+    const CommandResult s =
+        RunTool("sfm-template", "-q -j 2 --max-image-size 512 --max-features 3000 -w " +
+                                    works.back().string() + " " + object.string());
+    ASSERT_EQ(s.exit_code, 0) << s.err;
+  }
+  for (const char* f : {"points.ply", "features.feat", "colmap/sparse_txt/points3D.txt",
+                        "colmap/sparse_txt/images.txt", "colmap/sparse_txt/cameras.txt"}) {
+    const std::string a = ReadFile(works[0] / "cushion" / f);
+    EXPECT_FALSE(a.empty()) << f;
+    EXPECT_TRUE(a == ReadFile(works[1] / "cushion" / f)) << f << " differs between two runs";
+  }
+}
+
 TEST_F(SfmTemplateTool, MissingColmapIsAClearFailure) {
   const fs::path object = Cushion({0, 1, 2});
   const CommandResult r =

@@ -37,6 +37,11 @@ int main(int argc, char** argv) {
         app.add_option("--colmap", options.sfm.colmap,
                        "COLMAP executable (non-developable objects)")
             ->capture_default_str();
+        app.add_option("--colmap-threads", options.sfm.threads,
+                       "COLMAP's threads per object: 1 gives the same template on every run; "
+                       "0 all cores (faster for one object, not reproducible)")
+            ->capture_default_str()
+            ->check(CLI::Range(0, 1024));
         app.add_option("--min-registered", options.sfm.min_registered_fraction,
                        "Fraction of an object's views COLMAP must register (at least 3)")
             ->capture_default_str()

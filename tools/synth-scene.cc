@@ -46,6 +46,15 @@ int main(int argc, char** argv) {
             ->capture_default_str();
         app.add_option("--height", random.height, "Photo height of --random-spec")
             ->capture_default_str();
+        app.add_option("--max-bend-deg", random.max_bend_deg,
+                       "Largest total bend of a sheet of --random-spec (degrees)")
+            ->capture_default_str();
+        app.add_option("--min-span", random.min_span,
+                       "Smallest share of the photo's width a sheet's long side spans "
+                       "(--random-spec)")
+            ->capture_default_str();
+        app.add_option("--max-span", random.max_span, "Largest such share (--random-spec)")
+            ->capture_default_str();
         app.add_option("--objects", objects_dir, "Write the database objects' folders here");
         CLI::Option* images =
             app.add_option("--images", images_dir, "Write the query photos and cameras here");

@@ -12,6 +12,9 @@ struct TriMesh {
   std::vector<Eigen::Vector3f> vertices;
   std::vector<Eigen::Vector2f> uv;
   std::vector<Eigen::Vector3i> faces;
+  // Per vertex, how far the result can be trusted, in [0, 1] (1: well supported); empty
+  // when not computed (templates). Written as the PLY vertex property `quality`.
+  std::vector<float> quality;
 
   size_t NumVertices() const { return vertices.size(); }
   size_t NumFaces() const { return faces.size(); }

@@ -67,13 +67,17 @@ void WritePly(const std::filesystem::path& path, const TriMesh& mesh) {
   out << "element vertex " << mesh.vertices.size() << "\n";
   out << "property float x\nproperty float y\nproperty float z\n";
   out << "property float u\nproperty float v\n";
+  const bool quality = !mesh.quality.empty();
+  if (quality) out << "property float quality\n";
   out << "element face " << mesh.faces.size() << "\n";
   out << "property list uchar int vertex_indices\nend_header\n";
   out.precision(9);
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     const auto& p = mesh.vertices[i];
     const Eigen::Vector2f uv = i < mesh.uv.size() ? mesh.uv[i] : Eigen::Vector2f::Zero();
-    out << p.x() << ' ' << p.y() << ' ' << p.z() << ' ' << uv.x() << ' ' << uv.y() << '\n';
+    out << p.x() << ' ' << p.y() << ' ' << p.z() << ' ' << uv.x() << ' ' << uv.y();
+    if (quality) out << ' ' << (i < mesh.quality.size() ? mesh.quality[i] : 0.0f);
+    out << '\n';
   }
   for (const auto& f : mesh.faces) out << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
   WriteFileAtomic(path, out.str());
@@ -138,6 +142,8 @@ TriMesh ReadPly(const std::filesystem::path& path) {
     for (size_t i = 0; i < e.count; ++i) {
       Eigen::Vector3f xyz = Eigen::Vector3f::Zero();
       Eigen::Vector2f uv = Eigen::Vector2f::Zero();
+      float quality = 0;
+      bool has_quality = false;
       for (const PlyProperty& prop : e.properties) {
         if (!prop.list_type.empty()) {
           // Counts and indices are checked before they become sizes and ints.
@@ -170,10 +176,15 @@ TriMesh ReadPly(const std::filesystem::path& path) {
         if (prop.name == "z") xyz.z() = static_cast<float>(v);
         if (prop.name == "u" || prop.name == "s") uv.x() = static_cast<float>(v);
         if (prop.name == "v" || prop.name == "t") uv.y() = static_cast<float>(v);
+        if (prop.name == "quality") {
+          quality = static_cast<float>(v);
+          has_quality = true;
+        }
       }
       if (e.name == "vertex") {
         mesh.vertices.push_back(xyz);
         mesh.uv.push_back(uv);
+        if (has_quality) mesh.quality.push_back(quality);
       }
     }
   }

@@ -7,8 +7,8 @@
 
 namespace defrecon {
 
-// The one PLY format of the project: ASCII, vertex properties `x y z u v` (float), faces as
-// `vertex_indices` (the result contract, schemas/result.schema.json). Written atomically.
+// The one PLY format of the project: ASCII, vertex properties `x y z u v [quality]` (float), faces
+// as `vertex_indices` (the result contract, schemas/result.schema.json). Written atomically.
 void WritePly(const std::filesystem::path& path, const TriMesh& mesh);
 
 // Reads PLY files with float/double vertex x y z (u v optional) and triangle faces, ASCII or

@@ -21,6 +21,18 @@ TEST(Ply, RoundTrips) {
   EXPECT_EQ(back.vertices, mesh.vertices);
   EXPECT_EQ(back.uv, mesh.uv);
   EXPECT_EQ(back.faces, mesh.faces);
+  EXPECT_TRUE(back.quality.empty());
+}
+
+TEST(Ply, QualityRoundTrips) {
+  testing::TempDir dir;
+  TriMesh mesh = MakeGridMesh(30, 20, 10);
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) mesh.quality.push_back(0.125f * (i % 8));
+  WritePly(dir / "m.ply", mesh);
+  EXPECT_NE(ReadFile(dir / "m.ply").find("property float quality"), std::string::npos);
+  const TriMesh back = ReadPly(dir / "m.ply");
+  EXPECT_EQ(back.quality, mesh.quality);
+  EXPECT_EQ(back.vertices, mesh.vertices);
 }
 
 // fuzz_ply: a list count of -1 (or 1e12) became the size of a std::vector ("cannot create

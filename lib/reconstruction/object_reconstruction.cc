@@ -177,6 +177,17 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     return out;
   }
   out.accepted = true;
+  ConfidenceInputs confidence{&templ, &warp.inliers, &out.analytic, &vertices, camera.K};
+  confidence.supported_vertices = out.supported_vertices;
+  confidence.reprojection_rms_px = out.refine.reprojection_rms_px;
+  confidence.rigid_reprojection_rms_px = out.rigid_reprojection_rms_px;
+  confidence.isometry_rms = out.refine.isometry_rms;
+  confidence.refine_converged = !options.refine || out.refine.converged;
+  out.confidence_figures = ComputeConfidenceFigures(confidence);
+  out.confidence = AssessConfidence(out.confidence_figures, options.confidence_model
+                                                                ? *options.confidence_model
+                                                                : ConfidenceModel::Calibrated());
+  out.mesh.quality = out.confidence.vertex_quality;
   return out;
 }
 

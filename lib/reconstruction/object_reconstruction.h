@@ -6,6 +6,7 @@
 #include "geometry/camera.h"
 #include "geometry/mesh.h"
 #include "model/object_model.h"
+#include "reconstruction/confidence.h"
 #include "sft/refinement.h"
 #include "warp/warp_file.h"
 
@@ -32,6 +33,9 @@ struct ReconstructionOptions {
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
   double max_reprojection_rms_px = 8;  // after refinement
+  // The model turning an accepted object's figures into its confidence and vertex quality;
+  // null: the calibrated one (ConfidenceModel::Calibrated).
+  const ConfidenceModel* confidence_model = nullptr;
   // Fails (defrecon::Error) naming the first option out of its range, refine_options' included.
   void Check() const;
 };
@@ -48,6 +52,10 @@ struct ObjectReconstruction {
   std::string initial_shape = "analytic";  // where the refinement started: analytic or rigid
   DeformationKind deformation = DeformationKind::kIsometric;  // the model it was reconstructed with
   RefineReport refine;
+  // Accepted objects: what the confidence is computed from, and the confidence (the vertex
+  // quality is also mesh.quality).
+  ConfidenceFigures confidence_figures;
+  ObjectConfidence confidence;
   double analytic_ms = 0, refine_ms = 0;
 };
 

@@ -104,6 +104,13 @@ const auto kRigid = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
 const auto kRightPart = [](const Eigen::Vector2f& uv) { return uv.x() > 70; };
 const auto kLeftPart = [](const Eigen::Vector2f& uv) { return uv.x() < 50; };
 
+// A rolled sheet (R = 120 mm) seen through a calibrated camera.
+const auto kRolled = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
+  const double a = (t.x() - 100) / 120;
+  const Eigen::Vector3d local(120 * std::sin(a), t.y() - 75, 120 * (1 - std::cos(a)));
+  return kRotation * local + kTranslation;
+};
+
 TEST(ReconstructObject, AnUndeformedObjectIsItsTemplateEvenWhereUnmatched) {
   const Case c = MakeCase(true, kRigid, kRightPart);
   ReconstructionOptions o;
@@ -129,19 +136,93 @@ TEST(ReconstructObject, AnUndeformedObjectIsItsTemplateEvenWhereUnmatched) {
 }
 
 TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
-  // A flat sheet rolled (R = 120 mm): the rigid template cannot explain it.
-  const auto rolled = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
-    const double a = (t.x() - 100) / 120;
-    const Eigen::Vector3d local(120 * std::sin(a), t.y() - 75, 120 * (1 - std::cos(a)));
-    return kRotation * local + kTranslation;
-  };
-  const Case c = MakeCase(false, rolled, [](const Eigen::Vector2f&) { return true; });
+  // A flat sheet rolled: the rigid template cannot explain it.
+  const Case c = MakeCase(false, kRolled, [](const Eigen::Vector2f&) { return true; });
   const ObjectReconstruction r =
       ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, {});
   ASSERT_TRUE(r.accepted) << r.reason;
   EXPECT_EQ(r.initial_shape, "analytic");
   EXPECT_GT(r.rigid_reprojection_rms_px, 3 * r.analytic_reprojection_rms_px);
   EXPECT_LT(Rmse(r.mesh, c.truth, [](const Eigen::Vector2f&) { return true; }), 1.0);
+}
+
+// A model of one figure: confidence = sigmoid(2 (hull fraction - 0.5) / 0.25).
+ConfidenceModel HullModel() {
+  return ConfidenceModel::FromJson({{"features", {"inlier_hull_fraction"}},
+                                    {"mean", {0.5}},
+                                    {"scale", {0.25}},
+                                    {"weights", {2.0}},
+                                    {"bias", 0.0},
+                                    {"doubtful_below", 0.5},
+                                    {"vertex_distance_scale", 5.0}},
+                                   "test model");
+}
+
+TEST(Confidence, FiguresSayWhatTheMatchesCover) {
+  const Case all = MakeCase(false, kRolled, [](const Eigen::Vector2f&) { return true; });
+  const Case right = MakeCase(false, kRolled, kRightPart);
+  const ConfidenceModel model = HullModel();
+  ReconstructionOptions o;
+  o.confidence_model = &model;
+  const ObjectReconstruction a =
+      ReconstructObject(all.templ, {}, all.features, all.warp, all.camera, o);
+  const ObjectReconstruction r =
+      ReconstructObject(right.templ, {}, right.features, right.warp, right.camera, o);
+  ASSERT_TRUE(a.accepted && r.accepted) << a.reason << r.reason;
+  const ConfidenceFigures& fa = a.confidence_figures;
+  const ConfidenceFigures& fr = r.confidence_figures;
+  ASSERT_EQ(fa.values.size(), ConfidenceFigureNames().size());
+  // 800 inliers over the whole 200 x 150 mm sheet span nearly all of it; right of u = 70 mm,
+  // 130/200 of it. The left edge is then 70 mm from every inlier: 28% of the 250 mm diagonal.
+  EXPECT_GT(fa.Get("inlier_hull_fraction"), 0.95);
+  EXPECT_NEAR(fr.Get("inlier_hull_fraction"), 0.65, 0.03);
+  EXPECT_NEAR(fr.Get("max_support_distance"), 28, 1);
+  EXPECT_LT(fa.Get("max_support_distance"), 6);  // a corner: 10 mm from the nearest of 800
+  EXPECT_NEAR(fa.Get("log_inliers"), std::log(801.0), 1e-9);
+  // The roll turns 95 degrees: far from the template posed rigidly.
+  EXPECT_GT(fa.Get("bend"), 2);
+  EXPECT_EQ(fa.Get("refine_converged"), a.refine.converged ? 1.0 : 0.0);
+  EXPECT_THROW(fa.Get("no such figure"), Error);
+  // The model: sigmoid(2 (h - 0.5) / 0.25); the partial view is doubtful at 0.5.
+  EXPECT_NEAR(a.confidence.confidence,
+              1 / (1 + std::exp(-8 * (fa.Get("inlier_hull_fraction") - 0.5))), 1e-12);
+  EXPECT_FALSE(a.confidence.doubtful);
+  EXPECT_LT(r.confidence.confidence, a.confidence.confidence);
+  // Per vertex: the object's confidence where matched, falling with the distance to them.
+  ASSERT_EQ(r.mesh.quality.size(), r.mesh.NumVertices());
+  double left = 0, matched = 0;
+  int n_left = 0, n_matched = 0;
+  for (size_t i = 0; i < r.mesh.NumVertices(); ++i) {
+    EXPECT_GE(r.mesh.quality[i], 0);
+    EXPECT_LE(r.mesh.quality[i], r.confidence.confidence + 1e-6);
+    if (r.mesh.uv[i].x() < 30) left += r.mesh.quality[i], ++n_left;
+    if (r.mesh.uv[i].x() > 100) matched += r.mesh.quality[i], ++n_matched;
+  }
+  EXPECT_LT(left / n_left, 0.2 * matched / n_matched);
+}
+
+TEST(Confidence, ModelFilesAreValidated) {
+  Json good = HullModel().ToJson();
+  EXPECT_NO_THROW(ConfidenceModel::FromJson(good, "m.json"));
+  const auto refused = [&](const std::function<void(Json&)>& change, const std::string& field) {
+    Json j = good;
+    change(j);
+    try {
+      ConfidenceModel::FromJson(j, "m.json");
+      ADD_FAILURE() << "accepted a model with a bad " << field;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("m.json"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  refused([](Json& j) { j["features"] = {"colour_of_the_sky"}; }, "features[0]");
+  refused([](Json& j) { j["weights"] = {1.0, 2.0}; }, "weights");
+  refused([](Json& j) { j["scale"] = {0.0}; }, "scale[0]");
+  refused([](Json& j) { j["doubtful_below"] = 1.5; }, "doubtful_below");
+  refused([](Json& j) { j.erase("bias"); }, "bias");
+  // The embedded one parses and names only figures reconstruct computes.
+  EXPECT_NO_THROW(ConfidenceModel::Calibrated());
+  EXPECT_FALSE(ConfidenceModel::Calibrated().features.empty());
 }
 
 TEST(ReconstructionOptions, CheckRefusesValuesOutOfRange) {

@@ -1,9 +1,22 @@
 #include "reconstruction/overlay.h"
 
+#include <algorithm>
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 namespace defrecon {
+
+namespace {
+
+// Red (0) through yellow (0.5) to green (1), BGR.
+cv::Scalar QualityColour(double q) {
+  q = std::clamp(q, 0.0, 1.0);
+  return q < 0.5 ? cv::Scalar(0, 510 * q, 255) : cv::Scalar(0, 255, 255 * (2 - 2 * q));
+}
+
+}  // namespace
 
 cv::Mat DrawOverlay(const cv::Mat& photo, const Camera& camera,
                     const std::vector<OverlayMesh>& meshes) {
@@ -29,17 +42,24 @@ cv::Mat DrawOverlay(const cv::Mat& photo, const Camera& camera,
     std::vector<cv::Point2d> pixels;
     cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, camera.distortion, pixels);
     const cv::Scalar colour = kColours[m % 6];
+    const bool quality = mesh.quality.size() == mesh.vertices.size();
     for (const auto& [a, b] : MeshEdges(mesh))
-      cv::line(out, pixels[a], pixels[b], colour, static_cast<int>(thickness), cv::LINE_AA);
+      cv::line(out, pixels[a], pixels[b],
+               quality ? QualityColour(0.5 * (mesh.quality[a] + mesh.quality[b])) : colour,
+               static_cast<int>(thickness), cv::LINE_AA);
     cv::addWeighted(out, 0.55, base, 0.45, 0.0, out);
     base = out.clone();
     cv::Point2d centre(0, 0);
     for (const auto& p : pixels) centre += p;
     centre *= 1.0 / pixels.size();
     const double scale = 0.6 * thickness;
-    cv::putText(out, meshes[m].name, centre, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0),
+    std::string label = meshes[m].name;
+    if (meshes[m].confidence >= 0)
+      label +=
+          " " + std::to_string(static_cast<int>(std::lround(100 * meshes[m].confidence))) + "%";
+    cv::putText(out, label, centre, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(0, 0, 0),
                 static_cast<int>(3 * thickness), cv::LINE_AA);
-    cv::putText(out, meshes[m].name, centre, cv::FONT_HERSHEY_SIMPLEX, scale, colour,
+    cv::putText(out, label, centre, cv::FONT_HERSHEY_SIMPLEX, scale, colour,
                 static_cast<int>(thickness), cv::LINE_AA);
   }
   return out;

@@ -212,6 +212,12 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
     obj.mesh = j.warp->name + ".ply";
     obj.reprojection_rms_px = j.result.refine.reprojection_rms_px;
     obj.extra = figures;
+    obj.extra["confidence"] = j.result.confidence.confidence;
+    obj.extra["verdict"] = j.result.confidence.verdict();
+    Json confidence_figures = Json::object();
+    for (const auto& [name, value] : j.result.confidence_figures.values)
+      confidence_figures[name] = value;
+    obj.extra["confidence_figures"] = confidence_figures;
     result.objects.push_back(obj);
     out.objects.push_back({j.record, std::move(j.texture), std::move(j.result)});
   }
@@ -224,7 +230,8 @@ void WritePhotoReconstruction(const fs::path& dir, const PhotoReconstruction& r,
   for (size_t i = 0; i < r.objects.size(); ++i) {
     const std::string& name = r.result.objects[i].name;
     meshes[name] = r.objects[i].reconstruction.mesh;
-    overlay.push_back({name, r.objects[i].reconstruction.mesh});
+    overlay.push_back({name, r.objects[i].reconstruction.mesh,
+                       r.objects[i].reconstruction.confidence.confidence});
   }
   const cv::Mat photo = ReadImage(r.image, false);
   WriteResultFolder(dir, r.result, meshes, [&](const fs::path& folder) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "util/error.h"
+#include "util/statistics.h"
 
 namespace defrecon {
 
@@ -88,6 +89,8 @@ ObjectError EvaluateMesh(const GtObject& truth, const TriMesh& mesh) {
     Fail("", truth.name, "the mesh has no u v per vertex");
   std::vector<double> errors;
   std::vector<Eigen::Vector3d> xs, ys;  // evaluated vertices and their true points
+  std::vector<float> qualities;         // theirs, when the mesh has them
+  const bool quality = mesh.quality.size() == mesh.vertices.size();
   for (size_t i = 0; i < mesh.NumVertices(); ++i) {
     const Eigen::Vector3d x = mesh.vertices[i].cast<double>();
     if (truth.kind == "developable") {
@@ -103,6 +106,17 @@ ObjectError EvaluateMesh(const GtObject& truth, const TriMesh& mesh) {
       ys.push_back(TrueSurfacePoint(truth, uv));
     }
     xs.push_back(x);
+    if (quality) qualities.push_back(mesh.quality[i]);
+  }
+  if (quality && e.diagonal_mm > 0) {
+    std::vector<double> q, minus_error;
+    for (size_t i = 0; i < qualities.size(); ++i) {
+      const float percent = static_cast<float>(100 * errors[i] / e.diagonal_mm);
+      e.vertex_quality_error.emplace_back(qualities[i], percent);
+      q.push_back(qualities[i]);
+      minus_error.push_back(-percent);
+    }
+    e.quality_spearman = SpearmanCorrelation(q, minus_error);
   }
   e.visible_vertices = static_cast<int>(errors.size());
   if (errors.empty()) return e;
@@ -168,6 +182,10 @@ Evaluation EvaluateFolders(const fs::path& out, const fs::path& gt_root) {
       ++ie.true_positives;
       ObjectError err = EvaluateMesh(*truth, ReadResultMesh(result_dir, o));
       err.image = stem;
+      if (o.extra.contains("confidence") && o.extra["confidence"].is_number())
+        err.confidence = o.extra["confidence"].get<double>();
+      if (o.extra.contains("verdict") && o.extra["verdict"].is_string())
+        err.verdict = o.extra["verdict"].get<std::string>();
       ev.objects.push_back(err);
     }
     for (const GtObject& truth : gt.objects)
@@ -191,6 +209,36 @@ Evaluation EvaluateFolders(const fs::path& out, const fs::path& gt_root) {
   }
   for (auto& s : ev.stages) s.mean_ms = s.total_ms / s.images;
   return ev;
+}
+
+ConfidenceEvaluation EvaluateConfidence(const Evaluation& e) {
+  ConfidenceEvaluation c;
+  std::vector<double> q, minus_error, per_object;
+  for (const ObjectError& o : e.objects) {
+    if (o.confidence < 0) continue;
+    ++c.objects;
+    const bool doubtful = o.verdict == "doubtful";
+    const double rmse = o.rmse_percent();
+    if (rmse > 2) {
+      ++c.bad;
+      c.bad_doubtful += doubtful;
+    } else if (rmse >= 1) {
+      ++c.fair;
+      c.fair_doubtful += doubtful;
+    } else {
+      ++c.good;
+      c.good_doubtful += doubtful;
+    }
+    for (const auto& [quality, error] : o.vertex_quality_error) {
+      q.push_back(quality);
+      minus_error.push_back(-error);
+    }
+    if (!o.vertex_quality_error.empty()) per_object.push_back(o.quality_spearman);
+  }
+  c.vertices = static_cast<int>(q.size());
+  c.pooled_spearman = SpearmanCorrelation(q, minus_error);
+  c.median_object_spearman = Median(per_object);
+  return c;
 }
 
 Json EvaluationToJson(const Evaluation& e) {
@@ -223,13 +271,27 @@ Json EvaluationToJson(const Evaluation& e) {
                        {"rmse_scale_aligned_percent", o.rmse_scale_aligned_percent()},
                        {"scale", o.scale},
                        {"centroid_error_percent", o.centroid_error_percent},
-                       {"rotation_error_deg", o.rotation_error_deg}});
+                       {"rotation_error_deg", o.rotation_error_deg},
+                       {"confidence", o.confidence},
+                       {"verdict", o.verdict},
+                       {"quality_spearman", o.quality_spearman}});
   Json stages = Json::array();
   for (const auto& s : e.stages)
     stages.push_back({{"stage", s.stage},
                       {"mean_ms", s.mean_ms},
                       {"total_ms", s.total_ms},
                       {"images", s.images}});
+  const ConfidenceEvaluation c = EvaluateConfidence(e);
+  const Json confidence = {{"objects", c.objects},
+                           {"over_2_percent", c.bad},
+                           {"over_2_percent_doubtful", c.bad_doubtful},
+                           {"1_to_2_percent", c.fair},
+                           {"1_to_2_percent_doubtful", c.fair_doubtful},
+                           {"under_1_percent", c.good},
+                           {"under_1_percent_doubtful", c.good_doubtful},
+                           {"vertices", c.vertices},
+                           {"quality_spearman_pooled", c.pooled_spearman},
+                           {"quality_spearman_median_object", c.median_object_spearman}};
   return {{"detection",
            {{"true_positives", e.true_positives},
             {"false_positives", e.false_positives},
@@ -238,6 +300,7 @@ Json EvaluationToJson(const Evaluation& e) {
             {"recall", e.recall()}}},
           {"objects", objects},
           {"images", images},
+          {"confidence", confidence},
           {"timings_ms", stages}};
 }
 
@@ -250,16 +313,36 @@ std::string EvaluationTable(const Evaluation& e) {
                 e.true_positives, e.false_positives, e.false_negatives, e.precision(), e.recall());
   s += line;
   // scaled_%: rmse after the best scale s*; centroid_%, rot_deg: the rigid pose's errors.
-  std::snprintf(line, sizeof(line), "%-30s %-16s %-15s %8s %10s %10s %8s %8s %9s %7s %10s %8s\n",
-                "image", "object", "kind", "visible", "rmse_mm", "median_mm", "rmse_%", "median_%",
-                "scaled_%", "s*", "centroid_%", "rot_deg");
+  std::snprintf(line, sizeof(line),
+                "%-30s %-16s %-15s %8s %10s %10s %8s %8s %9s %7s %10s %8s %6s\n", "image", "object",
+                "kind", "visible", "rmse_mm", "median_mm", "rmse_%", "median_%", "scaled_%", "s*",
+                "centroid_%", "rot_deg", "conf");
   s += line;
   for (const ObjectError& o : e.objects) {
     std::snprintf(line, sizeof(line),
-                  "%-30s %-16s %-15s %8d %10.3f %10.3f %8.3f %8.3f %9.3f %7.4f %10.3f %8.3f\n",
+                  "%-30s %-16s %-15s %8d %10.3f %10.3f %8.3f %8.3f %9.3f %7.4f %10.3f %8.3f %6s\n",
                   o.image.c_str(), o.name.c_str(), o.kind.c_str(), o.visible_vertices, o.rmse_mm,
                   o.median_mm, o.rmse_percent(), o.median_percent(), o.rmse_scale_aligned_percent(),
-                  o.scale, o.centroid_error_percent, o.rotation_error_deg);
+                  o.scale, o.centroid_error_percent, o.rotation_error_deg,
+                  o.confidence < 0 ? "-"
+                                   : (std::to_string(std::lround(100 * o.confidence)) + "%" +
+                                      (o.verdict == "doubtful" ? "?" : ""))
+                                         .c_str());
+    s += line;
+  }
+  if (const ConfidenceEvaluation c = EvaluateConfidence(e); c.objects > 0) {
+    const auto share = [](int part, int whole) { return whole ? 100.0 * part / whole : 0.0; };
+    std::snprintf(line, sizeof(line),
+                  "\nconfidence (%d objects): marked doubtful: %d of %d over 2%% (%.0f%%), "
+                  "%d of %d at 1-2%% (%.0f%%), %d of %d under 1%% (%.0f%%)\n",
+                  c.objects, c.bad_doubtful, c.bad, share(c.bad_doubtful, c.bad), c.fair_doubtful,
+                  c.fair, share(c.fair_doubtful, c.fair), c.good_doubtful, c.good,
+                  share(c.good_doubtful, c.good));
+    s += line;
+    std::snprintf(line, sizeof(line),
+                  "vertex quality against vertex error (Spearman, quality vs -error): %.3f over "
+                  "%d vertices, median per object %.3f\n",
+                  c.pooled_spearman, c.vertices, c.median_object_spearman);
     s += line;
   }
   for (const ImageEvaluation& i : e.images) {

@@ -26,6 +26,13 @@ struct ObjectError {
   // % of the latter's distance from the camera; rotation of the best rigid fit of the
   // vertices onto their true points (Kabsch).
   double centroid_error_percent = 0, rotation_error_deg = 0;
+  // What reconstruct said of it (result.json confidence and verdict; -1 and "" when it said
+  // nothing) and, per evaluated vertex with a quality in the mesh, (quality, error in % of the
+  // diagonal); quality_spearman is the rank correlation of quality with minus the error.
+  double confidence = -1;
+  std::string verdict;
+  std::vector<std::pair<float, float>> vertex_quality_error;
+  double quality_spearman = 0;
   double rmse_percent() const { return diagonal_mm > 0 ? 100 * rmse_mm / diagonal_mm : 0; }
   double median_percent() const { return diagonal_mm > 0 ? 100 * median_mm / diagonal_mm : 0; }
   double rmse_scale_aligned_percent() const {
@@ -54,6 +61,20 @@ struct Evaluation {
   };
   std::vector<StageTime> stages;
 };
+
+// How well the confidences tell good reconstructions from bad ones (objects with a
+// confidence only): the share of those with relative RMSE > 2% marked doubtful (should be
+// high), of those under 1% marked doubtful (should be low), and the rank correlation of vertex
+// quality with minus the vertex error, over all vertices and per object (median).
+struct ConfidenceEvaluation {
+  int objects = 0;
+  int bad = 0, bad_doubtful = 0;    // rmse > 2%
+  int fair = 0, fair_doubtful = 0;  // 1-2%
+  int good = 0, good_doubtful = 0;  // rmse < 1%
+  int vertices = 0;
+  double pooled_spearman = 0, median_object_spearman = 0;
+};
+ConfidenceEvaluation EvaluateConfidence(const Evaluation& e);
 
 // Objects of the truth that count as present: in the database and at least this fraction of
 // the template visible. A less visible object is neither required nor penalised.

@@ -76,7 +76,8 @@ int ColmapModelId(const std::string& model, size_t* num_params, const std::strin
 
 void WriteColmapDatabase(const std::filesystem::path& path,
                          const std::vector<ColmapCamera>& cameras,
-                         const std::vector<ColmapView>& views) {
+                         const std::vector<ColmapView>& views,
+                         const std::vector<ViewPairMatches>& matches) {
   const std::string where = path.string();
   if (std::filesystem::exists(path)) Fail(where, "", "already exists");
   SqliteConnection db(where, false);
@@ -135,6 +136,26 @@ void WriteColmapDatabase(const std::filesystem::path& path,
         .BindBlob(3, v.features.descriptors.data(), v.features.descriptors.size());
     descriptor_insert.Run();
     descriptor_insert.Reset();
+  }
+  // COLMAP's pair id: image_id1 * 2^31 - 1 + image_id2, image_id1 < image_id2.
+  SqliteStatement match_insert(
+      db, "INSERT INTO matches(pair_id, rows, cols, data) VALUES (?, ?, 2, ?)");
+  for (const ViewPairMatches& m : matches) {
+    if (m.view1 < 0 || m.view2 <= m.view1 || m.view2 >= static_cast<int>(views.size()))
+      Fail(where, "matches", "view pair out of range or not in order");
+    std::vector<uint32_t> data;
+    data.reserve(2 * m.matches.size());
+    for (const auto& [a, b] : m.matches) {
+      if (a >= views[m.view1].features.size() || b >= views[m.view2].features.size())
+        Fail(where, "matches", "feature index out of range");
+      data.insert(data.end(), {a, b});
+    }
+    const int64_t pair_id = (m.view1 + 1) * int64_t{2147483647} + (m.view2 + 1);
+    match_insert.Bind(1, pair_id)
+        .Bind(2, static_cast<int64_t>(m.matches.size()))
+        .BindBlob(3, data.data(), data.size() * sizeof(uint32_t));
+    match_insert.Run();
+    match_insert.Reset();
   }
   transaction.Commit();
 }

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "features/features.h"
+#include "sfm/view_matching.h"
 
 namespace defrecon {
 
@@ -30,11 +31,13 @@ struct ColmapView {
 int ColmapModelId(const std::string& model, size_t* num_params, const std::string& where);
 
 // Creates a COLMAP 3.8 database (its schema, written here) holding the cameras, the views and
-// their keypoints (x, y, scale, orientation) and RootSIFT descriptors. Camera i gets
-// camera_id i + 1 and view i image_id i + 1. The file must not exist.
+// their keypoints (x, y, scale, orientation) and RootSIFT descriptors, and the views' raw
+// matches when given (COLMAP's matcher then only verifies them). Camera i gets camera_id
+// i + 1 and view i image_id i + 1. The file must not exist.
 void WriteColmapDatabase(const std::filesystem::path& path,
                          const std::vector<ColmapCamera>& cameras,
-                         const std::vector<ColmapView>& views);
+                         const std::vector<ColmapView>& views,
+                         const std::vector<ViewPairMatches>& matches = {});
 
 struct ColmapDatabaseContents {
   std::vector<ColmapCamera> cameras;  // in camera_id order

@@ -35,7 +35,8 @@ std::string TemplateRecipe(const ObjectRecord& record, const TemplateOptions& o)
   if (record.kind == ObjectKind::kNonDevelopable)
     recipe += " min_registered_fraction=" + std::to_string(o.sfm.min_registered_fraction) +
               " min_points=" + std::to_string(o.sfm.min_points) +
-              " extent_trim=" + std::to_string(o.sfm.extent_trim);
+              " extent_trim=" + std::to_string(o.sfm.extent_trim) +
+              " colmap_threads=" + std::to_string(o.sfm.threads);
   return Sha256Hex(recipe);
 }
 

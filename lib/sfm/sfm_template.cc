@@ -16,6 +16,7 @@
 #include "sfm/colmap_database.h"
 #include "sfm/colmap_runner.h"
 #include "sfm/sparse_model.h"
+#include "sfm/view_matching.h"
 #include "util/error.h"
 #include "util/files.h"
 #include "util/option_check.h"
@@ -27,6 +28,7 @@ namespace defrecon {
 void SfmOptions::Check() const {
   if (colmap.empty()) Fail("SfmOptions", "colmap", "expected an executable name or path");
   CheckAtLeast("SfmOptions", "threads", threads, 0);
+  matching.Check();
   CheckInRange("SfmOptions", "min_registered_fraction", min_registered_fraction, 0, 1);
   CheckAtLeast("SfmOptions", "min_points", min_points, 0);
   CheckPositive("SfmOptions", "max_point_error_px", max_point_error_px);
@@ -56,7 +58,8 @@ std::vector<ColmapCamera> ViewCameras(const ObjectManifest& m, const std::vector
     }
     auto it = by_size.find(size);
     if (it == by_size.end()) {
-      // DefaultCamera's focal length (geometry/camera.h), refined by the mapper; COLMAP's pixel centres.
+      // DefaultCamera's focal length (geometry/camera.h), refined by the mapper; COLMAP's pixel
+      // centres.
       const double focal = 1.2 * std::max(size.first, size.second);
       it = by_size.emplace(size, static_cast<int>(cameras.size())).first;
       cameras.push_back({"SIMPLE_RADIAL",
@@ -159,13 +162,14 @@ SfmTemplate BuildSfmTemplate(const ObjectManifest& m, const SfmOptions& o,
   std::vector<ColmapView> views(m.images.size());
   for (size_t i = 0; i < views.size(); ++i)
     views[i] = {m.images[i], camera_of_view[i], features[i]};
-  const auto database = colmap_dir / "database.db";
-  WriteColmapDatabase(database, cameras, views);
   out.features_ms = clock.Ms();
+  clock = Stopwatch();
+  const auto database = colmap_dir / "database.db";
+  WriteColmapDatabase(database, cameras, views, MatchViewsExhaustively(features, o.matching));
 
   const auto log = colmap_dir / "colmap.log";
   const std::string n = std::to_string(threads);
-  clock = Stopwatch();
+  // Verification only: the matches are in the database.
   RunColmap(colmap, "exhaustive_matcher",
             {"--database_path", database.string(), "--SiftMatching.use_gpu", "0",
              "--SiftMatching.num_threads", n},

@@ -8,13 +8,19 @@
 #include "features/sift_extractor.h"
 #include "objects/manifest.h"
 #include "objects/template_files.h"
+#include "sfm/view_matching.h"
 
 namespace defrecon {
 
 struct SfmOptions {
   SiftOptions sift;
   std::string colmap = "colmap";  // executable name (PATH) or path
-  int threads = 0;                // COLMAP's thread count; 0: TBB's current limit
+  ViewMatchOptions matching;      // the views' matches, verified by COLMAP
+  // COLMAP's threads. 1 makes the template reproducible: COLMAP's RANSAC (two-view
+  // verification, registration, triangulation) draws from one generator per thread, so with
+  // several the model depends on which thread took which pair. 0: TBB's current limit
+  // (faster for one object, not reproducible; ingest.mk runs objects side by side anyway).
+  int threads = 1;
   // Fewer registered views than max(3, ceil(fraction x views)) is a failure.
   double min_registered_fraction = 0.5;
   int min_points = 100;             // fewer 3D points is a failure

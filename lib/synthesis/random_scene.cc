@@ -18,6 +18,9 @@ void RandomSceneOptions::Check() const {
   CheckAtLeast("RandomSceneOptions", "height", height, 1);
   CheckPositive("RandomSceneOptions", "fx", fx);
   CheckAtLeast("RandomSceneOptions", "max_objects", max_objects, 0);
+  CheckInRange("RandomSceneOptions", "max_bend_deg", max_bend_deg, 0, 270);
+  CheckInRange("RandomSceneOptions", "min_span", min_span, 0.01, 1);
+  CheckInRange("RandomSceneOptions", "max_span", max_span, min_span, 1);
 }
 
 Json RandomSceneSpec(const RandomSceneOptions& o) {
@@ -72,11 +75,12 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
     if (o.distractors > 0 && uniform(0, 1) < 0.4) chosen.push_back(in_db + index(o.distractors));
     Json instances = Json::array();
     for (int k : chosen) {
-      // Depth such that the sheet's long side spans 25-55% of the image width.
-      const double span = uniform(0.25, 0.55) * o.width;
+      // Depth such that the sheet's long side spans its share of the image width.
+      const double span = uniform(o.min_span, o.max_span) * o.width;
       const double depth = o.fx * long_side[k] / span;
       const double margin = 0.5 * span;
-      const double total = std::abs(uniform(0, 1.2));  // total bend angle, radians
+      const double total =
+          uniform(0, o.max_bend_deg * 3.14159265358979323846 / 180);  // total bend, radians
       const double c0 = total / long_side[k] * (index(2) ? 1 : -1);
       instances.push_back({{"object", objects[k]["name"]},
                            {"center_px",

@@ -18,6 +18,10 @@ struct RandomSceneOptions {
   int width = 1280, height = 720;
   double fx = 1300;
   int max_objects = 3;  // per photo, drawn uniformly in 0..max (distractors come on top)
+  // Total bend of a sheet drawn uniformly in [0, max_bend_deg]; its long side spans a share of
+  // the photo's width drawn in [min_span, max_span] (small: far, few matches).
+  double max_bend_deg = 1.2 * 180 / 3.14159265358979323846;  // 1.2 rad
+  double min_span = 0.25, max_span = 0.55;
   // Fails (defrecon::Error) naming the first option out of its range.
   void Check() const;
 };

@@ -7,4 +7,8 @@ namespace defrecon {
 // The upper median (element size / 2 in sorted order) of `values`; 0 when empty.
 double Median(std::vector<double> values);
 
+// Spearman's rank correlation of paired samples (ties take their mean rank); 0 when fewer
+// than two pairs or either side is constant.
+double SpearmanCorrelation(const std::vector<double>& a, const std::vector<double>& b);
+
 }  // namespace defrecon

@@ -15,6 +15,7 @@
 #include "util/json_io.h"
 #include "util/option_check.h"
 #include "util/sha256.h"
+#include "util/statistics.h"
 
 namespace defrecon {
 namespace {
@@ -213,6 +214,16 @@ TEST(Json, ObjectNamesAreLowercaseWordsOnly) {
     }
   }
   EXPECT_THROW(RequireObjectName(Json(3), "f.json", "name"), Error);
+}
+
+// Against values worked by hand: a monotone map gives 1, a reversed one -1, and ties take
+// their mean rank (a = 1 2 2 3 -> ranks 0 1.5 1.5 3; b = 1 3 2 4 -> 0 2 1 3: rho = 0.9487).
+TEST(Statistics, SpearmanCorrelation) {
+  EXPECT_DOUBLE_EQ(SpearmanCorrelation({1, 2, 3, 4}, {10, 100, 1000, 1e4}), 1.0);
+  EXPECT_DOUBLE_EQ(SpearmanCorrelation({1, 2, 3, 4}, {4, 3, 2, 1}), -1.0);
+  EXPECT_NEAR(SpearmanCorrelation({1, 2, 2, 3}, {1, 3, 2, 4}), 4.5 / std::sqrt(4.5 * 5), 1e-12);
+  EXPECT_EQ(SpearmanCorrelation({1, 1, 1}, {1, 2, 3}), 0.0);
+  EXPECT_EQ(SpearmanCorrelation({1}, {2}), 0.0);
 }
 
 }  // namespace

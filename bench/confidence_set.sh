@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# One synth-scene set for the confidence model: random sheets (bends up to 160 degrees, far
+# and near, a distractor), ingested, batch-reconstructed and evaluated against the truth.
+#   bench/confidence_set.sh WORK BIN SEED PHOTOS
+# leaves WORK/{scene.json,objects,images,gt,objects.db,out,evaluation.json} and prints
+# evaluate's table. The seed decides everything drawn; make calibrate-confidence fits on
+# some seeds, make eval-confidence measures on others.
+set -euo pipefail
+[ $# -eq 4 ] || { echo "usage: $0 WORK BIN SEED PHOTOS" >&2; exit 2; }
+WORK=$1
+BIN=$(cd "$2" && pwd)
+SEED=$3
+PHOTOS=$4
+here=$(cd "$(dirname "$0")/.." && pwd)
+tex=$here/sample_data/textures
+rm -rf "$WORK"
+mkdir -p "$WORK"
+WORK=$(cd "$WORK" && pwd)
+start=$(date +%s)
+"$BIN/synth-scene" --random-spec "$WORK/scene.json" --seed "$SEED" --photos "$PHOTOS" \
+  --texture "$tex/starry_night.jpg" "$tex/fruits.jpg" "$tex/building.jpg" "$tex/messi5.jpg" \
+  "$tex/baboon.jpg" "$tex/aero1.jpg" "$tex/stuff.jpg" "$tex/board.jpg" --distractors 1 \
+  --background "$tex/home.jpg" --max-bend-deg 160 --min-span 0.12 --max-span 0.55 \
+  --objects "$WORK/objects" --images "$WORK/images" --gt "$WORK/gt" >/dev/null
+make --no-print-directory -s -f "$here/pipelines/ingest.mk" OBJECTS="$WORK/objects" \
+  DB="$WORK/objects.db" WORK="$WORK/work" BIN="$BIN" -j2 >/dev/null
+# A photo may fail (make exits non-zero): evaluate counts it as missing, it is not hidden.
+make --no-print-directory -s -f "$here/pipelines/reconstruct.mk" IMAGES="$WORK/images" \
+  DB="$WORK/objects.db" OUT="$WORK/out" BIN="$BIN" REPORT=0 -j2 >/dev/null ||
+  echo "confidence_set: some photos failed, see $WORK/out/summary.json" >&2
+"$BIN/evaluate" "$WORK/out" "$WORK/gt" --write-json "$WORK/evaluation.json"
+echo "confidence_set: seed $SEED, $PHOTOS photos in $(($(date +%s) - start)) s: $WORK" >&2
