@@ -12,12 +12,16 @@ PREFIX ?= /usr/local
 BIN := $(abspath $(BUILD_DIR))/bin
 DEMO_OUT ?= demo_out
 
+# npm installs three.js for the batch report at build time (lib/report/web): Debian's npm (with
+# its nodejs) only where there is no npm, as a Node.js from elsewhere brings its own. chromium:
+# the report's browser test (tests/report_tool_test.cc).
+NPM_PACKAGE := $(if $(shell command -v npm 2>/dev/null),,npm)
 # Debian 12 packages the project builds, tests and runs with.
 DEB_PACKAGES := build-essential cmake pkg-config \
   libopencv-dev libopencv-contrib-dev libeigen3-dev libceres-dev libcgal-dev libssl-dev \
   libflann-dev libsqlite3-dev sqlite3 libtbb-dev nlohmann-json3-dev libcli11-dev \
   libjpeg62-turbo-dev libpng-dev libtiff-dev \
-  libgtest-dev colmap opencv-doc python3-skimage time help2man lintian
+  libgtest-dev colmap opencv-doc python3-skimage time help2man lintian chromium $(NPM_PACKAGE)
 # Only for make fuzz (clang with libFuzzer, ~300 MB): not installed by deps.
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 
@@ -104,6 +108,7 @@ demo: build
 	@echo "demo: object database   $(DEMO_OUT)/objects.db  ($(BIN)/objectdb --db $(DEMO_OUT)/objects.db list)"
 	@echo "demo: results per photo $(DEMO_OUT)/out/<stem>/result.json, <name>.ply, overlay.png"
 	@echo "demo: batch summary     $(DEMO_OUT)/out/summary.json"
+	@echo "demo: batch report      $(DEMO_OUT)/out/report/index.html (open it in a browser)"
 	@echo "demo: measured accuracy on the synthetic evaluation set: make eval"
 
 # The fixed synthetic evaluation set (sample_data/eval): ingest, reconstruct, compare with

@@ -19,7 +19,7 @@ add_subdirectory(model)
 add_subdirectory(objectdb)
 add_subdirectory(objects)
 # Modules of later issues, in dependency order.
-foreach(later results recognition synthesis warp sft reconstruction meshing sfm)
+foreach(later results recognition synthesis warp sft reconstruction report meshing sfm)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${later}/CMakeLists.txt)
     add_subdirectory(${later})
   endif()

@@ -31,6 +31,7 @@ set(defrecon_summary_detect-warp "detect recognised objects in photos with a def
 set(defrecon_summary_reconstruct "reconstruct in 3D the objects detected in photos")
 set(defrecon_summary_synth-scene "render objects, photos and their ground truth from a scene specification")
 set(defrecon_summary_evaluate "compare reconstruction results with their ground truth")
+set(defrecon_summary_report "write the HTML report of a batch of reconstructions")
 get_property(defrecon_tools GLOBAL PROPERTY DEFRECON_TOOLS)
 if(HELP2MAN AND NOT DEFRECON_SANITIZE AND NOT DEFRECON_FUZZ)
   set(man_pages)
@@ -107,7 +108,8 @@ recognition, feature-based deformable surface detection with a
 thin-plate-spline warp, and shape-from-template refined with Ceres.
 
 The package holds the tools (objectdb, sfm-template, mesh-and-flatten,
-index-vocab, recognize, detect-warp, reconstruct, synth-scene, evaluate),
-the make pipelines that chain them over folders of objects and photos
-(/usr/share/defrecon/pipelines) and the JSON schemas of their files.")
+index-vocab, recognize, detect-warp, reconstruct, synth-scene, evaluate,
+report), the make pipelines that chain them over folders of objects and
+photos (/usr/share/defrecon/pipelines), the JSON schemas of their files and
+three.js for the batch report's 3D viewer (/usr/share/defrecon/report).")
 include(CPack)

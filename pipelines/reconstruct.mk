@@ -9,8 +9,12 @@
 # outputs are newer than their inputs. A photo that fails does not stop the others: its error
 # is printed, the other chunks and photos go on, OUT/summary.json lists it under "failed",
 # and make exits non-zero at the end.
+# At the end, after OUT/summary.json, the HTML report of the batch OUT/report/index.html (tools/
+# report: photos, objects in 3D, failures, plots; opens from disk), written again whenever the
+# summary is; REPORT=0 skips it, REPORT_FLAGS= goes to the tool (e.g. --evaluation FILE).
 # CLUSTER=slurm (default: local) runs the chunks as a SLURM job array and the summary as a last
-# job, SLURM_FLAGS= passed to sbatch, NO_WAIT=1 not waiting for them (pipelines/slurm.mk).
+# job, SLURM_FLAGS= passed to sbatch, NO_WAIT=1 not waiting for them (pipelines/slurm.mk); there
+# the report is not written by the jobs: run the target 'report' (same variables) after them.
 
 PIPELINES := $(dir $(lastword $(MAKEFILE_LIST)))
 # The tools, unless BIN= is given: installed pipelines have a bin.mk beside them (written at
@@ -31,6 +35,8 @@ INDEX ?= $(DB).rindex
 RECOGNIZE_FLAGS ?=
 DETECT_FLAGS ?=
 RECONSTRUCT_FLAGS ?=
+REPORT ?= 1
+REPORT_FLAGS ?=
 include $(PIPELINES)chunks.mk
 
 PHOTO_PATTERNS := *.jpg *.jpeg *.png *.JPG *.JPEG *.PNG *.tif *.tiff *.TIF *.TIFF
@@ -46,10 +52,10 @@ STATE := $(OUT)/.chunks
 
 UNNAMEABLE := $(filter-out 0,$(shell $(call unnameable,$(IMAGES),$(PHOTO_PATTERNS)) | wc -l))
 
-# The batch: the chunks and the summary, here (make -j) or as SLURM jobs.
-BATCH := $(call batch_target,$(OUT)/summary.json)
+# The batch: the chunks, the summary and the report, here (make -j) or as SLURM jobs.
+BATCH := $(call batch_target,batch-end)
 
-.PHONY: all refused
+.PHONY: all refused batch-end report
 all: $(BATCH) $(if $(SAME_STEM)$(UNNAMEABLE),refused)
 
 # Named on every run (a second run has nothing else to say), after the others are done.
@@ -85,7 +91,20 @@ $(call define_chunks,$(STEMS),chunk_rule)
 $(OUT)/summary.json: $(CHUNK_NAMES:%=$(STATE)/%.done)
 	@$(BIN)/reconstruct -q --summarize $(OUT) $(STEMS:%=--photo %) || true
 	@echo "reconstruct.mk: $(words $(STEMS)) photo(s) in $(words $(CHUNK_NAMES)) chunk(s) of up to $(CHUNK); summary in $@"
+
+# The report shows the failed photos too, so it comes before the failures end the run.
+report_command = $(BIN)/report -q --db $(DB) $(REPORT_FLAGS) $(OUT) && \
+  echo "reconstruct.mk: report in $(OUT)/report/index.html (open it in a browser)"
+$(OUT)/report/index.html: $(OUT)/summary.json
+	@$(report_command)
+
+batch-end: $(OUT)/summary.json $(if $(filter 0,$(REPORT)),,$(OUT)/report/index.html)
 	@$(call report_failures,$(CHUNK_NAMES:%=$(STATE)/%.failed),reconstruct.mk)
+
+# The report of what OUT holds now, written again: after a CLUSTER=slurm batch, whose jobs
+# do not write it.
+report:
+	@$(report_command)
 
 .PHONY: FORCE
 FORCE:

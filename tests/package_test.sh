@@ -126,6 +126,10 @@ found "$T/build" "$BUILD/bin/objectdb" >"$T/build.found" || fail "reading the bu
 found "$T/inst" /usr/bin/objectdb >"$T/inst.found" || fail "reading the package's results"
 grep -q '^photo .*: [a-z]' "$T/build.found" || fail "no object found in any photo: $(cat "$T/build.found")"
 diff "$T/build.found" "$T/inst.found" >&2 || fail "the package's results differ from the build tree's"
+# The batch report, by the installed tool with the installed three.js.
+[ -f "$T/inst/out/report/index.html" ] || fail "the installed batch wrote no report: $(tail -5 "$T/inst.log")"
+cmp -s /usr/share/defrecon/report/three.min.js "$T/inst/out/report/assets/three.min.js" ||
+  fail "the installed report does not hold /usr/share/defrecon/report/three.min.js"
 sed 's/^/  /' "$T/inst.found"
 
 # Where the tools are taken from, without running them (make -n prints the recipes).

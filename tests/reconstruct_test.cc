@@ -166,7 +166,10 @@ std::map<std::string, std::string> BatchContents(const fs::path& out) {
   std::map<std::string, std::string> contents;
   for (const auto& e : fs::recursive_directory_iterator(out)) {
     const std::string rel = fs::relative(e.path(), out).string();
-    if (!e.is_regular_file() || rel.rfind(".chunks", 0) == 0 || rel == "summary.json") continue;
+    // The report is made from the rest, with times and paths (tests/report_tool_test.cc).
+    if (!e.is_regular_file() || rel.rfind(".chunks", 0) == 0 || rel.rfind("report/", 0) == 0 ||
+        rel == "summary.json")
+      continue;
     if (e.path().extension() == ".json") {
       Json j = ReadJsonFile(e.path());
       strip(j);
@@ -252,8 +255,9 @@ TEST_F(Reconstruct, AwkwardPhotoNamesAreRefusedByNameAndBlockNothing) {
   EXPECT_FALSE(fs::exists(out / "twin"));
   size_t folders = 0;
   for (const auto& e : fs::directory_iterator(out))
-    folders += e.is_directory() && e.path().filename().string()[0] != '.';
-  EXPECT_EQ(folders, 1u);  // p00-poster only
+    folders += e.is_directory() && e.path().filename().string()[0] != '.' &&
+               e.path().filename() != "report";
+  EXPECT_EQ(folders, 1u);  // p00-poster only (and the batch report)
 }
 
 // A real photo of a planar poster with unknown intrinsics (default camera).

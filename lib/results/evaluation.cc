@@ -362,4 +362,27 @@ std::string EvaluationTable(const Evaluation& e) {
   return s;
 }
 
+std::map<std::pair<std::string, std::string>, EvaluatedError> ReadEvaluationErrors(
+    const std::filesystem::path& file) {
+  const Json j = ReadJsonFile(file);
+  const std::string where = file.string();
+  if (!j.is_object()) Fail(where, "", "expected the JSON object of 'evaluate --write-json'");
+  const Json& objects = RequireField(j, "objects", where);
+  if (!objects.is_array()) Fail(where, "objects", "expected an array");
+  std::map<std::pair<std::string, std::string>, EvaluatedError> errors;
+  for (size_t i = 0; i < objects.size(); ++i) {
+    const Json& o = objects[i];
+    const std::string w = where + ": objects[" + std::to_string(i) + "]";
+    if (!o.is_object()) Fail(w, "", "expected an object");
+    const auto number = [&](const char* key) {
+      return RequireNumber(RequireField(o, key, w), w, key);
+    };
+    const std::string image = RequireString(RequireField(o, "image", w), w, "image");
+    const std::string name = RequireString(RequireField(o, "name", w), w, "name");
+    errors[{image, name}] = {number("rmse_mm"), number("rmse_percent"), number("median_percent"),
+                             number("rmse_scale_aligned_percent")};
+  }
+  return errors;
+}
+
 }  // namespace defrecon

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -95,5 +96,17 @@ Evaluation EvaluateFolders(const std::filesystem::path& out, const std::filesyst
 
 Json EvaluationToJson(const Evaluation& e);
 std::string EvaluationTable(const Evaluation& e);
+
+// The errors of the accepted objects in an evaluation file (EvaluationToJson, written by
+// 'evaluate OUT GT --write-json'): what a report of the batch shows beside its objects.
+struct EvaluatedError {
+  double rmse_mm = 0, rmse_percent = 0, median_percent = 0;
+  double rmse_scale_aligned_percent = 0;  // after the best scale about the camera centre
+};
+
+// Keyed by (photo stem, object name). Fails naming the file and the field for anything but
+// such a file.
+std::map<std::pair<std::string, std::string>, EvaluatedError> ReadEvaluationErrors(
+    const std::filesystem::path& file);
 
 }  // namespace defrecon

@@ -13,6 +13,7 @@
 #include "results/surface.h"
 #include "testing.h"
 #include "util/error.h"
+#include "util/files.h"
 
 namespace defrecon {
 namespace {
@@ -194,6 +195,73 @@ TEST(Evaluation, TruthScoresZeroAndAKnownOffsetScoresItself) {
   EXPECT_DOUBLE_EQ(e.recall(), 0);
 }
 
+// A mesh whose error grows along u and whose quality falls along u: quality ranks the vertices
+// exactly as minus the error does (Spearman 1); with quality rising instead, -1. The
+// confidence and verdict of result.json reach the evaluation, and the bands count them.
+TEST(Evaluation, ConfidenceAndVertexQualityAreScoredAgainstTheErrors) {
+  TempDir tmp;
+  const GroundTruth gt = MakeTruth();
+  WriteGroundTruth(tmp / "gt" / "p", gt);
+  TriMesh mesh = MakeGridMesh(300, 200, 10);
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    const Eigen::Vector2d uv = mesh.uv[i].cast<double>();
+    mesh.vertices[i] = TrueSurfacePoint(gt.objects[0], uv).cast<float>();
+    mesh.vertices[i].z() += static_cast<float>(0.02 * uv.x() + 0.0001 * uv.y());
+    mesh.quality.push_back(static_cast<float>(1 - uv.x() / 400 - uv.y() / 1e6));
+  }
+  ImageResult r;
+  r.image = "p.jpg";
+  r.camera = gt.camera;
+  r.objects.push_back({"poster",
+                       "developable",
+                       0.9,
+                       100,
+                       80,
+                       "poster.ply",
+                       0.5,
+                       {{"confidence", 0.25}, {"verdict", "doubtful"}}});
+  WriteResultFolder(tmp / "out" / "p", r, {{"poster", mesh}});
+  Evaluation e = EvaluateFolders(tmp / "out", tmp / "gt");
+  ASSERT_EQ(e.objects.size(), 1u);
+  EXPECT_DOUBLE_EQ(e.objects[0].confidence, 0.25);
+  EXPECT_EQ(e.objects[0].verdict, "doubtful");
+  EXPECT_EQ(e.objects[0].vertex_quality_error.size(),
+            static_cast<size_t>(e.objects[0].visible_vertices));
+  EXPECT_NEAR(e.objects[0].quality_spearman, 1.0, 1e-9);
+  for (float& q : mesh.quality) q = 1 - q;
+  WriteResultFolder(tmp / "out" / "p", r, {{"poster", mesh}});
+  e = EvaluateFolders(tmp / "out", tmp / "gt");
+  EXPECT_NEAR(e.objects[0].quality_spearman, -1.0, 1e-9);
+
+  // Bands: over 2%, 1-2% and under 1% of the diagonal; objects without confidence ignored.
+  Evaluation bands;
+  const double d = 100;
+  for (const auto& [rmse, verdict, confidence] :
+       std::vector<std::tuple<double, const char*, double>>{{3, "doubtful", 0.1},
+                                                            {2.5, "good", 0.9},
+                                                            {1.5, "doubtful", 0.4},
+                                                            {0.5, "good", 0.95},
+                                                            {0.2, "doubtful", 0.45},
+                                                            {0.1, "", -1}}) {
+    ObjectError o;
+    o.diagonal_mm = d;
+    o.rmse_mm = rmse;
+    o.verdict = verdict;
+    o.confidence = confidence;
+    bands.objects.push_back(o);
+  }
+  const ConfidenceEvaluation c = EvaluateConfidence(bands);
+  EXPECT_EQ(c.objects, 5);
+  EXPECT_EQ(c.bad, 2);
+  EXPECT_EQ(c.bad_doubtful, 1);
+  EXPECT_EQ(c.fair, 1);
+  EXPECT_EQ(c.fair_doubtful, 1);
+  EXPECT_EQ(c.good, 2);
+  EXPECT_EQ(c.good_doubtful, 1);
+  EXPECT_NE(EvaluationTable(bands).find("1 of 2 over 2% (50%)"), std::string::npos)
+      << EvaluationTable(bands);
+}
+
 // Must show, on analytic cases: a reconstruction that is the truth scaled by 1.05 about the
 // camera centre is only off by scale (s* = 1/1.05, 5% centroid error, no rotation); a
 // translated one has the translation's centroid error; a rotated one the rotation.
@@ -327,6 +395,22 @@ TEST(ResultFile, RoundTripKeepsExtraFieldsAndRejectsBadOnes) {
   // A missing mesh leaves the old folder untouched.
   EXPECT_THROW(WriteResultFolder(tmp / "a", r, {}), Error);
   EXPECT_TRUE(fs::exists(tmp / "a" / "box.ply"));
+}
+
+// The reader of what EvaluationToJson writes: the errors per (photo, object).
+TEST(EvaluationFile, ReadsTheObjectsErrorsAndNamesWhatIsWrong) {
+  testing::TempDir tmp;
+  WriteFileAtomic(tmp / "e.json",
+                  R"({"objects": [{"image": "p00", "name": "poster", "rmse_mm": 1.5,
+                      "rmse_percent": 0.4, "median_percent": 0.3, "rmse_scale_aligned_percent": 0.35, "kind": "developable"}]})");
+  const auto errors = ReadEvaluationErrors(tmp / "e.json");
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors.at({"p00", "poster"}).rmse_percent, 0.4);
+  WriteFileAtomic(tmp / "bad.json", R"({"objects": [{"image": "p00", "name": "poster"}]})");
+  testing::ExpectError([&] { ReadEvaluationErrors(tmp / "bad.json"); },
+                       "bad.json: objects[0]: rmse_mm: missing");
+  WriteFileAtomic(tmp / "summary.json", R"({"photos": 3})");
+  testing::ExpectError([&] { ReadEvaluationErrors(tmp / "summary.json"); }, "objects: missing");
 }
 
 }  // namespace

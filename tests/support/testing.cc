@@ -35,6 +35,12 @@ std::string FileBytes(const std::filesystem::path& path) {
   return s.str();
 }
 
+size_t CountOccurrences(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 CommandResult RunTool(const std::string& tool, const std::string& args) {
   return RunShell(std::string(DEFRECON_BIN_DIR) + "/" + tool + " " + args);
 }

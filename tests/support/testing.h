@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -67,5 +68,8 @@ void ExpectError(const std::function<void()>& f, const std::string& expected);
 
 // Byte-for-byte contents, for "the database is unchanged" checks.
 std::string FileBytes(const std::filesystem::path& path);
+
+// How many times `what` occurs in `text` (overlapping occurrences included).
+size_t CountOccurrences(const std::string& text, const std::string& what);
 
 }  // namespace defrecon::testing

@@ -2,7 +2,8 @@
 """Prints "file md5" for every file under ROOT, in a fixed order, so that two pipeline runs can
 be compared with diff: JSON files are digested without what differs between any two runs of
 the same work (keys ending in _ms, created_at, the summary's own folder "out" and its
-"cluster" part), and the pipelines' state folders (.chunks, .slurm) are left out.
+"cluster" part), and the pipelines' state folders (.chunks, .slurm) and the batch report
+(report: made from the rest, with its times and paths) are left out.
 Usage: tree_digest.py ROOT"""
 import hashlib
 import json
@@ -10,7 +11,7 @@ import os
 import sys
 
 SKIPPED_KEYS = ("created_at", "out", "cluster")
-SKIPPED_DIRS = (".chunks", ".slurm")
+SKIPPED_DIRS = (".chunks", ".slurm", "report")
 
 
 def strip(j):
