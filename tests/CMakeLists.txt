@@ -45,6 +45,14 @@ add_test(NAME Slurm.ReconstructArray
 set_tests_properties(Slurm.ReconstructArray PROPERTIES LABELS slurm SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE TIMEOUT 600)
 
+# Focal length self-calibration on 8 synth-scene photos taken at 0.6-2x the image width and
+# reconstructed without calibration (bench/focal_set.sh): the median estimate within 3%.
+add_test(NAME FocalSelfCalibration.SyntheticPhotos
+         COMMAND ${CMAKE_COMMAND} -E env MAX_MEDIAN_ERROR=3
+                 ${PROJECT_SOURCE_DIR}/bench/focal_set.sh ${CMAKE_BINARY_DIR}/tests/focal_set
+                 ${CMAKE_BINARY_DIR}/bin 8101 8)
+set_tests_properties(FocalSelfCalibration.SyntheticPhotos PROPERTIES PROCESSORS 2 TIMEOUT 600)
+
 # Module order, <sqlite3.h> only in objectdb, thin tools (tests/architecture_check.py).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME Architecture.ModuleOrderSqliteAndThinTools

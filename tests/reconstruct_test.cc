@@ -308,7 +308,9 @@ TEST_F(Reconstruct, RealGraffitiPhotoIsPlanar) {
       "distance to the best plane %.2f mm = %.2f%% of the size %.0f mm (%s)\n",
       points.size(), mesh.NumVertices(), rms_to_plane, 100 * rms_to_plane / size, size,
       result.camera.source.c_str());
-  EXPECT_LT(rms_to_plane / size, 0.02);
+  // Issue 17: planar to 0.5% with no calibration given (1.39% before the focal length was
+  // sampled: refined from the default guess, it stopped at 1097 px).
+  EXPECT_LT(rms_to_plane / size, 0.005);
 }
 
 TEST_F(Reconstruct, MissingWarpsAreAnErrorNamingTheFile) {

@@ -72,6 +72,11 @@ int main(int argc, char** argv) {
         app.add_flag("!--fixed-focal", o.photo.refine_focal,
                      "Keep the default focal length of photos without calibration (by default it "
                      "is refined with the shapes)");
+        app.add_option("--focal-samples", o.photo.focal_samples,
+                       "Photos without calibration: focal lengths sampled over 0.4-3x the default "
+                       "before the refinement (0: refine from the default)")
+            ->capture_default_str()
+            ->check(CLI::Range(0, 1000));
         app.add_flag("-f,--force", o.force, "Redo photos whose results are up to date");
         app.add_option("--isometry-weight", ro.refine_options.isometry_weight,
                        "Weight of the edge-length isometry residuals")

@@ -3,7 +3,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 
 #include "geometry/rigid_pose.h"
@@ -12,6 +14,7 @@
 #include "reconstruction/overlay.h"
 #include "util/error.h"
 #include "util/files.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 
@@ -57,20 +60,101 @@ std::optional<double> InlierWeightedMedianFocalScale(const std::vector<Job>& job
   return estimates.back().first;
 }
 
-// A photo without calibration: each object estimates the focal length with its shape
-// (`jobs` then hold those first reconstructions) and `camera` takes the inlier-weighted
-// median. Returns the camera's new source note, empty when the focal length stays.
+// Sampling-based focal length self-calibration (after Bartoli and Collins, "Template-based
+// isometric deformable 3D reconstruction with sampling-based focal length self-calibration",
+// CVPR 2013): every isometric object reconstructed (analytical start, then a short
+// refinement with the focal length fixed) at sampled focal lengths, each sample scored by the
+// final cost per inlier, weighted by inliers; an isometric shape explains the photo only at
+// the right focal length. `samples` log-spaced over [0.4, 3] x the default (41: 5% apart),
+// and a parabola through the best and its neighbours (in log f). The spread is the half
+// width, as a factor, of the samples within 10% of the best cost. (A coarse-to-fine search,
+// 11 then 11 around the best, was 1.5% off in median against 0.6% on bench/focal_set.sh:
+// the 15-iteration costs are not smooth enough for a narrow window; scoring the analytical
+// start alone by its edge strain, 4.9%.) Nothing when no object is isometric.
+struct FocalSample {
+  double scale = 1, spread = 1;
+};
+std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const Camera& camera,
+                                            const ReconstructionOptions& o, int samples) {
+  ReconstructionOptions fixed_focal = o;
+  fixed_focal.refine = true;
+  fixed_focal.refine_options.refine_focal = false;
+  fixed_focal.refine_options.max_iterations = 15;
+  fixed_focal.rigid_hypothesis = false;
+  std::vector<const Job*> isometric;
+  for (const Job& j : jobs)
+    if (j.deformation.kind == DeformationKind::kIsometric) isometric.push_back(&j);
+  if (isometric.empty() || samples < 3) return std::nullopt;
+  // The cost at each log-scale of `x` (+inf where no object has a shape).
+  const auto costs = [&](const std::vector<double>& x) {
+    std::vector<double> cost(x.size(), 0);
+    tbb::parallel_for(size_t{0}, x.size(), [&](size_t k) {
+      Camera c = camera;
+      c.K.topRows<2>().leftCols<2>() *= std::exp(x[k]);
+      double weight = 0;
+      for (const Job* j : isometric) {
+        const ObjectReconstruction r = ReconstructObject(j->templ, j->face_metric, j->features,
+                                                         *j->warp, c, fixed_focal, j->deformation);
+        if (r.analytic.empty() || r.refine.iterations == 0) continue;
+        cost[k] += r.refine.final_cost;  // per inlier below: the inlier-weighted mean
+        weight += static_cast<double>(j->warp->inliers.size());
+      }
+      cost[k] = weight > 0 ? cost[k] / weight : std::numeric_limits<double>::infinity();
+    });
+    return cost;
+  };
+  const auto spaced = [&](double lo, double hi) {
+    std::vector<double> x(static_cast<size_t>(samples));
+    for (int k = 0; k < samples; ++k) x[k] = lo + (hi - lo) * k / (samples - 1);
+    return x;
+  };
+  const auto argmin = [](const std::vector<double>& v) {
+    return static_cast<size_t>(std::min_element(v.begin(), v.end()) - v.begin());
+  };
+  const std::vector<double> x_samples = spaced(std::log(0.4), std::log(3.0));
+  const std::vector<double> cost = costs(x_samples);
+  const size_t best = argmin(cost);
+  if (!std::isfinite(cost[best])) return std::nullopt;
+  double x = x_samples[best];
+  if (best > 0 && best + 1 < x_samples.size()) {
+    const double a = cost[best - 1], b = cost[best], d = cost[best + 1];
+    const double denominator = a - 2 * b + d;
+    if (denominator > 0) x += 0.5 * (a - d) / denominator * (x_samples[1] - x_samples[0]);
+  }
+  FocalSample out;
+  out.scale = std::exp(x);
+  double low = x_samples[best], high = x_samples[best];
+  for (size_t k = 0; k < x_samples.size(); ++k)
+    if (cost[k] <= 1.1 * cost[best])
+      low = std::min(low, x_samples[k]), high = std::max(high, x_samples[k]);
+  out.spread = std::exp(0.5 * (high - low));
+  return out;
+}
+
+// A photo without calibration: the focal length sampled (SampleFocalScale), then each object
+// estimates it with its shape from there (`jobs` then hold those first reconstructions) and
+// `camera` takes the inlier-weighted median. Returns the camera's new source note, empty
+// when the focal length stays.
 std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
                                 const PhotoReconstructionOptions& o) {
   if (!camera.IsDefault() || !o.reconstruction.refine || !o.refine_focal) return "";
+  const std::optional<FocalSample> sampled =
+      SampleFocalScale(jobs, camera, o.reconstruction, o.focal_samples);
+  if (sampled) camera.K.topRows<2>().leftCols<2>() *= sampled->scale;
   ReconstructionOptions free_focal = o.reconstruction;
   free_focal.refine_options.refine_focal = true;
   ReconstructAll(jobs, camera, free_focal);
+  const double sampled_fx = camera.fx();
   const std::optional<double> scale = InlierWeightedMedianFocalScale(jobs);
-  if (!scale) return "";
-  camera.K.topRows<2>().leftCols<2>() *= *scale;
-  char note[120];
-  std::snprintf(note, sizeof(note), "default, focal length refined to %.1f px", camera.fx());
+  if (!scale && !sampled) return "";
+  if (scale) camera.K.topRows<2>().leftCols<2>() *= *scale;
+  char note[160];
+  if (sampled)
+    std::snprintf(note, sizeof(note),
+                  "default, focal length sampled to %.1f px (x/ %.3f), refined to %.1f px",
+                  sampled_fx, sampled->spread, camera.fx());
+  else
+    std::snprintf(note, sizeof(note), "default, focal length refined to %.1f px", camera.fx());
   return note;
 }
 
@@ -131,6 +215,8 @@ std::vector<std::pair<std::string, double>> Timings(const PhotoInputs& in,
 void PhotoReconstructionOptions::Check() const {
   reconstruction.Check();
   if (deformation) deformation->Check("reconstruct --deformation");
+  CheckOption(focal_samples == 0 || focal_samples >= 3, "PhotoReconstructionOptions",
+              "focal_samples", "0 (no sampling) or at least 3", focal_samples);
 }
 
 PhotoInputs LoadPhotoInputs(const fs::path& dir) {

@@ -32,6 +32,10 @@ struct PhotoReconstructionOptions {
   // A photo without calibration (default camera) has its focal length estimated with the
   // shapes when the refinement runs; false keeps the default one.
   bool refine_focal = true;
+  // And before that refinement, sampled over [0.4, 3] x the default at this many focal
+  // lengths (SampleFocalScale in photo_reconstruction.cc); 0: the refinement starts from the
+  // default.
+  int focal_samples = 41;
   bool load_textures = false;  // keep each object's texture (WritePhotoReconstruction's OBJs)
   // Every object with this model instead of its database record's (to compare models).
   std::optional<Deformation> deformation;
