@@ -136,8 +136,10 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
 // `camera` takes the inlier-weighted median. Returns the camera's new source note, empty
 // when the focal length stays.
 std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
-                                const PhotoReconstructionOptions& o) {
+                                const PhotoReconstructionOptions& o,
+                                std::optional<FocalEstimate>* estimate) {
   if (!camera.IsDefault() || !o.reconstruction.refine || !o.refine_focal) return "";
+  const double default_fx = camera.fx();
   const std::optional<FocalSample> sampled =
       SampleFocalScale(jobs, camera, o.reconstruction, o.focal_samples);
   if (sampled) camera.K.topRows<2>().leftCols<2>() *= sampled->scale;
@@ -148,6 +150,7 @@ std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
   const std::optional<double> scale = InlierWeightedMedianFocalScale(jobs);
   if (!scale && !sampled) return "";
   if (scale) camera.K.topRows<2>().leftCols<2>() *= *scale;
+  if (sampled) *estimate = FocalEstimate{default_fx, sampled_fx, sampled->spread, camera.fx()};
   char note[160];
   if (sampled)
     std::snprintf(note, sizeof(note),
@@ -275,7 +278,7 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
     jobs.push_back(std::move(job));
   }
   Camera camera = in.hypotheses.camera;
-  const std::string focal_note = EstimateFocalLength(jobs, camera, o);
+  const std::string focal_note = EstimateFocalLength(jobs, camera, o, &result.focal_estimate);
   ReconstructAll(jobs, camera, o.reconstruction);
   // The source changes only now: the second pass still reconstructs a photo without
   // calibration (IsDefault, so with uncalibrated_isometry_weight).

@@ -61,11 +61,17 @@ Json ResultToJson(const ImageResult& r) {
   }
   Json timings = Json::object();
   for (const auto& [stage, ms] : r.timings_ms) timings[stage] = ms;
-  return {{"image", r.image},
-          {"camera", CameraToJson(r.camera)},
-          {"objects", objects},
-          {"rejected", rejected},
-          {"timings_ms", timings}};
+  Json out = {{"image", r.image},
+              {"camera", CameraToJson(r.camera)},
+              {"objects", objects},
+              {"rejected", rejected},
+              {"timings_ms", timings}};
+  if (r.focal_estimate)
+    out["focal_estimate"] = {{"default_px", r.focal_estimate->default_px},
+                             {"sampled_px", r.focal_estimate->sampled_px},
+                             {"spread_factor", r.focal_estimate->spread_factor},
+                             {"refined_px", r.focal_estimate->refined_px}};
+  return out;
 }
 
 ImageResult ResultFromJson(const Json& j, const std::string& where) {
@@ -111,6 +117,18 @@ ImageResult ResultFromJson(const Json& j, const std::string& where) {
     h.reason = RequireString(RequireField(hj, "reason", where + ": " + f), where, f + ".reason");
     h.extra = Extra(hj, {"name", "reason"});
     r.rejected.push_back(std::move(h));
+  }
+  if (j.contains("focal_estimate")) {
+    const Json& f = j["focal_estimate"];
+    if (!f.is_object()) Fail(where, "focal_estimate", "expected an object");
+    const auto px = [&](const char* key) {
+      const double v = RequireNumber(RequireField(f, key, where + ": focal_estimate"), where,
+                                     std::string("focal_estimate.") + key);
+      if (!(v > 0)) Fail(where, std::string("focal_estimate.") + key, "expected > 0");
+      return v;
+    };
+    r.focal_estimate =
+        FocalEstimate{px("default_px"), px("sampled_px"), px("spread_factor"), px("refined_px")};
   }
   const Json& timings = RequireField(j, "timings_ms", where);
   if (!timings.is_object()) Fail(where, "timings_ms", "expected an object {stage: ms}");

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -34,9 +35,17 @@ struct RejectedHypothesis {
   Json extra = Json::object();  // optional figures
 };
 
+// A photo without calibration: the focal length it was reconstructed with, in pixels, found
+// by sampling (with its spread: within x/ spread_factor the cost stays within 10% of the
+// best) and refined with the shapes.
+struct FocalEstimate {
+  double default_px = 0, sampled_px = 0, spread_factor = 1, refined_px = 0;
+};
+
 struct ImageResult {
   std::string image;  // the photo's path or file name
   Camera camera;
+  std::optional<FocalEstimate> focal_estimate;
   std::vector<ResultObject> objects;
   std::vector<RejectedHypothesis> rejected;
   std::vector<std::pair<std::string, double>> timings_ms;  // per stage, in order

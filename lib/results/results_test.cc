@@ -392,6 +392,18 @@ TEST(ResultFile, RoundTripKeepsExtraFieldsAndRejectsBadOnes) {
     j[Json::json_pointer(pointer)] = value;
     testing::ExpectError([&] { ResultFromJson(j, "a/result.json"); }, "a/result.json: " + field);
   }
+  // A self-calibrated focal length round-trips; a non-positive one is refused by name.
+  EXPECT_FALSE(ResultFromJson(ResultToJson(r), "a/result.json").focal_estimate.has_value());
+  r.focal_estimate = FocalEstimate{960, 2461.3, 1.052, 2490};
+  const ImageResult focal = ResultFromJson(ResultToJson(r), "a/result.json");
+  ASSERT_TRUE(focal.focal_estimate.has_value());
+  EXPECT_EQ(focal.focal_estimate->sampled_px, 2461.3);
+  EXPECT_EQ(focal.focal_estimate->spread_factor, 1.052);
+  j = ResultToJson(r);
+  j["focal_estimate"]["refined_px"] = -3;
+  testing::ExpectError([&] { ResultFromJson(j, "a/result.json"); },
+                       "a/result.json: focal_estimate.refined_px: expected > 0");
+  r.focal_estimate.reset();
   // A missing mesh leaves the old folder untouched.
   EXPECT_THROW(WriteResultFolder(tmp / "a", r, {}), Error);
   EXPECT_TRUE(fs::exists(tmp / "a" / "box.ply"));
