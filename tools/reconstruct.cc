@@ -53,11 +53,9 @@ int main(int argc, char** argv) {
   ReconstructionOptions& ro = o.photo.reconstruction;
   return RunTool(
       "reconstruct",
-      "Reconstructs in 3D every object detect-warp accepted in each photo folder OUT/<stem>/: "
-      "each object's deformation model (isometric, extensible, conformal or rigid, from the "
-      "database) "
-      "solved analytically and refined with Ceres. Writes result.json, "
-      "<name>.ply (x y z in the camera frame, mm; u v template coordinates) and overlay.png.",
+      "Reconstructs in 3D every object detect-warp accepted in each photo folder OUT/<stem>/ "
+      "with its deformation model, solved analytically and refined with Ceres. Writes "
+      "result.json, <name>.ply (camera frame, mm; template u v; quality) and overlay.png.",
       argc, argv,
       [&](CLI::App& app) {
         // Not checked here: a missing folder fails that photo only.
@@ -70,13 +68,11 @@ int main(int argc, char** argv) {
         app.add_flag("!--no-refine", ro.refine, "Keep the analytical solution (no Ceres)");
         app.add_flag("--obj", o.obj, "Also write a textured <name>.obj per object");
         app.add_flag("!--fixed-focal", o.photo.refine_focal,
-                     "Keep the default focal length of photos without calibration (by default it "
-                     "is refined with the shapes)");
+                     "Keep the default focal length of photos without calibration");
         app.add_option("--focal-samples", o.photo.focal_samples,
                        "Photos without calibration: focal lengths sampled over 0.4-3x the default "
                        "before the refinement (0: refine from the default)")
-            ->capture_default_str()
-            ->check(CLI::Range(0, 1000));
+            ->capture_default_str();
         app.add_flag("-f,--force", o.force, "Redo photos whose results are up to date");
         app.add_option("--isometry-weight", ro.refine_options.isometry_weight,
                        "Weight of the edge-length isometry residuals")
