@@ -12,6 +12,7 @@ BIN=$(cd "$2" && pwd)
 SEED=$3
 PHOTOS=$4
 here=$(cd "$(dirname "$0")/.." && pwd)
+. "$here/bench/synth_batch.sh"
 tex=$here/sample_data/textures
 rm -rf "$WORK"
 mkdir -p "$WORK"
@@ -22,11 +23,5 @@ start=$(date +%s)
   "$tex/baboon.jpg" "$tex/aero1.jpg" "$tex/stuff.jpg" "$tex/board.jpg" --distractors 1 \
   --background "$tex/home.jpg" --max-bend-deg 160 --min-span 0.12 --max-span 0.55 \
   --objects "$WORK/objects" --images "$WORK/images" --gt "$WORK/gt" >/dev/null
-make --no-print-directory -s -f "$here/pipelines/ingest.mk" OBJECTS="$WORK/objects" \
-  DB="$WORK/objects.db" WORK="$WORK/work" BIN="$BIN" -j2 >/dev/null
-# A photo may fail (make exits non-zero): evaluate counts it as missing, it is not hidden.
-make --no-print-directory -s -f "$here/pipelines/reconstruct.mk" IMAGES="$WORK/images" \
-  DB="$WORK/objects.db" OUT="$WORK/out" BIN="$BIN" REPORT=0 -j2 >/dev/null ||
-  echo "confidence_set: some photos failed, see $WORK/out/summary.json" >&2
-"$BIN/evaluate" "$WORK/out" "$WORK/gt" --write-json "$WORK/evaluation.json"
+synth_batch confidence_set "$WORK" "$BIN"
 echo "confidence_set: seed $SEED, $PHOTOS photos in $(($(date +%s) - start)) s: $WORK" >&2

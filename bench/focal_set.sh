@@ -14,6 +14,7 @@ BIN=$(cd "$2" && pwd)
 SEED=${3:-8001}
 PHOTOS=${4:-30}
 here=$(cd "$(dirname "$0")/.." && pwd)
+. "$here/bench/synth_batch.sh"
 tex=$here/sample_data/textures
 rm -rf "$WORK"
 mkdir -p "$WORK"
@@ -38,13 +39,7 @@ EOF
 "$BIN/synth-scene" -q "$WORK/scene.json" --objects "$WORK/objects" --images "$WORK/images" \
   --gt "$WORK/gt"
 rm -f "$WORK"/images/*camera.yml  # no calibration: every photo gets the default camera
-make --no-print-directory -s -f "$here/pipelines/ingest.mk" OBJECTS="$WORK/objects" \
-  DB="$WORK/objects.db" WORK="$WORK/work" BIN="$BIN" -j2 >/dev/null
-make --no-print-directory -s -f "$here/pipelines/reconstruct.mk" IMAGES="$WORK/images" \
-  DB="$WORK/objects.db" OUT="$WORK/out" BIN="$BIN" REPORT=0 -j2 >/dev/null ||
-  echo "focal_set: some photos failed, see $WORK/out/summary.json" >&2
-"$BIN/evaluate" "$WORK/out" "$WORK/gt" --write-json "$WORK/evaluation.json" |
-  sed -n '/^detection/p'
+synth_batch focal_set "$WORK" "$BIN" | sed -n '/^detection/p'
 python3 - "$WORK" <<'EOF'
 import json, os, sys
 work = sys.argv[1]

@@ -1,5 +1,6 @@
 #include "geometry/mesh.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -151,6 +152,25 @@ std::vector<std::pair<int, int>> MeshEdges(const TriMesh& mesh) {
     }
   }
   return {edges.begin(), edges.end()};
+}
+
+double SurfaceArea(const TriMesh& mesh) {
+  double area = 0;
+  for (const Eigen::Vector3i& f : mesh.faces)
+    area += 0.5 * (mesh.vertices[f[1]] - mesh.vertices[f[0]])
+                      .cast<double>()
+                      .cross((mesh.vertices[f[2]] - mesh.vertices[f[0]]).cast<double>())
+                      .norm();
+  return area;
+}
+
+double UvArea(const TriMesh& mesh) {
+  double area = 0;
+  const auto lift = [](const Eigen::Vector2f& p) { return Eigen::Vector3d(p.x(), p.y(), 0.0); };
+  for (const Eigen::Vector3i& f : mesh.faces)
+    area +=
+        0.5 * lift(mesh.uv[f[1]] - mesh.uv[f[0]]).cross(lift(mesh.uv[f[2]] - mesh.uv[f[0]])).norm();
+  return area;
 }
 
 }  // namespace defrecon

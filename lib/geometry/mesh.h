@@ -59,6 +59,9 @@ Eigen::Vector3f Barycentric2D(const Eigen::Vector2f& p, const Eigen::Vector2f& a
 // A face degenerate in uv keeps G = I.
 std::vector<Eigen::Vector3f> FaceMetrics(const TriMesh& mesh);
 
+double SurfaceArea(const TriMesh& mesh);  // of T
+double UvArea(const TriMesh& mesh);       // of P, signed faces summed as absolute values
+
 // Undirected edges, each once (i < j).
 std::vector<std::pair<int, int>> MeshEdges(const TriMesh& mesh);
 

@@ -15,24 +15,6 @@ Eigen::Vector3d Lift(const Eigen::Vector2f& p) { return {p.x(), p.y(), 0.0}; }
 
 }  // namespace
 
-double SurfaceArea(const TriMesh& mesh) {
-  double area = 0;
-  for (const Eigen::Vector3i& f : mesh.faces)
-    area += 0.5 * (mesh.vertices[f[1]] - mesh.vertices[f[0]])
-                      .cast<double>()
-                      .cross((mesh.vertices[f[2]] - mesh.vertices[f[0]]).cast<double>())
-                      .norm();
-  return area;
-}
-
-double UvArea(const TriMesh& mesh) {
-  double area = 0;
-  for (const Eigen::Vector3i& f : mesh.faces)
-    area +=
-        0.5 * Lift(mesh.uv[f[1]] - mesh.uv[f[0]]).cross(Lift(mesh.uv[f[2]] - mesh.uv[f[0]])).norm();
-  return area;
-}
-
 FlatteningDistortion MeasureFlattening(const TriMesh& mesh) {
   FlatteningDistortion d;
   const double area_t = SurfaceArea(mesh), area_p = UvArea(mesh);

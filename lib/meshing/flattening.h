@@ -18,7 +18,4 @@ struct FlatteningDistortion {
 };
 FlatteningDistortion MeasureFlattening(const TriMesh& mesh);
 
-double SurfaceArea(const TriMesh& mesh);  // of T
-double UvArea(const TriMesh& mesh);       // of P, signed faces summed as absolute values
-
 }  // namespace defrecon

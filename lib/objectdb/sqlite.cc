@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "util/error.h"
+#include "util/files.h"
 
 namespace defrecon {
 
@@ -22,19 +23,7 @@ bool InUnwritableFolder(const std::string& path) {
 }
 
 // "file:" URI of a path, percent-encoding what a URI cannot hold.
-std::string FileUri(const std::string& path) {
-  std::string uri = "file:";
-  for (unsigned char c : path) {
-    if (std::isalnum(c) || c == '/' || c == '.' || c == '-' || c == '_' || c == '~') {
-      uri += static_cast<char>(c);
-    } else {
-      char hex[4];
-      std::snprintf(hex, sizeof(hex), "%%%02X", c);
-      uri += hex;
-    }
-  }
-  return uri;
-}
+std::string FileUri(const std::string& path) { return "file:" + PercentEncode(path, "/"); }
 
 }  // namespace
 

@@ -24,15 +24,6 @@ double TemplateDiagonal(const TriMesh& templ) {
   return templ.vertices.empty() ? 0.0 : static_cast<double>((hi - lo).norm());
 }
 
-double UvArea(const TriMesh& templ) {
-  double area = 0;
-  for (const auto& f : templ.faces) {
-    const Eigen::Vector2f a = templ.uv[f[1]] - templ.uv[f[0]], b = templ.uv[f[2]] - templ.uv[f[0]];
-    area += 0.5 * std::abs(static_cast<double>(a.x() * b.y() - a.y() * b.x()));
-  }
-  return area;
-}
-
 // Area of the convex hull of the inliers in the parameterization.
 double InlierHullArea(const std::vector<WarpMatch>& inliers) {
   if (inliers.size() < 3) return 0;
@@ -128,29 +119,29 @@ ConfidenceFigures ComputeConfidenceFigures(const ConfidenceInputs& in) {
           : std::min(20.0, in.rigid_reprojection_rms_px / std::max(in.reprojection_rms_px, 0.05));
   const std::vector<Eigen::Vector3d>& analytic =
       in.analytic && in.analytic->size() == shape.size() ? *in.analytic : shape;
-  out.values = {
-      {"log_inliers", std::log(1.0 + inliers.size())},
-      {"inlier_hull_fraction", std::min(1.0, InlierHullArea(inliers) / area)},
-      {"supported_fraction",
-       templ.NumVertices() ? static_cast<double>(in.supported_vertices) / templ.NumVertices() : 0},
-      {"mean_support_distance", mean_distance},
-      {"max_support_distance", max_distance},
-      {"reprojection_rms_px", in.reprojection_rms_px},
-      {"warp_residual_px", residuals.empty() ? 0.0 : Median(residuals)},
-      {"analytic_deviation", 100 * RmsDistance(analytic, shape) / diagonal},
-      {"bend", 100 * RmsDistance(posed, shape) / diagonal},
-      {"rigid_ratio", rigid_ratio},
-      {"isometry_rms_percent", 100 * in.isometry_rms},
-      {"log_projected_size_px", std::log(1.0 + ProjectedDiagonalPx(shape, in.K))},
-      {"refine_converged", in.refine_converged ? 1.0 : 0.0}};
-  const auto value = [&](size_t i) { return out.values[i].second; };
-  const double supported = value(2), hull = value(1), bend = value(8);
-  out.values.insert(out.values.end(),
-                    {{"unsupported_bend", (1 - supported) * bend},
-                     {"unspanned_bend", (1 - hull) * bend},
-                     {"log_reprojection_rms", std::log(in.reprojection_rms_px + 0.05)},
-                     {"log_isometry_rms", std::log(100 * in.isometry_rms + 0.05)},
-                     {"log_analytic_deviation", std::log(value(7) + 0.05)}});
+  const double hull = std::min(1.0, InlierHullArea(inliers) / area);
+  const double supported =
+      templ.NumVertices() ? static_cast<double>(in.supported_vertices) / templ.NumVertices() : 0;
+  const double analytic_deviation = 100 * RmsDistance(analytic, shape) / diagonal;
+  const double bend = 100 * RmsDistance(posed, shape) / diagonal;
+  out.values = {{"log_inliers", std::log(1.0 + inliers.size())},
+                {"inlier_hull_fraction", hull},
+                {"supported_fraction", supported},
+                {"mean_support_distance", mean_distance},
+                {"max_support_distance", max_distance},
+                {"reprojection_rms_px", in.reprojection_rms_px},
+                {"warp_residual_px", residuals.empty() ? 0.0 : Median(residuals)},
+                {"analytic_deviation", analytic_deviation},
+                {"bend", bend},
+                {"rigid_ratio", rigid_ratio},
+                {"isometry_rms_percent", 100 * in.isometry_rms},
+                {"log_projected_size_px", std::log(1.0 + ProjectedDiagonalPx(shape, in.K))},
+                {"refine_converged", in.refine_converged ? 1.0 : 0.0},
+                {"unsupported_bend", (1 - supported) * bend},
+                {"unspanned_bend", (1 - hull) * bend},
+                {"log_reprojection_rms", std::log(in.reprojection_rms_px + 0.05)},
+                {"log_isometry_rms", std::log(100 * in.isometry_rms + 0.05)},
+                {"log_analytic_deviation", std::log(analytic_deviation + 0.05)}};
   return out;
 }
 

@@ -67,10 +67,9 @@ std::optional<double> InlierWeightedMedianFocalScale(const std::vector<Job>& job
 // final cost per inlier, weighted by inliers; an isometric shape explains the photo only at
 // the right focal length. `samples` log-spaced over [0.4, 3] x the default (41: 5% apart),
 // and a parabola through the best and its neighbours (in log f). The spread is the half
-// width, as a factor, of the samples within 10% of the best cost. (A coarse-to-fine search,
-// 11 then 11 around the best, was 1.5% off in median against 0.6% on bench/focal_set.sh:
-// the 15-iteration costs are not smooth enough for a narrow window; scoring the analytical
-// start alone by its edge strain, 4.9%.) Nothing when no object is isometric.
+// width, as a factor, of the samples within 10% of the best cost. Dense rather than
+// coarse-to-fine: the 15-iteration costs are not smooth enough for a narrow window
+// (bench/focal_set.sh compares). Nothing when no object is isometric.
 struct FocalSample {
   double scale = 1, spread = 1;
 };
@@ -85,35 +84,25 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
   for (const Job& j : jobs)
     if (j.deformation.kind == DeformationKind::kIsometric) isometric.push_back(&j);
   if (isometric.empty() || samples < 3) return std::nullopt;
-  // The cost at each log-scale of `x` (+inf where no object has a shape).
-  const auto costs = [&](const std::vector<double>& x) {
-    std::vector<double> cost(x.size(), 0);
-    tbb::parallel_for(size_t{0}, x.size(), [&](size_t k) {
-      Camera c = camera;
-      c.K.topRows<2>().leftCols<2>() *= std::exp(x[k]);
-      double weight = 0;
-      for (const Job* j : isometric) {
-        const ObjectReconstruction r = ReconstructObject(j->templ, j->face_metric, j->features,
-                                                         *j->warp, c, fixed_focal, j->deformation);
-        if (r.analytic.empty() || r.refine.iterations == 0) continue;
-        cost[k] += r.refine.final_cost;  // per inlier below: the inlier-weighted mean
-        weight += static_cast<double>(j->warp->inliers.size());
-      }
-      cost[k] = weight > 0 ? cost[k] / weight : std::numeric_limits<double>::infinity();
-    });
-    return cost;
-  };
-  const auto spaced = [&](double lo, double hi) {
-    std::vector<double> x(static_cast<size_t>(samples));
-    for (int k = 0; k < samples; ++k) x[k] = lo + (hi - lo) * k / (samples - 1);
-    return x;
-  };
-  const auto argmin = [](const std::vector<double>& v) {
-    return static_cast<size_t>(std::min_element(v.begin(), v.end()) - v.begin());
-  };
-  const std::vector<double> x_samples = spaced(std::log(0.4), std::log(3.0));
-  const std::vector<double> cost = costs(x_samples);
-  const size_t best = argmin(cost);
+  // The cost at each log-scale (+inf where no object has a shape).
+  std::vector<double> x_samples(static_cast<size_t>(samples)), cost(x_samples.size(), 0);
+  const double lo = std::log(0.4), hi = std::log(3.0);
+  tbb::parallel_for(size_t{0}, x_samples.size(), [&](size_t k) {
+    x_samples[k] = lo + (hi - lo) * static_cast<double>(k) / (samples - 1);
+    Camera c = camera;
+    c.K.topRows<2>().leftCols<2>() *= std::exp(x_samples[k]);
+    double weight = 0;
+    for (const Job* j : isometric) {
+      const ObjectReconstruction r = ReconstructObject(j->templ, j->face_metric, j->features,
+                                                       *j->warp, c, fixed_focal, j->deformation);
+      if (r.analytic.empty() || r.refine.iterations == 0) continue;
+      cost[k] += r.refine.final_cost;  // per inlier below: the inlier-weighted mean
+      weight += static_cast<double>(j->warp->inliers.size());
+    }
+    cost[k] = weight > 0 ? cost[k] / weight : std::numeric_limits<double>::infinity();
+  });
+  const size_t best =
+      static_cast<size_t>(std::min_element(cost.begin(), cost.end()) - cost.begin());
   if (!std::isfinite(cost[best])) return std::nullopt;
   double x = x_samples[best];
   if (best > 0 && best + 1 < x_samples.size()) {

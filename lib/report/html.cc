@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "util/files.h"
+
 namespace defrecon {
 
 std::string EscapeHtml(const std::string& text) {
@@ -37,15 +39,7 @@ std::string UrlPath(const std::filesystem::path& relative) {
   std::string url;
   for (const auto& part : relative) {
     if (!url.empty()) url += '/';
-    for (const unsigned char c : part.string()) {
-      if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~') {
-        url += static_cast<char>(c);
-      } else {
-        char hex[4];
-        std::snprintf(hex, sizeof(hex), "%%%02X", c);
-        url += hex;
-      }
-    }
+    url += PercentEncode(part.string());
   }
   return url;
 }

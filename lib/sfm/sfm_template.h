@@ -16,10 +16,9 @@ struct SfmOptions {
   SiftOptions sift;
   std::string colmap = "colmap";  // executable name (PATH) or path
   ViewMatchOptions matching;      // the views' matches, verified by COLMAP
-  // COLMAP's threads. 1 makes the template reproducible: COLMAP's RANSAC (two-view
-  // verification, registration, triangulation) draws from one generator per thread, so with
-  // several the model depends on which thread took which pair. 0: TBB's current limit
-  // (faster for one object, not reproducible; ingest.mk runs objects side by side anyway).
+  // COLMAP's threads (verification and mapping). On one thread both were found deterministic
+  // given the same matches (the templates' byte-for-byte test); COLMAP's RANSAC keeps one
+  // random generator per thread, so more threads may not be. 0: TBB's current limit.
   int threads = 1;
   // Fewer registered views than max(3, ceil(fraction x views)) is a failure.
   double min_registered_fraction = 0.5;

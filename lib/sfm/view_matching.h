@@ -9,8 +9,8 @@
 namespace defrecon {
 
 // Matches of every pair of an object's views, made here rather than by COLMAP's matcher:
-// COLMAP 3.8's CPU matcher (FLANN) gives slightly different matches from run to run, and the
-// template with them; these are the same on every run and whatever the thread count (a
+// COLMAP 3.8's CPU matcher gave slightly different matches from run to run (even on one
+// thread), and the template with them; these are the same on every run and whatever the thread count (a
 // forest per view built from a fixed seed, pairs independent). COLMAP then only verifies
 // them geometrically (it skips matching a pair whose matches are in its database).
 struct ViewMatchOptions {

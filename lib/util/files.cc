@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <mutex>
@@ -149,6 +150,21 @@ void WriteFileAtomic(const fs::path& path, const std::string& contents) {
     out.close();
     if (!out) Fail(tmp.string(), "", "write error (disk full?)");
   });
+}
+
+std::string PercentEncode(const std::string& text, const std::string& keep) {
+  std::string out;
+  for (const unsigned char c : text) {
+    if (std::isalnum(c) || c == '-' || c == '.' || c == '_' || c == '~' ||
+        keep.find(static_cast<char>(c)) != std::string::npos) {
+      out += static_cast<char>(c);
+    } else {
+      char hex[4];
+      std::snprintf(hex, sizeof(hex), "%%%02X", c);
+      out += hex;
+    }
+  }
+  return out;
 }
 
 std::string ImageStem(const fs::path& image) { return image.stem().string(); }

@@ -36,6 +36,10 @@ fs::path TemporarySibling(const fs::path& path);
 // folders, so a re-run after a kill leaves no temporary behind.
 void RemoveDeadTemporaries(const fs::path& folder);
 
+// RFC 3986 percent-encoding of a path for a URI: letters, digits and "-._~" stay, and the
+// characters of `keep` ("/" for a whole path); every other byte becomes %XX.
+std::string PercentEncode(const std::string& text, const std::string& keep = "");
+
 // The stem used for per-image output folders: "images/a.b.jpg" -> "a.b".
 std::string ImageStem(const fs::path& image);
 
