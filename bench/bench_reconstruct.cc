@@ -34,17 +34,17 @@ Eigen::Vector3d BoardTruth(const Eigen::Vector2d& p) {
   return R * Eigen::Vector3d(p.x() - 125, p.y() - 100, 0) + Eigen::Vector3d(30, -15, 700);
 }
 
-// 1500 features spread over the template, seen on `truth` with 1 px noise, and the TPS warp
-// of their matches.
+// 1500 features spread over the template (over u < max_u only: the rest unmatched, as a far
+// side turned away), seen on `truth` with 1 px noise, and the TPS warp of their matches.
 struct Scene {
   ObjectFeatures features;
   WarpResult warp;
   double fit_ms = 0;
 };
 Scene MakeScene(const TriMesh& templ, const Camera& camera,
-                Eigen::Vector3d (*truth)(const Eigen::Vector2d&)) {
+                Eigen::Vector3d (*truth)(const Eigen::Vector2d&), double max_u = 250) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(0, 250), v(0, 200);
+  std::uniform_real_distribution<double> u(0, max_u), v(0, 200);
   std::normal_distribution<double> noise(0, 1.0);
   const UvLocator locator(templ);
   Scene sc;
@@ -145,6 +145,20 @@ int main() {
     if (&s == &settings[1]) default_total = total;
     std::printf("%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
                 total, RmseMm(templ, r.mesh, Truth), total / sift_ms);
+  }
+  // Half the sheet unmatched (u > 125): the unsupported half continued from the matched one,
+  // by the template or by carrying its bending on (then refined once more).
+  const Scene half = MakeScene(templ, camera, Truth, 125);
+  for (Continuation mode : {Continuation::kTemplate, Continuation::kBending}) {
+    ReconstructionOptions options;
+    options.continuation.mode = mode;
+    ObjectReconstruction r;
+    const double total = MedianMs(
+        5, [&] { r = ReconstructObject(templ, {}, half.features, half.warp, camera, options); });
+    std::printf(
+        "%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n",
+        mode == Continuation::kTemplate ? "half unmatched, template" : "half unmatched, bending",
+        r.analytic_ms, r.refine_ms, total, RmseMm(templ, r.mesh, Truth), total / sift_ms);
   }
   // The rigid model on a board: PnP and the 6-DoF refinement (issue target: <= 5 ms, pose
   // within 0.5% of the distance, shape within 0.3% of the diagonal).

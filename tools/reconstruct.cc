@@ -74,21 +74,21 @@ int main(int argc, char** argv) {
                        "before the refinement (0: refine from the default)")
             ->capture_default_str();
         app.add_flag("-f,--force", o.force, "Redo photos whose results are up to date");
-        app.add_option("--isometry-weight", ro.refine_options.isometry_weight,
-                       "Weight of the edge-length isometry residuals")
+        app.add_option("--isometry-weight", ro.refine_options.isometry_weight, "Isometry weight")
             ->capture_default_str();
         app.add_option("--uncalibrated-isometry-weight", ro.uncalibrated_isometry_weight,
-                       "The same for photos without calibration (default camera), whose guessed "
-                       "intrinsics cannot be exactly isometric")
+                       "The same for photos without calibration (guessed intrinsics)")
             ->capture_default_str();
         app.add_option("--support-radius", ro.support_radius_mm,
                        "Template mm around a vertex in which --support-matches inliers make the "
-                       "warp's depth there trusted; elsewhere the template is fitted to the "
-                       "supported neighbours (negative: the warp everywhere)")
+                       "warp's depth there trusted (negative: the warp everywhere)")
             ->capture_default_str();
-        app.add_flag("!--no-rigid", ro.rigid_hypothesis,
-                     "Never start from the template posed rigidly, always from the analytical "
-                     "shape");
+        app.add_option_function<std::string>(
+               "--continuation",
+               [&](const std::string& m) { ro.continuation.mode = ParseContinuation(m); },
+               "Unmatched parts of sheets: bending (the matched part's bend carried on), template")
+            ->default_str("bending");
+        app.add_flag("!--no-rigid", ro.rigid_hypothesis, "Never start from the rigid pose");
         app.add_option("--support-matches", ro.support_matches,
                        "Inliers a vertex needs within --support-radius")
             ->capture_default_str()

@@ -55,6 +55,9 @@ int main(int argc, char** argv) {
             ->capture_default_str();
         app.add_option("--max-span", random.max_span, "Largest such share (--random-spec)")
             ->capture_default_str();
+        app.add_option("--low-texture", random.low_texture_share,
+                       "Share of --random-spec's objects with their contrast cut to 0.15-0.35")
+            ->capture_default_str();
         app.add_option("--objects", objects_dir, "Write the database objects' folders here");
         CLI::Option* images =
             app.add_option("--images", images_dir, "Write the query photos and cameras here");

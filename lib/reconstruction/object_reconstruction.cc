@@ -82,13 +82,21 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
                        observations,
                        camera.K,
                        options.max_reprojection_rms_px};
+  // Carrying the bending on suits sheets whose edges keep their lengths (isometric,
+  // extensible); a non-developable object's template is its rest shape, the better guess for
+  // its hidden side, and a conformal map's scale is not in the template's edges (on make eval
+  // both did better continued by the template).
+  ContinuationOptions continuation = options.continuation;
+  if (!face_metric.empty() || deformation.kind == DeformationKind::kConformal)
+    continuation.mode = Continuation::kTemplate;
   std::string start_failure;
   AnalyticShape shape = model->Start(input, &start_failure);
+  std::vector<char> supported;
   if (!rigid && options.support_radius_mm >= 0 && !shape.vertices.empty()) {
-    const std::vector<char> supported =
+    supported =
         SupportedVertices(templ, warp.inliers, options.support_radius_mm, options.support_matches);
     out.supported_vertices = static_cast<int>(std::count(supported.begin(), supported.end(), 1));
-    shape.vertices = ExtendFromTemplate(templ, shape.vertices, supported);
+    shape.vertices = ContinueUnsupported(templ, shape.vertices, supported, continuation);
   } else {
     out.supported_vertices = static_cast<int>(templ.NumVertices());
   }
@@ -158,6 +166,20 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
       out.refine = report;
       out.initial_shape = start.name;
     }
+  }
+  // The unsupported part continued once more, from the refined supported part (better
+  // determined than the analytical one, and the only bent one when the rigid start won), and
+  // refined again.
+  const bool some_unsupported =
+      out.supported_vertices > 0 && out.supported_vertices < static_cast<int>(templ.NumVertices());
+  if (options.refine && some_unsupported && continuation.mode == Continuation::kBending) {
+    RefineOptions refine = options.refine_options;
+    if (camera.IsDefault()) refine.isometry_weight = options.uncalibrated_isometry_weight;
+    RefineReport report;
+    vertices = model->Refine(input, ContinueUnsupported(templ, vertices, supported, continuation),
+                             refine, &report);
+    report.iterations += out.refine.iterations;
+    out.refine = report;
   }
   if (options.refine) out.refine_ms = refine_clock.Ms();
   out.mesh.faces = templ.faces;

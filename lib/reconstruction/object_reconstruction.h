@@ -7,6 +7,7 @@
 #include "geometry/mesh.h"
 #include "model/object_model.h"
 #include "reconstruction/confidence.h"
+#include "sft/continuation.h"
 #include "sft/refinement.h"
 #include "warp/warp_file.h"
 
@@ -20,11 +21,12 @@ struct ReconstructionOptions {
   // the error goes into the reprojection (graf3: 8 px at weight 1000, 2.8 px at 100).
   double uncalibrated_isometry_weight = 100;
   // A vertex is supported by the matches when at least `support_matches` inliers lie within
-  // `support_radius_mm` of it in the template. Unsupported vertices start from the template
-  // fitted to their supported neighbours (ExtendFromTemplate), not from the warp's
-  // extrapolation. A negative radius uses the warp everywhere.
+  // `support_radius_mm` of it in the template. Unsupported vertices start from a continuation
+  // of the supported ones (ContinueUnsupported), not from the warp's extrapolation. A negative
+  // radius uses the warp everywhere.
   double support_radius_mm = 15;
   int support_matches = 3;
+  ContinuationOptions continuation;
   // Also pose the template rigidly (PnP on the inliers), refine from it too and keep whichever
   // refinement ends at the lower cost: an object that did not deform (most often a
   // non-developable one) is then its template, even where it has no matches.

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "geometry/rigid_pose.h"
 #include "util/error.h"
 #include "util/statistics.h"
 
@@ -264,39 +263,6 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
                                                log_depth, std::max(pointwise_weight, 1e-6));
   for (int i = 0; i < n; ++i) shape.vertices[i] = PointAtLogDepth(samples[i], l(i));
   return shape;
-}
-
-std::vector<Eigen::Vector3d> ExtendFromTemplate(const TriMesh& mesh,
-                                                const std::vector<Eigen::Vector3d>& shape,
-                                                const std::vector<char>& supported,
-                                                int neighbours) {
-  const size_t n = mesh.vertices.size();
-  if (shape.size() != n || supported.size() != n)
-    Fail("ExtendFromTemplate", "shape", "expected one position and one flag per vertex");
-  std::vector<int> anchors;
-  for (size_t i = 0; i < n; ++i)
-    if (supported[i]) anchors.push_back(static_cast<int>(i));
-  std::vector<Eigen::Vector3d> out = shape;
-  if (anchors.size() < 3 || anchors.size() == n) return out;
-  const size_t k = std::min(anchors.size(), static_cast<size_t>(std::max(neighbours, 3)));
-  std::vector<std::pair<double, int>> near(anchors.size());
-  for (size_t i = 0; i < n; ++i) {
-    if (supported[i]) continue;
-    for (size_t a = 0; a < anchors.size(); ++a)
-      near[a] = {(mesh.uv[anchors[a]] - mesh.uv[i]).cast<double>().squaredNorm(), anchors[a]};
-    std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(k), near.end());
-    // Gaussian weights; the k-th neighbour's distance sets their width.
-    const double sigma2 = std::max(near[k - 1].first, 1e-12);
-    std::vector<Eigen::Vector3d> from(k), to(k);
-    std::vector<double> w(k);
-    for (size_t j = 0; j < k; ++j) {
-      w[j] = std::exp(-0.5 * near[j].first / sigma2);
-      from[j] = mesh.vertices[near[j].second].cast<double>();
-      to[j] = shape[near[j].second];
-    }
-    out[i] = FitRigidPose(from, to, w).Apply(mesh.vertices[i].cast<double>());
-  }
-  return out;
 }
 
 }  // namespace defrecon

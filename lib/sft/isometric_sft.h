@@ -59,16 +59,4 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
                                   const std::function<WarpSample(const Eigen::Vector2d&)>& warp,
                                   bool integrate_gradients = true, double pointwise_weight = 0.05);
 
-// Vertices of `shape` not `supported` by matches (one flag per vertex) are placed by the
-// template's own shape T (mesh.vertices) moved rigidly onto their supported neighbours: for
-// each, the rotation and translation best mapping T to `shape` over the `neighbours`
-// supported vertices nearest in the template parameterization (Gaussian weights). Where the
-// warp has no matches its analytical depths are extrapolations that can lift a border 100 mm
-// off the surface; the template, fitted locally, continues the surface the way it was
-// built. With fewer than 3 supported vertices the shape is returned unchanged.
-std::vector<Eigen::Vector3d> ExtendFromTemplate(const TriMesh& mesh,
-                                                const std::vector<Eigen::Vector3d>& shape,
-                                                const std::vector<char>& supported,
-                                                int neighbours = 24);
-
 }  // namespace defrecon

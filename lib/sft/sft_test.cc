@@ -4,6 +4,7 @@
 #include <random>
 
 #include "option_checks.h"
+#include "sft/continuation.h"
 #include "sft/isometric_sft.h"
 #include "sft/refinement.h"
 
@@ -262,7 +263,43 @@ TriMesh BumpTemplate() {
   return mesh;
 }
 
-TEST(ExtendFromTemplate, AnUndeformedTemplateIsRecoveredWhereItHadNoSupport) {
+ContinuationOptions Mode(Continuation mode) {
+  ContinuationOptions o;
+  o.mode = mode;
+  return o;
+}
+
+// Mean and worst distance to the truth over the unsupported vertices.
+std::pair<double, double> UnsupportedError(const std::vector<Eigen::Vector3d>& out,
+                                           const std::vector<Eigen::Vector3d>& truth,
+                                           const std::vector<char>& supported) {
+  double worst = 0, sum = 0;
+  int count = 0;
+  for (size_t i = 0; i < out.size(); ++i)
+    if (!supported[i]) {
+      const double e = (out[i] - truth[i]).norm();
+      worst = std::max(worst, e);
+      sum += e;
+      ++count;
+    }
+  return {sum / std::max(count, 1), worst};
+}
+
+// RMS relative edge-length error over the edges between unsupported vertices.
+double UnsupportedStrainRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& x,
+                            const std::vector<char>& supported) {
+  double sum = 0;
+  int count = 0;
+  for (const auto& [a, b] : MeshEdges(mesh))
+    if (!supported[a] && !supported[b]) {
+      const double rest = (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm();
+      sum += std::pow(((x[a] - x[b]).norm() - rest) / rest, 2);
+      ++count;
+    }
+  return std::sqrt(sum / std::max(count, 1));
+}
+
+TEST(ContinueUnsupported, AnUndeformedTemplateIsRecoveredWhereItHadNoSupport) {
   const TriMesh mesh = BumpTemplate();
   std::vector<Eigen::Vector3d> truth, shape;
   std::vector<char> supported;
@@ -271,19 +308,19 @@ TEST(ExtendFromTemplate, AnUndeformedTemplateIsRecoveredWhereItHadNoSupport) {
     supported.push_back(mesh.uv[i].x() > 60);  // the bump's left flank has no matches
     shape.push_back(supported.back() ? truth.back() : Eigen::Vector3d(0, 0, 900));
   }
-  const std::vector<Eigen::Vector3d> out = ExtendFromTemplate(mesh, shape, supported);
-  double worst = 0;
-  for (size_t i = 0; i < out.size(); ++i) {
-    if (supported[i]) {
-      EXPECT_EQ(out[i], shape[i]);
-    } else {
-      worst = std::max(worst, (out[i] - truth[i]).norm());
+  for (Continuation mode : {Continuation::kTemplate, Continuation::kBending}) {
+    const std::vector<Eigen::Vector3d> out =
+        ContinueUnsupported(mesh, shape, supported, Mode(mode));
+    for (size_t i = 0; i < out.size(); ++i) {
+      if (supported[i]) {
+        EXPECT_EQ(out[i], shape[i]);
+      }
     }
+    EXPECT_LT(UnsupportedError(out, truth, supported).second, 1e-6);
   }
-  EXPECT_LT(worst, 1e-6);
 }
 
-TEST(ExtendFromTemplate, ABentSheetContinuesAlongItsTangent) {
+TEST(ContinueUnsupported, TheTemplateContinuesABentSheetAlongItsTangent) {
   // Flat template, truth rolled (R = 110 mm): the 30 mm strip without support is continued
   // by the locally fitted plane, off by about d^2 / 2R.
   const Surface s = Cylinder(110);
@@ -295,32 +332,92 @@ TEST(ExtendFromTemplate, ABentSheetContinuesAlongItsTangent) {
     supported.push_back(mesh.uv[i].x() < 170);
     shape.push_back(supported.back() ? truth.back() : truth.back() + Eigen::Vector3d(0, -60, 0));
   }
-  const std::vector<Eigen::Vector3d> out = ExtendFromTemplate(mesh, shape, supported);
-  double worst = 0, sum = 0;
-  int count = 0;
-  for (size_t i = 0; i < out.size(); ++i)
-    if (!supported[i]) {
-      const double e = (out[i] - truth[i]).norm();
-      worst = std::max(worst, e);
-      sum += e;
-      ++count;
-    }
-  std::printf("bent sheet, 30 mm strip extended: mean %.2f mm, worst %.2f mm\n", sum / count,
-              worst);
+  const auto [mean, worst] = UnsupportedError(
+      ContinueUnsupported(mesh, shape, supported, Mode(Continuation::kTemplate)), truth, supported);
+  std::printf("bent sheet, 30 mm strip continued by the template: mean %.2f mm, worst %.2f mm\n",
+              mean, worst);
   // Tangent continuation from the neighbours' centroid (~40 mm back): d^2 / 2R = 7.3 mm.
-  EXPECT_LT(sum / count, 0.5 * 40.0 * 40.0 / 110);
+  EXPECT_LT(mean, 0.5 * 40.0 * 40.0 / 110);
   EXPECT_LT(worst, 15.0);
   EXPECT_GT(worst, 0.5);  // (a plane is not the cylinder)
 }
 
-TEST(ExtendFromTemplate, TooLittleSupportChangesNothingAndSizesAreChecked) {
+TEST(ContinueUnsupported, BendingCarriesACylinderOnAcrossHalfTheSheet) {
+  // R = 70 mm: the unsupported half (u > 100) turns another 82 degrees. The observed half is
+  // given with 0.2 mm of noise, as an analytical start would be.
+  const Surface s = Cylinder(70);
+  const TriMesh mesh = MakeGridMesh(200, 150, 8);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 0.2);
+  std::vector<Eigen::Vector3d> truth, shape;
+  std::vector<char> supported;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    truth.push_back(s.point(mesh.uv[i].cast<double>()));
+    supported.push_back(mesh.uv[i].x() < 100);
+    shape.push_back(truth.back() + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+  }
+  const auto [template_mean, template_worst] = UnsupportedError(
+      ContinueUnsupported(mesh, shape, supported, Mode(Continuation::kTemplate)), truth, supported);
+  const std::vector<Eigen::Vector3d> bent =
+      ContinueUnsupported(mesh, shape, supported, Mode(Continuation::kBending));
+  const auto [mean, worst] = UnsupportedError(bent, truth, supported);
+  std::printf(
+      "cylinder R 70, half the sheet continued: template mean %.1f mm (worst %.1f), "
+      "bending mean %.2f mm (worst %.2f), edge strain RMS there %.4f\n",
+      template_mean, template_worst, mean, worst, UnsupportedStrainRms(mesh, bent, supported));
+  EXPECT_GT(template_mean, 20.0);  // the plane leaves the sheet far behind
+  EXPECT_LT(mean, 0.1 * template_mean);
+  EXPECT_LT(worst, 0.1 * template_worst);
+  // Lengths kept: the isometric refinement has little to undo.
+  EXPECT_LT(UnsupportedStrainRms(mesh, bent, supported), 0.01);
+}
+
+// The angle between the far edge's direction along u and the cylinder's tangent at u = 100.
+double FarEdgeTurn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& x) {
+  int far = -1, before = -1;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i)
+    if (mesh.uv[i].y() == 0) {
+      if (far < 0 || mesh.uv[i].x() > mesh.uv[far].x()) far = static_cast<int>(i);
+    }
+  for (size_t i = 0; i < mesh.NumVertices(); ++i)
+    if (mesh.uv[i].y() == 0 && mesh.uv[i].x() < mesh.uv[far].x() &&
+        (before < 0 || mesh.uv[i].x() > mesh.uv[before].x()))
+      before = static_cast<int>(i);
+  const Eigen::Vector3d d = (x[far] - x[before]).normalized();
+  const Eigen::Vector3d border = kRotation * Eigen::Vector3d(1, 0, 0);
+  return std::acos(std::clamp(d.dot(border), -1.0, 1.0));
+}
+
+TEST(ContinueUnsupported, ATurnIsNotExtrapolatedPastTheLimit) {
+  // A tight roll (R = 50 mm) continued across 100 mm turns 2 rad past the border; max_turn
+  // stops the rotation that far beyond the supported patch's mean one.
+  const Surface s = Cylinder(50);
+  const TriMesh mesh = MakeGridMesh(200, 150, 8);
+  std::vector<Eigen::Vector3d> shape;
+  std::vector<char> supported;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+    shape.push_back(s.point(mesh.uv[i].cast<double>()));
+    supported.push_back(mesh.uv[i].x() < 100);
+  }
+  ContinuationOptions o = Mode(Continuation::kBending);
+  o.max_turn = 10;
+  const double free_turn = FarEdgeTurn(mesh, ContinueUnsupported(mesh, shape, supported, o));
+  o.max_turn = 0.5;
+  const double limited_turn = FarEdgeTurn(mesh, ContinueUnsupported(mesh, shape, supported, o));
+  std::printf("far edge turned past the border: %.2f rad free, %.2f rad at max_turn 0.5\n",
+              free_turn, limited_turn);
+  EXPECT_NEAR(free_turn, 2.0, 0.2);
+  EXPECT_LT(limited_turn, 0.5);
+}
+
+TEST(ContinueUnsupported, TooLittleSupportChangesNothingAndSizesAreChecked) {
   const TriMesh mesh = BumpTemplate();
   std::vector<Eigen::Vector3d> shape(mesh.NumVertices(), Eigen::Vector3d(1, 2, 3));
   std::vector<char> supported(mesh.NumVertices(), 0);
   supported[0] = supported[1] = 1;
-  EXPECT_EQ(ExtendFromTemplate(mesh, shape, supported), shape);
+  EXPECT_EQ(ContinueUnsupported(mesh, shape, supported), shape);
   supported.pop_back();
-  EXPECT_THROW(ExtendFromTemplate(mesh, shape, supported), std::exception);
+  EXPECT_THROW(ContinueUnsupported(mesh, shape, supported), Error);
 }
 
 }  // namespace

@@ -21,6 +21,7 @@ void RandomSceneOptions::Check() const {
   CheckInRange("RandomSceneOptions", "max_bend_deg", max_bend_deg, 0, 270);
   CheckInRange("RandomSceneOptions", "min_span", min_span, 0.01, 1);
   CheckInRange("RandomSceneOptions", "max_span", max_span, min_span, 1);
+  CheckInRange("RandomSceneOptions", "low_texture_share", low_texture_share, 0, 1);
 }
 
 Json RandomSceneSpec(const RandomSceneOptions& o) {
@@ -31,6 +32,9 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
   };
   auto index = [&](int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng); };
   const int in_db = static_cast<int>(o.textures.size()) - o.distractors;
+  // Drawn apart, so that a seed's scene without low-texture objects is what it always was.
+  std::mt19937_64 texture_rng(o.seed ^ 0x9e3779b97f4a7c15ull);
+  std::uniform_real_distribution<double> unit(0, 1);
   Json objects = Json::array();
   std::vector<double> long_side;
   for (size_t i = 0; i < o.textures.size(); ++i) {
@@ -44,6 +48,8 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
                 {"texture", o.textures[i]},
                 {"size_mm", {std::round(w), std::round(w * aspect)}}};
     if (distractor) obj["in_database"] = false;
+    if (unit(texture_rng) < o.low_texture_share)
+      obj["texture_contrast"] = std::round(100 * (0.15 + 0.2 * unit(texture_rng))) / 100;
     if (!distractor && i % 2 == 1)
       obj["sheet_photo"] = {
           {"angled", true},

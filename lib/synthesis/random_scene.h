@@ -22,6 +22,8 @@ struct RandomSceneOptions {
   // the photo's width drawn in [min_span, max_span] (small: far, few matches).
   double max_bend_deg = 1.2 * 180 / 3.14159265358979323846;  // 1.2 rad
   double min_span = 0.25, max_span = 0.55;
+  // This share of the objects is low-texture: their contrast scaled to 0.15-0.35.
+  double low_texture_share = 0;
   // Fails (defrecon::Error) naming the first option out of its range.
   void Check() const;
 };

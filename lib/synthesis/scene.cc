@@ -65,7 +65,7 @@ std::vector<GaussianBump> ParseBumps(const Json& bj, const std::string& where,
 SceneObject ParseObject(const Json& j, const std::string& where, const std::string& f) {
   CheckKeys(j,
             {"name", "kind", "material", "deformation", "stiffness", "in_database", "texture",
-             "size_mm", "bumps", "sheet_photo", "views"},
+             "texture_contrast", "size_mm", "bumps", "sheet_photo", "views"},
             where, f);
   SceneObject o;
   o.name = RequireObjectName(RequireField(j, "name", where + ": " + f), where, f + ".name");
@@ -87,6 +87,9 @@ SceneObject ParseObject(const Json& j, const std::string& where, const std::stri
     o.in_database = j["in_database"].get<bool>();
   }
   o.texture = RequireString(RequireField(j, "texture", where + ": " + f), where, f + ".texture");
+  o.texture_contrast = NumberOr(j, "texture_contrast", 1.0, where, f);
+  if (!(o.texture_contrast > 0 && o.texture_contrast <= 1))
+    Fail(where, f + ".texture_contrast", "expected 0 < texture_contrast <= 1");
   o.size_mm = JsonVector(RequireField(j, "size_mm", where + ": " + f), where, f + ".size_mm", 2);
   if (!(o.size_mm.minCoeff() > 0)) Fail(where, f + ".size_mm", "expected W, H > 0 mm");
   if (o.kind == "non-developable") {
@@ -219,6 +222,17 @@ ScenePhoto ParsePhoto(const Json& j, const std::string& where, const std::string
 cv::Mat LoadTexture(const fs::path& path, const std::string& where, const std::string& field) {
   if (!fs::exists(path)) Fail(where, field, "no such file: " + path.string());
   return ToFloatBgr(ReadImage(path, false));
+}
+
+// An object's texture, its contrast scaled about its mean colour (a low-texture object).
+cv::Mat ObjectTexture(const SceneSpec& spec, const SceneObject& object) {
+  cv::Mat texture = LoadTexture(spec.Resolve(object.texture.string()), spec.file.string(),
+                                "objects." + object.name + ".texture");
+  if (object.texture_contrast < 1) {
+    const cv::Scalar mean = cv::mean(texture);
+    texture = (texture - mean) * object.texture_contrast + mean;
+  }
+  return texture;
 }
 
 // The background photo scaled to cover the frame and centre-cropped, or plain grey.
@@ -393,8 +407,7 @@ double PrincipalExtentMm(const SurfaceModel& surface) {
 void WriteObjectFolder(const SceneSpec& spec, const SceneObject& object,
                        const fs::path& objects_dir) {
   const std::string where = spec.file.string();
-  const cv::Mat texture = LoadTexture(spec.Resolve(object.texture.string()), where,
-                                      "objects." + object.name + ".texture");
+  const cv::Mat texture = ObjectTexture(spec, object);
   const uint64_t seed = spec.seed * 1000003ull + Fnv1a(object.name);
   Json manifest = {{"name", object.name}, {"kind", object.kind}, {"material", object.material}};
   if (!object.deformation.empty()) manifest["deformation"] = object.deformation;
@@ -502,8 +515,7 @@ GroundTruth WritePhoto(const SceneSpec& spec, size_t photo_index, const fs::path
   for (const SceneInstance& inst : p.instances) {
     const SceneObject& object = *spec.Find(inst.object);
     surfaces.push_back(InstanceSurface(object, inst));
-    textures.push_back(LoadTexture(spec.Resolve(object.texture.string()), spec.file.string(),
-                                   "objects." + object.name + ".texture"));
+    textures.push_back(ObjectTexture(spec, object));
   }
   std::vector<RenderItem> items;
   for (size_t k = 0; k < p.instances.size(); ++k) {

@@ -43,6 +43,7 @@ struct SceneObject {
   std::optional<double> stiffness;
   bool in_database = true;  // false: a distractor, no object folder
   std::filesystem::path texture;
+  double texture_contrast = 1;  // (0, 1]: the texture's contrast about its mean, low = few features
   Eigen::Vector2d size_mm = Eigen::Vector2d::Ones();
   std::vector<GaussianBump> bumps;  // non-developable
   SheetPhotoSpec sheet_photo;

@@ -553,6 +553,50 @@ TEST(RandomScene, IsAValidSpecFixedByTheSeed) {
   for (int k = 0; k <= 3; ++k) EXPECT_GT(counts[k], 0) << k;  // empty to three-object photos
 }
 
+TEST(RandomScene, LowTextureObjectsAreDrawnApartFromTheRest) {
+  RandomSceneOptions o;
+  o.seed = 21;
+  o.photos = 5;
+  for (const char* t : {"starry_night.jpg", "fruits.jpg", "building.jpg", "messi5.jpg"})
+    o.textures.push_back(t);
+  const Json plain = RandomSceneSpec(o);
+  o.low_texture_share = 1;
+  Json low = RandomSceneSpec(o);
+  for (Json& object : low["objects"]) {
+    const double c = object.at("texture_contrast").get<double>();
+    EXPECT_GE(c, 0.15);
+    EXPECT_LE(c, 0.35);
+    object.erase("texture_contrast");
+  }
+  EXPECT_EQ(low, plain);  // a seed's scene is otherwise what it was without them
+}
+
+TEST(Scene, ALowTextureObjectHasItsContrastScaled) {
+  TempDir tmp;
+  const auto spec = [&](const std::string& contrast) {
+    return WriteSpec(tmp.path(), R"({"objects": [{"name": "sheet", "kind": "developable",
+        "texture": )" + Textures("fruits.jpg") +
+                                     R"(, "size_mm": [200, 150],
+        "sheet_photo": {"width": 400})" +
+                                     contrast + "}]}");
+  };
+  // Grey-level spread of the object's database photo.
+  const auto spread = [&](const SceneSpec& s) {
+    WriteObjectFolder(s, s.objects[0], tmp / "objects");
+    cv::Mat grey = cv::imread(ReadManifest(tmp / "objects" / "sheet").ImagePath(0).string(),
+                              cv::IMREAD_GRAYSCALE);
+    cv::Scalar mean, sigma;
+    cv::meanStdDev(grey, mean, sigma);
+    return sigma[0];
+  };
+  const double full = spread(spec("")), low = spread(spec(R"(, "texture_contrast": 0.25)"));
+  std::printf("grey-level spread: %.1f at full contrast, %.1f at 0.25\n", full, low);
+  EXPECT_NEAR(low / full, 0.25, 0.03);  // (the photo's noise adds a little)
+  testing::ExpectError([&] { spec(R"(, "texture_contrast": 0)"); }, "objects[0].texture_contrast");
+  testing::ExpectError([&] { spec(R"(, "texture_contrast": 1.5)"); },
+                       "expected 0 < texture_contrast <= 1");
+}
+
 TEST(RenderOptions, CheckRefusesValuesOutOfRange) {
   using testing::ExpectRefused;
   using O = RenderOptions;

@@ -26,6 +26,9 @@ int RunTool(const std::string& name, const std::string& description, int argc, c
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
+  } catch (const Error& e) {  // an option's value refused by its own parser
+    std::fprintf(stderr, "%s: error: %s\n", name.c_str(), e.what());
+    return 2;
   }
   SetQuiet(common.quiet);
   if (common.threads == 0) {

@@ -1,0 +1,213 @@
+#include "sft/continuation.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "geometry/rigid_pose.h"
+#include "util/error.h"
+
+namespace defrecon {
+
+namespace {
+
+// The k supported vertices nearest to `uv` in the template, with Gaussian weights whose width
+// is the k-th one's distance.
+struct Neighbourhood {
+  std::vector<int> vertices;
+  std::vector<double> weights;
+};
+
+Neighbourhood Nearest(const TriMesh& mesh, const std::vector<int>& anchors,
+                      const Eigen::Vector2d& uv, size_t k,
+                      std::vector<std::pair<double, int>>& scratch) {
+  scratch.resize(anchors.size());
+  for (size_t a = 0; a < anchors.size(); ++a)
+    scratch[a] = {(mesh.uv[anchors[a]].cast<double>() - uv).squaredNorm(), anchors[a]};
+  std::partial_sort(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(k),
+                    scratch.end());
+  const double sigma2 = std::max(scratch[k - 1].first, 1e-12);
+  Neighbourhood out;
+  for (size_t j = 0; j < k; ++j) {
+    out.vertices.push_back(scratch[j].second);
+    out.weights.push_back(std::exp(-0.5 * scratch[j].first / sigma2));
+  }
+  return out;
+}
+
+// The rigid motion taking the template onto the shape over a neighbourhood.
+RigidPose FitNeighbourhood(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& shape,
+                           const Neighbourhood& n) {
+  std::vector<Eigen::Vector3d> from, to;
+  for (int v : n.vertices) {
+    from.push_back(mesh.vertices[v].cast<double>());
+    to.push_back(shape[v]);
+  }
+  return FitRigidPose(from, to, n.weights);
+}
+
+Eigen::Vector3d Log(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+Eigen::Matrix3d Exp(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-12) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+}
+
+// The bending continuation's rotation at an unsupported vertex p: the rotations of a patch of
+// supported vertices (each placed at the centroid of the patch it was fitted on), relative to
+// the patch's mean rotation R0, fitted as w(uv) = c + B (uv - centroid) and evaluated at p.
+Eigen::Matrix3d ContinuedRotation(const Eigen::Vector2d& p, const Eigen::Matrix3d& R0,
+                                  const Neighbourhood& n,
+                                  const std::vector<Eigen::Matrix3d>& rotation,
+                                  const std::vector<Eigen::Vector2d>& rotation_at,
+                                  double max_turn) {
+  double total = 0;
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (size_t j = 0; j < n.vertices.size(); ++j) {
+    centroid += n.weights[j] * rotation_at[n.vertices[j]];
+    total += n.weights[j];
+  }
+  if (!(total > 0)) return R0;
+  centroid /= total;
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d rhs = Eigen::Matrix3d::Zero();
+  for (size_t j = 0; j < n.vertices.size(); ++j) {
+    const int v = n.vertices[j];
+    const Eigen::Vector2d d = rotation_at[v] - centroid;
+    const Eigen::Vector3d row(1, d.x(), d.y());
+    M += n.weights[j] * row * row.transpose();
+    rhs += n.weights[j] * row * Log(rotation[v] * R0.transpose()).transpose();
+  }
+  // A faint ridge on the trend: a direction the patch does not span gets none.
+  const double ridge = 1e-6 * (M(1, 1) + M(2, 2));
+  M(1, 1) += ridge;
+  M(2, 2) += ridge;
+  const Eigen::Matrix3d coefficients = M.fullPivLu().solve(rhs);
+  const Eigen::Vector2d d = p - centroid;
+  Eigen::Vector3d w =
+      (coefficients.row(0) + d.x() * coefficients.row(1) + d.y() * coefficients.row(2)).transpose();
+  if (!w.allFinite()) return R0;
+  if (w.norm() > max_turn) w *= max_turn / w.norm();
+  return Exp(w) * R0;
+}
+
+}  // namespace
+
+Continuation ParseContinuation(const std::string& name) {
+  if (name == "bending") return Continuation::kBending;
+  if (name == "template") return Continuation::kTemplate;
+  Fail("", "--continuation", "expected bending or template, got \"" + name + "\"");
+}
+
+std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
+                                                 const std::vector<Eigen::Vector3d>& shape,
+                                                 const std::vector<char>& supported,
+                                                 const ContinuationOptions& options) {
+  const size_t n = mesh.vertices.size();
+  if (shape.size() != n || supported.size() != n)
+    Fail("ContinueUnsupported", "shape", "expected one position and one flag per vertex");
+  std::vector<int> anchors;
+  for (size_t i = 0; i < n; ++i)
+    if (supported[i]) anchors.push_back(static_cast<int>(i));
+  std::vector<Eigen::Vector3d> out = shape;
+  if (anchors.size() < 3 || anchors.size() == n) return out;
+  const size_t k = std::min(anchors.size(), static_cast<size_t>(std::max(options.neighbours, 3)));
+  std::vector<std::pair<double, int>> scratch;
+
+  // The template moved rigidly onto each unsupported vertex's neighbours: the kTemplate
+  // result, and the kBending one's reference rotation and fallback.
+  std::vector<int> unknown(n, -1);
+  std::vector<int> unsupported;
+  std::vector<Eigen::Matrix3d> rotation(n, Eigen::Matrix3d::Identity());
+  std::vector<Neighbourhood> near(n);
+  for (size_t i = 0; i < n; ++i) {
+    if (supported[i]) continue;
+    unknown[i] = static_cast<int>(unsupported.size());
+    unsupported.push_back(static_cast<int>(i));
+    near[i] = Nearest(mesh, anchors, mesh.uv[i].cast<double>(), k, scratch);
+    const RigidPose pose = FitNeighbourhood(mesh, shape, near[i]);
+    out[i] = pose.Apply(mesh.vertices[i].cast<double>());
+    rotation[i] = pose.R;
+  }
+  if (options.mode == Continuation::kTemplate) return out;
+
+  // Each supported vertex's rotation, from the patch of supported vertices around it, placed
+  // at the patch's (weighted) centroid: at the border the patch lies to one side.
+  const size_t kr =
+      std::min(anchors.size(), static_cast<size_t>(std::max(options.rotation_neighbours, 3)));
+  std::vector<Eigen::Vector2d> rotation_at(n, Eigen::Vector2d::Zero());
+  for (int a : anchors) {
+    const Neighbourhood patch = Nearest(mesh, anchors, mesh.uv[a].cast<double>(), kr, scratch);
+    rotation[a] = FitNeighbourhood(mesh, shape, patch).R;
+    double total = 0;
+    for (size_t j = 0; j < patch.vertices.size(); ++j) {
+      rotation_at[a] += patch.weights[j] * mesh.uv[patch.vertices[j]].cast<double>();
+      total += patch.weights[j];
+    }
+    rotation_at[a] /= total;
+  }
+  // The trend is fitted on the patch around the nearest supported vertex: the supported
+  // vertices nearest to a far unsupported one lie along the border, which has no extent
+  // across it.
+  for (int i : unsupported) {
+    const Neighbourhood patch =
+        Nearest(mesh, anchors, mesh.uv[near[i].vertices[0]].cast<double>(), k, scratch);
+    rotation[i] =
+        ContinuedRotation(mesh.uv[i].cast<double>(), FitNeighbourhood(mesh, shape, patch).R, patch,
+                          rotation, rotation_at, options.max_turn);
+  }
+
+  // Positions: every edge touching an unsupported vertex is the template's edge turned by its
+  // ends' mean rotation, X_a - X_b = R_ab (T_a - T_b), in least squares with the supported
+  // positions fixed; a faint pull towards the rigid continuation keeps a part that touches no
+  // supported vertex (a separate piece of the mesh) in place.
+  const int m = static_cast<int>(unsupported.size());
+  constexpr double kPull = 1e-4;
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(m, 3);
+  for (int j = 0; j < m; ++j) {
+    triplets.emplace_back(j, j, kPull);
+    rhs.row(j) = kPull * out[unsupported[j]].transpose();
+  }
+  for (const auto& [a, b] : MeshEdges(mesh)) {
+    const int ua = unknown[a], ub = unknown[b];
+    if (ua < 0 && ub < 0) continue;
+    const Eigen::Vector3d e =
+        0.5 * (rotation[a] + rotation[b]) * (mesh.vertices[a] - mesh.vertices[b]).cast<double>();
+    // (X_a - X_b - e)^2: d/dX_a = X_a - X_b - e, d/dX_b = -(X_a - X_b - e).
+    if (ua >= 0) {
+      triplets.emplace_back(ua, ua, 1.0);
+      rhs.row(ua) += e.transpose();
+      if (ub >= 0)
+        triplets.emplace_back(ua, ub, -1.0);
+      else
+        rhs.row(ua) += shape[b].transpose();
+    }
+    if (ub >= 0) {
+      triplets.emplace_back(ub, ub, 1.0);
+      rhs.row(ub) -= e.transpose();
+      if (ua >= 0)
+        triplets.emplace_back(ub, ua, -1.0);
+      else
+        rhs.row(ub) += shape[a].transpose();
+    }
+  }
+  Eigen::SparseMatrix<double> A(m, m);
+  A.setFromTriplets(triplets.begin(), triplets.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+  if (solver.info() != Eigen::Success) return out;
+  const Eigen::MatrixXd x = solver.solve(rhs);
+  if (solver.info() != Eigen::Success || !x.allFinite()) return out;
+  for (int j = 0; j < m; ++j) out[unsupported[j]] = x.row(j).transpose();
+  return out;
+}
+
+}  // namespace defrecon
