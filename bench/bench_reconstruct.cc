@@ -146,18 +146,19 @@ int main() {
     std::printf("%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
                 total, RmseMm(templ, r.mesh, Truth), total / sift_ms);
   }
-  // Half the sheet unmatched (u > 125): the unsupported half continued from the matched one,
+  // The sheet unmatched past u = 175 (30%): that part continued from the matched one,
   // by the template or by carrying its bending on (then refined once more).
-  const Scene half = MakeScene(templ, camera, Truth, 125);
+  const Scene partial = MakeScene(templ, camera, Truth, 175);
   for (Continuation mode : {Continuation::kTemplate, Continuation::kBending}) {
     ReconstructionOptions options;
     options.continuation.mode = mode;
     ObjectReconstruction r;
-    const double total = MedianMs(
-        5, [&] { r = ReconstructObject(templ, {}, half.features, half.warp, camera, options); });
+    const double total = MedianMs(5, [&] {
+      r = ReconstructObject(templ, {}, partial.features, partial.warp, camera, options);
+    });
     std::printf(
         "%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n",
-        mode == Continuation::kTemplate ? "half unmatched, template" : "half unmatched, bending",
+        mode == Continuation::kTemplate ? "30% unmatched, template" : "30% unmatched, bending",
         r.analytic_ms, r.refine_ms, total, RmseMm(templ, r.mesh, Truth), total / sift_ms);
   }
   // The rigid model on a board: PnP and the 6-DoF refinement (issue target: <= 5 ms, pose

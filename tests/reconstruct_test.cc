@@ -313,6 +313,15 @@ TEST_F(Reconstruct, RealGraffitiPhotoIsPlanar) {
   EXPECT_LT(rms_to_plane / size, 0.005);
 }
 
+TEST(ReconstructTool, AnUnknownContinuationIsAUsageError) {
+  const testing::CommandResult r =
+      testing::RunTool("reconstruct", "--continuation flat some/photo");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--continuation: expected bending or template, got \"flat\""),
+            std::string::npos)
+      << r.err;
+}
+
 TEST_F(Reconstruct, MissingWarpsAreAnErrorNamingTheFile) {
   ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
   const fs::path out = tmp_ / "ooo";

@@ -37,6 +37,7 @@ void ReconstructionOptions::Check() const {
   CheckAtLeast(where, "uncalibrated_isometry_weight", uncalibrated_isometry_weight, 0);
   CheckFinite(where, "support_radius_mm", support_radius_mm);  // negative: no support test
   CheckAtLeast(where, "support_matches", support_matches, 1);
+  CheckAtLeast(where, "max_continued_cost_ratio", max_continued_cost_ratio, 0);
   CheckAtLeast(where, "rigid_max_rms_ratio", rigid_max_rms_ratio, 0);
   CheckInRange(where, "min_valid_fraction", min_valid_fraction, 0, 1);
   CheckPositive(where, "max_reprojection_rms_px", max_reprojection_rms_px);
@@ -169,17 +170,21 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   }
   // The unsupported part continued once more, from the refined supported part (better
   // determined than the analytical one, and the only bent one when the rigid start won), and
-  // refined again.
+  // refined again. The matches do not see that part, so the cost should not change; when it
+  // rises the continuation pulled on the matched part, and the first refinement stays.
   const bool some_unsupported =
       out.supported_vertices > 0 && out.supported_vertices < static_cast<int>(templ.NumVertices());
   if (options.refine && some_unsupported && continuation.mode == Continuation::kBending) {
     RefineOptions refine = options.refine_options;
     if (camera.IsDefault()) refine.isometry_weight = options.uncalibrated_isometry_weight;
     RefineReport report;
-    vertices = model->Refine(input, ContinueUnsupported(templ, vertices, supported, continuation),
-                             refine, &report);
-    report.iterations += out.refine.iterations;
-    out.refine = report;
+    std::vector<Eigen::Vector3d> continued = model->Refine(
+        input, ContinueUnsupported(templ, vertices, supported, continuation), refine, &report);
+    if (report.final_cost <= options.max_continued_cost_ratio * best) {
+      report.iterations += out.refine.iterations;
+      out.refine = report;
+      vertices = std::move(continued);
+    }
   }
   if (options.refine) out.refine_ms = refine_clock.Ms();
   out.mesh.faces = templ.faces;
