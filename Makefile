@@ -25,7 +25,7 @@ DEB_PACKAGES := build-essential cmake pkg-config \
 # Only for make fuzz (clang with libFuzzer, ~300 MB): not installed by deps.
 FUZZ_PACKAGES := clang libclang-rt-14-dev
 
-.PHONY: all deps fuzz-deps build test test-sanitize fuzz demo eval eval-models calibrate-confidence eval-confidence install package bench bench-slurm format clean
+.PHONY: all deps fuzz-deps build test test-sanitize fuzz demo eval eval-models calibrate-confidence eval-confidence eval-hard install package bench bench-slurm format clean
 
 all: build
 
@@ -136,6 +136,14 @@ calibrate-confidence: build
 eval-confidence: build
 	bench/confidence_set.sh $(CONFIDENCE_OUT)/heldout-$(HELDOUT_SEED) $(BIN) $(HELDOUT_SEED) \
 	  $(HELDOUT_PHOTOS) | sed -n '/^detection/p;/^confidence/,$$p'
+
+# The hard cases of issue 17 (bends to 180 degrees, low-texture and hidden sheets) on a random
+# synth-scene set, broken down by what makes them hard (bench/hard_set.sh).
+HARD_OUT ?= hard_out
+HARD_SEED ?= 9301
+HARD_PHOTOS ?= 100
+eval-hard: build
+	bench/hard_set.sh $(HARD_OUT)/seed-$(HARD_SEED) $(BIN) $(HARD_SEED) $(HARD_PHOTOS)
 
 bench: build
 	cmake --build $(BUILD_DIR) -j$(JOBS) --target benchmarks
