@@ -37,7 +37,6 @@ void ReconstructionOptions::Check() const {
   CheckAtLeast(where, "uncalibrated_isometry_weight", uncalibrated_isometry_weight, 0);
   CheckFinite(where, "support_radius_mm", support_radius_mm);  // negative: no support test
   CheckAtLeast(where, "support_matches", support_matches, 1);
-  CheckAtLeast(where, "max_continued_cost_ratio", max_continued_cost_ratio, 0);
   CheckAtLeast(where, "rigid_max_rms_ratio", rigid_max_rms_ratio, 0);
   CheckInRange(where, "min_valid_fraction", min_valid_fraction, 0, 1);
   CheckPositive(where, "max_reprojection_rms_px", max_reprojection_rms_px);
@@ -97,7 +96,12 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     supported =
         SupportedVertices(templ, warp.inliers, options.support_radius_mm, options.support_matches);
     out.supported_vertices = static_cast<int>(std::count(supported.begin(), supported.end(), 1));
-    shape.vertices = ContinueUnsupported(templ, shape.vertices, supported, continuation);
+    // The analytical start is continued by the template: its border is where the warp's
+    // derivatives are least certain, too unsure a bend to carry on (that is done below, from
+    // the refined shape).
+    ContinuationOptions rest = continuation;
+    rest.mode = Continuation::kTemplate;
+    shape.vertices = ContinueUnsupported(templ, shape.vertices, supported, rest);
   } else {
     out.supported_vertices = static_cast<int>(templ.NumVertices());
   }
@@ -168,23 +172,16 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
       out.initial_shape = start.name;
     }
   }
-  // The unsupported part continued once more, from the refined supported part (better
-  // determined than the analytical one, and the only bent one when the rigid start won), and
-  // refined again. The matches do not see that part, so the cost should not change; when it
-  // rises the continuation pulled on the matched part, and the first refinement stays.
-  const bool some_unsupported =
-      out.supported_vertices > 0 && out.supported_vertices < static_cast<int>(templ.NumVertices());
-  if (options.refine && some_unsupported && continuation.mode == Continuation::kBending) {
-    RefineOptions refine = options.refine_options;
-    if (camera.IsDefault()) refine.isometry_weight = options.uncalibrated_isometry_weight;
-    RefineReport report;
-    std::vector<Eigen::Vector3d> continued = model->Refine(
-        input, ContinueUnsupported(templ, vertices, supported, continuation), refine, &report);
-    if (report.final_cost <= options.max_continued_cost_ratio * best) {
-      report.iterations += out.refine.iterations;
-      out.refine = report;
-      vertices = std::move(continued);
-    }
+  // The unsupported part continued from the refined supported part (better determined than
+  // the analytical one, and the only bent one when the rigid start won). Not refined again: no
+  // match sees that part, the continuation keeps its lengths, and a second refinement let the
+  // seam's strain pull on the matched part (bench_reconstruct's partly matched sheet: 3.6 mm
+  // off there instead of 1.1 mm) at twice the cost.
+  if (out.supported_vertices > 0 &&
+      out.supported_vertices < static_cast<int>(templ.NumVertices()) &&
+      continuation.mode == Continuation::kBending) {
+    vertices = ContinueUnsupported(templ, vertices, supported, continuation);
+    out.refine.isometry_rms = IsometryRms(templ, vertices);
   }
   if (options.refine) out.refine_ms = refine_clock.Ms();
   out.mesh.faces = templ.faces;

@@ -27,8 +27,6 @@ struct ReconstructionOptions {
   double support_radius_mm = 15;
   int support_matches = 3;
   ContinuationOptions continuation;
-  // The continued shape's refinement is kept when its cost is at most this x the first one's.
-  double max_continued_cost_ratio = 1.1;
   // Also pose the template rigidly (PnP on the inliers), refine from it too and keep whichever
   // refinement ends at the lower cost: an object that did not deform (most often a
   // non-developable one) is then its template, even where it has no matches.

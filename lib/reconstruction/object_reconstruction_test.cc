@@ -232,7 +232,6 @@ TEST(ReconstructionOptions, CheckRefusesValuesOutOfRange) {
                    [](O& o) { o.uncalibrated_isometry_weight = -1; });
   ExpectRefused<O>("support_radius_mm", [](O& o) { o.support_radius_mm = std::nan(""); });
   ExpectRefused<O>("support_matches", [](O& o) { o.support_matches = 0; });
-  ExpectRefused<O>("max_continued_cost_ratio", [](O& o) { o.max_continued_cost_ratio = -1; });
   ExpectRefused<O>("rigid_max_rms_ratio", [](O& o) { o.rigid_max_rms_ratio = -1; });
   ExpectRefused<O>("min_valid_fraction", [](O& o) { o.min_valid_fraction = 1.5; });
   ExpectRefused<O>("max_reprojection_rms_px", [](O& o) { o.max_reprojection_rms_px = 0; });

@@ -157,9 +157,11 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
   // The trend is fitted on the patch around the nearest supported vertex: the supported
   // vertices nearest to a far unsupported one lie along the border, which has no extent
   // across it.
+  const size_t kt =
+      std::min(anchors.size(), static_cast<size_t>(std::max(options.trend_neighbours, 3)));
   for (int i : unsupported) {
     const Neighbourhood patch =
-        Nearest(mesh, anchors, mesh.uv[near[i].vertices[0]].cast<double>(), k, scratch);
+        Nearest(mesh, anchors, mesh.uv[near[i].vertices[0]].cast<double>(), kt, scratch);
     rotation[i] =
         ContinuedRotation(mesh.uv[i].cast<double>(), FitNeighbourhood(mesh, shape, patch).R, patch,
                           rotation, rotation_at, options.max_turn);

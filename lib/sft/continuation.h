@@ -17,8 +17,7 @@ enum class Continuation {
   // surface's rotation, fitted linearly in the template coordinates over the nearest supported
   // vertices, says it has turned by then (a cylinder continues as the same cylinder), and the
   // positions follow by integrating the template's edges turned that way (least squares, the
-  // supported positions fixed). Lengths are kept to first order, so the isometric refinement
-  // has nothing to undo.
+  // supported positions fixed). Lengths are kept to first order.
   kBending,
 };
 
@@ -32,6 +31,10 @@ struct ContinuationOptions {
   int neighbours = 24;
   // Supported vertices over which each supported vertex's own rotation is fitted.
   int rotation_neighbours = 12;
+  // Supported vertices, around the nearest one, over which the rotation's trend is fitted
+  // (twice `neighbours`: the border's rotations are the least certain; bench/hard_set.sh
+  // development seeds 7101 and 7102 gained 4 of 109 objects under 2% over 24).
+  int trend_neighbours = 48;
   // The continued rotation is at most this far (radians) from the neighbours' mean rotation:
   // a badly determined trend extrapolated across a wide gap must not roll the sheet up.
   double max_turn = 1.6;
