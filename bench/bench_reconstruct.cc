@@ -146,8 +146,8 @@ int main() {
     std::printf("%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n", s.name, r.analytic_ms, r.refine_ms,
                 total, RmseMm(templ, r.mesh, Truth), total / sift_ms);
   }
-  // The sheet unmatched past u = 175 (30%): that part continued from the matched one,
-  // by the template or by carrying its bending on (then refined once more).
+  // The sheet unmatched past u = 175 (30%): that part continued from the matched one, by the
+  // template or by carrying its bending on.
   const Scene partial = MakeScene(templ, camera, Truth, 175);
   for (Continuation mode : {Continuation::kTemplate, Continuation::kBending}) {
     ReconstructionOptions options;

@@ -6,7 +6,7 @@
 # batch-reconstructed, evaluated, and the accepted objects' errors broken down by what makes
 # them hard (bench/hard_set_summary.py, also WORK/hard_set.json).
 #   bench/hard_set.sh WORK BIN SEED PHOTOS
-# Development used seeds 7101 and the calibration seeds 7001-7003; measure on others.
+# Development used seeds 7101, 7102 and the calibration seeds 7001-7003; measure on others.
 set -euo pipefail
 [ $# -eq 4 ] || { echo "usage: $0 WORK BIN SEED PHOTOS" >&2; exit 2; }
 here=$(cd "$(dirname "$0")" && pwd)

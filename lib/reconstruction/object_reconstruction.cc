@@ -33,6 +33,7 @@ std::vector<char> SupportedVertices(const TriMesh& templ, const std::vector<Warp
 
 void ReconstructionOptions::Check() const {
   refine_options.Check();
+  continuation.Check();
   const char* where = "ReconstructionOptions";
   CheckAtLeast(where, "uncalibrated_isometry_weight", uncalibrated_isometry_weight, 0);
   CheckFinite(where, "support_radius_mm", support_radius_mm);  // negative: no support test
@@ -175,8 +176,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   // The unsupported part continued from the refined supported part (better determined than
   // the analytical one, and the only bent one when the rigid start won). Not refined again: no
   // match sees that part, the continuation keeps its lengths, and a second refinement let the
-  // seam's strain pull on the matched part (bench_reconstruct's partly matched sheet: 3.6 mm
-  // off there instead of 1.1 mm) at twice the cost.
+  // seam's strain pull on the matched part, at twice the cost.
   if (out.supported_vertices > 0 &&
       out.supported_vertices < static_cast<int>(templ.NumVertices()) &&
       continuation.mode == Continuation::kBending) {

@@ -38,7 +38,8 @@ struct ReconstructionOptions {
   // The model turning an accepted object's figures into its confidence and vertex quality;
   // null: the calibrated one (ConfidenceModel::Calibrated).
   const ConfidenceModel* confidence_model = nullptr;
-  // Fails (defrecon::Error) naming the first option out of its range, refine_options' included.
+  // Fails (defrecon::Error) naming the first option out of its range, refine_options' and
+  // continuation's included.
   void Check() const;
 };
 

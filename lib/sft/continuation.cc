@@ -6,10 +6,12 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <utility>
 
 #include "geometry/rigid_pose.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace defrecon {
 
@@ -22,12 +24,12 @@ struct Neighbourhood {
   std::vector<double> weights;
 };
 
-Neighbourhood Nearest(const TriMesh& mesh, const std::vector<int>& anchors,
-                      const Eigen::Vector2d& uv, size_t k,
+Neighbourhood Nearest(const std::vector<Eigen::Vector2d>& uv, const std::vector<int>& anchors,
+                      const Eigen::Vector2d& p, size_t k,
                       std::vector<std::pair<double, int>>& scratch) {
   scratch.resize(anchors.size());
   for (size_t a = 0; a < anchors.size(); ++a)
-    scratch[a] = {(mesh.uv[anchors[a]].cast<double>() - uv).squaredNorm(), anchors[a]};
+    scratch[a] = {(uv[anchors[a]] - p).squaredNorm(), anchors[a]};
   std::partial_sort(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(k),
                     scratch.end());
   const double sigma2 = std::max(scratch[k - 1].first, 1e-12);
@@ -37,6 +39,18 @@ Neighbourhood Nearest(const TriMesh& mesh, const std::vector<int>& anchors,
     out.weights.push_back(std::exp(-0.5 * scratch[j].first / sigma2));
   }
   return out;
+}
+
+// The weighted mean of the points `at` (one per vertex) over a neighbourhood (its weights are
+// positive: the k-th nearest gets exp(-1/2)).
+Eigen::Vector2d WeightedMean(const Neighbourhood& n, const std::vector<Eigen::Vector2d>& at) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double total = 0;
+  for (size_t j = 0; j < n.vertices.size(); ++j) {
+    sum += n.weights[j] * at[n.vertices[j]];
+    total += n.weights[j];
+  }
+  return sum / total;
 }
 
 // The rigid motion taking the template onto the shape over a neighbourhood.
@@ -61,27 +75,37 @@ Eigen::Matrix3d Exp(const Eigen::Vector3d& w) {
   return Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
 }
 
-// The bending continuation's rotation at an unsupported vertex p: the rotations of a patch of
-// supported vertices (each placed at the centroid of the patch it was fitted on), relative to
-// the patch's mean rotation R0, fitted as w(uv) = c + B (uv - centroid) and evaluated at p.
-Eigen::Matrix3d ContinuedRotation(const Eigen::Vector2d& p, const Eigen::Matrix3d& R0,
-                                  const Neighbourhood& n,
-                                  const std::vector<Eigen::Matrix3d>& rotation,
-                                  const std::vector<Eigen::Vector2d>& rotation_at,
-                                  double max_turn) {
-  double total = 0;
+// The rotation field around a patch of supported vertices, relative to the patch's mean
+// rotation R0: w(uv) = c + B (uv - centroid), each rotation placed at the centroid of the
+// patch it was fitted on.
+struct RotationTrend {
+  Eigen::Matrix3d R0 = Eigen::Matrix3d::Identity();
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
-  for (size_t j = 0; j < n.vertices.size(); ++j) {
-    centroid += n.weights[j] * rotation_at[n.vertices[j]];
-    total += n.weights[j];
+  Eigen::Matrix3d coefficients = Eigen::Matrix3d::Zero();  // rows c, B's u and v columns
+
+  // The rotation the trend reaches at p, at most max_turn from R0.
+  Eigen::Matrix3d At(const Eigen::Vector2d& p, double max_turn) const {
+    const Eigen::Vector2d d = p - centroid;
+    Eigen::Vector3d w =
+        (coefficients.row(0) + d.x() * coefficients.row(1) + d.y() * coefficients.row(2))
+            .transpose();
+    if (!w.allFinite()) return R0;
+    if (w.norm() > max_turn) w *= max_turn / w.norm();
+    return Exp(w) * R0;
   }
-  if (!(total > 0)) return R0;
-  centroid /= total;
+};
+
+RotationTrend FitTrend(const Neighbourhood& n, const Eigen::Matrix3d& R0,
+                       const std::vector<Eigen::Matrix3d>& rotation,
+                       const std::vector<Eigen::Vector2d>& rotation_at) {
+  RotationTrend trend;
+  trend.R0 = R0;
+  trend.centroid = WeightedMean(n, rotation_at);
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d rhs = Eigen::Matrix3d::Zero();
   for (size_t j = 0; j < n.vertices.size(); ++j) {
     const int v = n.vertices[j];
-    const Eigen::Vector2d d = rotation_at[v] - centroid;
+    const Eigen::Vector2d d = rotation_at[v] - trend.centroid;
     const Eigen::Vector3d row(1, d.x(), d.y());
     M += n.weights[j] * row * row.transpose();
     rhs += n.weights[j] * row * Log(rotation[v] * R0.transpose()).transpose();
@@ -90,16 +114,19 @@ Eigen::Matrix3d ContinuedRotation(const Eigen::Vector2d& p, const Eigen::Matrix3
   const double ridge = 1e-6 * (M(1, 1) + M(2, 2));
   M(1, 1) += ridge;
   M(2, 2) += ridge;
-  const Eigen::Matrix3d coefficients = M.fullPivLu().solve(rhs);
-  const Eigen::Vector2d d = p - centroid;
-  Eigen::Vector3d w =
-      (coefficients.row(0) + d.x() * coefficients.row(1) + d.y() * coefficients.row(2)).transpose();
-  if (!w.allFinite()) return R0;
-  if (w.norm() > max_turn) w *= max_turn / w.norm();
-  return Exp(w) * R0;
+  trend.coefficients = M.fullPivLu().solve(rhs);
+  return trend;
 }
 
 }  // namespace
+
+void ContinuationOptions::Check() const {
+  const char* where = "ContinuationOptions";
+  CheckAtLeast(where, "neighbours", neighbours, 3);
+  CheckAtLeast(where, "rotation_neighbours", rotation_neighbours, 3);
+  CheckAtLeast(where, "trend_neighbours", trend_neighbours, 3);
+  CheckAtLeast(where, "max_turn", max_turn, 0);
+}
 
 Continuation ParseContinuation(const std::string& name) {
   if (name == "bending") return Continuation::kBending;
@@ -111,6 +138,7 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
                                                  const std::vector<Eigen::Vector3d>& shape,
                                                  const std::vector<char>& supported,
                                                  const ContinuationOptions& options) {
+  options.Check();
   const size_t n = mesh.vertices.size();
   if (shape.size() != n || supported.size() != n)
     Fail("ContinueUnsupported", "shape", "expected one position and one flag per vertex");
@@ -119,7 +147,9 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
     if (supported[i]) anchors.push_back(static_cast<int>(i));
   std::vector<Eigen::Vector3d> out = shape;
   if (anchors.size() < 3 || anchors.size() == n) return out;
-  const size_t k = std::min(anchors.size(), static_cast<size_t>(std::max(options.neighbours, 3)));
+  std::vector<Eigen::Vector2d> uv(n);
+  for (size_t i = 0; i < n; ++i) uv[i] = mesh.uv[i].cast<double>();
+  const size_t k = std::min(anchors.size(), static_cast<size_t>(options.neighbours));
   std::vector<std::pair<double, int>> scratch;
 
   // The template moved rigidly onto each unsupported vertex's neighbours: the kTemplate
@@ -132,7 +162,7 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
     if (supported[i]) continue;
     unknown[i] = static_cast<int>(unsupported.size());
     unsupported.push_back(static_cast<int>(i));
-    near[i] = Nearest(mesh, anchors, mesh.uv[i].cast<double>(), k, scratch);
+    near[i] = Nearest(uv, anchors, uv[i], k, scratch);
     const RigidPose pose = FitNeighbourhood(mesh, shape, near[i]);
     out[i] = pose.Apply(mesh.vertices[i].cast<double>());
     rotation[i] = pose.R;
@@ -141,30 +171,25 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
 
   // Each supported vertex's rotation, from the patch of supported vertices around it, placed
   // at the patch's (weighted) centroid: at the border the patch lies to one side.
-  const size_t kr =
-      std::min(anchors.size(), static_cast<size_t>(std::max(options.rotation_neighbours, 3)));
+  const size_t kr = std::min(anchors.size(), static_cast<size_t>(options.rotation_neighbours));
   std::vector<Eigen::Vector2d> rotation_at(n, Eigen::Vector2d::Zero());
   for (int a : anchors) {
-    const Neighbourhood patch = Nearest(mesh, anchors, mesh.uv[a].cast<double>(), kr, scratch);
+    const Neighbourhood patch = Nearest(uv, anchors, uv[a], kr, scratch);
     rotation[a] = FitNeighbourhood(mesh, shape, patch).R;
-    double total = 0;
-    for (size_t j = 0; j < patch.vertices.size(); ++j) {
-      rotation_at[a] += patch.weights[j] * mesh.uv[patch.vertices[j]].cast<double>();
-      total += patch.weights[j];
-    }
-    rotation_at[a] /= total;
+    rotation_at[a] = WeightedMean(patch, uv);
   }
-  // The trend is fitted on the patch around the nearest supported vertex: the supported
-  // vertices nearest to a far unsupported one lie along the border, which has no extent
-  // across it.
-  const size_t kt =
-      std::min(anchors.size(), static_cast<size_t>(std::max(options.trend_neighbours, 3)));
+  // The trend is fitted on the patch around the nearest supported vertex (once per such
+  // vertex: many unsupported ones share it): the supported vertices nearest to a far
+  // unsupported one lie along the border, which has no extent across it.
+  const size_t kt = std::min(anchors.size(), static_cast<size_t>(options.trend_neighbours));
+  std::vector<std::optional<RotationTrend>> trends(n);
   for (int i : unsupported) {
-    const Neighbourhood patch =
-        Nearest(mesh, anchors, mesh.uv[near[i].vertices[0]].cast<double>(), kt, scratch);
-    rotation[i] =
-        ContinuedRotation(mesh.uv[i].cast<double>(), FitNeighbourhood(mesh, shape, patch).R, patch,
-                          rotation, rotation_at, options.max_turn);
+    std::optional<RotationTrend>& trend = trends[near[i].vertices[0]];
+    if (!trend) {
+      const Neighbourhood patch = Nearest(uv, anchors, uv[near[i].vertices[0]], kt, scratch);
+      trend = FitTrend(patch, FitNeighbourhood(mesh, shape, patch).R, rotation, rotation_at);
+    }
+    rotation[i] = trend->At(uv[i], options.max_turn);
   }
 
   // Positions: every edge touching an unsupported vertex is the template's edge turned by its

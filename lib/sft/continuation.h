@@ -14,8 +14,9 @@ enum class Continuation {
   // the template is flat, whatever the observed part does at its border.
   kTemplate,
   // The observed part's bending carried on: each unsupported vertex turns as far as the
-  // surface's rotation, fitted linearly in the template coordinates over the nearest supported
-  // vertices, says it has turned by then (a cylinder continues as the same cylinder), and the
+  // surface's rotation, fitted linearly in the template coordinates over the supported patch
+  // around the nearest supported vertex, says it has turned by then (a cylinder continues as the
+  // same cylinder), and the
   // positions follow by integrating the template's edges turned that way (least squares, the
   // supported positions fixed). Lengths are kept to first order.
   kBending,
@@ -32,12 +33,14 @@ struct ContinuationOptions {
   // Supported vertices over which each supported vertex's own rotation is fitted.
   int rotation_neighbours = 12;
   // Supported vertices, around the nearest one, over which the rotation's trend is fitted
-  // (twice `neighbours`: the border's rotations are the least certain; bench/hard_set.sh
-  // development seeds 7101 and 7102 gained 4 of 109 objects under 2% over 24).
+  // (twice `neighbours`: the border's rotations are the least certain; README, Deformation
+  // models, gives what it was chosen on).
   int trend_neighbours = 48;
-  // The continued rotation is at most this far (radians) from the neighbours' mean rotation:
-  // a badly determined trend extrapolated across a wide gap must not roll the sheet up.
+  // The continued rotation is at most this far (radians) from the patch's mean rotation: a
+  // badly determined trend extrapolated across a wide gap must not roll the sheet up.
   double max_turn = 1.6;
+  // Fails (defrecon::Error) naming the first option out of its range.
+  void Check() const;
 };
 
 // Vertices of `shape` not `supported` by matches (one flag per vertex) get positions

@@ -410,6 +410,15 @@ TEST(ContinueUnsupported, ATurnIsNotExtrapolatedPastTheLimit) {
   EXPECT_LT(limited_turn, 0.5);
 }
 
+TEST(ContinuationOptions, CheckRefusesValuesOutOfRange) {
+  using testing::ExpectRefused;
+  using O = ContinuationOptions;
+  ExpectRefused<O>("neighbours", [](O& o) { o.neighbours = 2; });
+  ExpectRefused<O>("rotation_neighbours", [](O& o) { o.rotation_neighbours = 0; });
+  ExpectRefused<O>("trend_neighbours", [](O& o) { o.trend_neighbours = 1; });
+  ExpectRefused<O>("max_turn", [](O& o) { o.max_turn = -0.1; });
+}
+
 TEST(ContinueUnsupported, TooLittleSupportChangesNothingAndSizesAreChecked) {
   const TriMesh mesh = BumpTemplate();
   std::vector<Eigen::Vector3d> shape(mesh.NumVertices(), Eigen::Vector3d(1, 2, 3));
