@@ -12,6 +12,7 @@
 #include "features/sift_extractor.h"
 #include "objectdb/object_database.h"
 #include "reconstruction/object_reconstruction.h"
+#include "sft/continuation.h"
 #include "warp/tps_warp.h"
 
 using namespace defrecon;
@@ -160,6 +161,33 @@ int main() {
         "%-24s %10.1f %10.1f %10.1f %12.3f %8.3f\n",
         mode == Continuation::kTemplate ? "30% unmatched, template" : "30% unmatched, bending",
         r.analytic_ms, r.refine_ms, total, RmseMm(templ, r.mesh, Truth), total / sift_ms);
+  }
+  // The continuation's own share: each mode alone on the true shape, the vertices past
+  // u = 185 (about those the support test leaves unsupported here) to continue.
+  {
+    std::vector<Eigen::Vector3d> truth;
+    std::vector<char> supported;
+    for (size_t i = 0; i < templ.NumVertices(); ++i) {
+      truth.push_back(Truth(templ.uv[i].cast<double>()));
+      supported.push_back(templ.uv[i].x() < 185);
+    }
+    for (Continuation mode : {Continuation::kTemplate, Continuation::kBending}) {
+      ContinuationOptions options;
+      options.mode = mode;
+      std::vector<Eigen::Vector3d> out;
+      const double ms =
+          MedianMs(5, [&] { out = ContinueUnsupported(templ, truth, supported, options); });
+      double sum = 0;
+      int count = 0;
+      for (size_t i = 0; i < out.size(); ++i)
+        if (!supported[i]) {
+          sum += (out[i] - truth[i]).squaredNorm();
+          ++count;
+        }
+      std::printf("continuation alone, %-8s %.2f ms, %d vertices continued %.2f mm RMS off\n",
+                  mode == Continuation::kTemplate ? "template" : "bending", ms, count,
+                  std::sqrt(sum / count));
+    }
   }
   // The rigid model on a board: PnP and the 6-DoF refinement (issue target: <= 5 ms, pose
   // within 0.5% of the distance, shape within 0.3% of the diagonal).
