@@ -61,13 +61,16 @@ build: deps $(BUILD_DIR)/CMakeCache.txt
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j$(JOBS)
 
-# The whole suite built with AddressSanitizer and UndefinedBehaviorSanitizer, in its own folder.
+# The suite built with AddressSanitizer and UndefinedBehaviorSanitizer, in its own folder; the
+# orchestration tests (kill -9 and resume, SLURM: about 9 of the 22 minutes of sanitized test
+# time at ab6dc0e) only in the plain suite, where they test the same processes.
 SANITIZE_DIR ?= build-sanitize
 test-sanitize: deps
 	cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEFRECON_SANITIZE=ON $(CMAKE_FLAGS)
 	cmake --build $(SANITIZE_DIR) -j$(JOBS)
 	cd $(SANITIZE_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
-	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j$(JOBS)
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j$(JOBS) \
+	  -LE orchestration
 
 # Coverage-guided fuzzing of every reader of a file format (fuzz/: libFuzzer with AddressSanitizer
 # and UndefinedBehaviorSanitizer, built by clang in build-fuzz/): the seeds come from

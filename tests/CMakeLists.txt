@@ -15,11 +15,14 @@ foreach(source ${tool_tests})
 endforeach()
 
 # kill -9 at 20 random moments of each pipeline, then a re-run (tests/kill_resume.sh); the
-# seed is fixed so a failure replays.
+# seed is fixed so a failure replays. Label orchestration: what they test is the processes'
+# handling (make, SQLite transactions, renames), so the sanitized pass (make test-sanitize)
+# leaves them out; the code they run is sanitized through the other tests.
 foreach(what ingest batch)
   add_test(NAME KillResume.${what}
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume.sh ${CMAKE_BINARY_DIR}/bin ${what} 20 1)
-  set_tests_properties(KillResume.${what} PROPERTIES PROCESSORS 2 TIMEOUT 600)
+  set_tests_properties(KillResume.${what} PROPERTIES PROCESSORS 2 TIMEOUT 600
+                       LABELS orchestration)
 endforeach()
 
 # The Debian package built (CPack), checked by lintian, installed on this machine, the sample
@@ -38,11 +41,12 @@ endif()
 # ingest.mk and reconstruct.mk with CLUSTER=slurm on a single-node SLURM cluster of this machine
 # (tests/slurm/start-cluster, which installs slurm-wlm and munge when missing): the same objects
 # and results as locally, a failed or cancelled chunk named with its job id and log, only it
-# redone on re-submission (tests/slurm_test.sh). As root, skipped otherwise or when SLURM cannot start; it runs daemons
-# on two ports of localhost, so alone.
+# redone on re-submission (tests/slurm_test.sh). As root, skipped otherwise or when SLURM
+# cannot start; it runs daemons on two ports of localhost, so alone. Orchestration, like
+# KillResume.
 add_test(NAME Slurm.ReconstructArray
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh ${CMAKE_BINARY_DIR}/bin)
-set_tests_properties(Slurm.ReconstructArray PROPERTIES LABELS slurm SKIP_RETURN_CODE 77
+set_tests_properties(Slurm.ReconstructArray PROPERTIES LABELS "slurm;orchestration" SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE TIMEOUT 600)
 
 # Focal length self-calibration on 8 synth-scene photos taken at 0.6-2x the image width and

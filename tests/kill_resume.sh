@@ -69,7 +69,9 @@ while [ $kills -lt "$KILLS" ]; do
     wait "$pid" 2>/dev/null
     kills=$((kills + 1))
     if [ -f "$T/run/objects.db" ]; then
-      check=$(sqlite3 "$T/run/objects.db" 'PRAGMA integrity_check' 2>&1)
+      # wait reaps the group's leader only: a child may still be dying with the database's
+      # lock (the check once saw "database is locked"), so the check waits for it.
+      check=$(sqlite3 -cmd '.timeout 10000' "$T/run/objects.db" 'PRAGMA integrity_check' 2>&1)
       [ "$check" = ok ] || fail "kill $kills at $delay_ms ms: integrity_check: $check"
     fi
   else  # completed before the kill: start again from nothing

@@ -26,6 +26,7 @@ defrecon_tool(recognize defrecon_recognition)
 defrecon_tool(evaluate defrecon_results)
 defrecon_tool(detect-warp defrecon_warp)
 defrecon_tool(reconstruct defrecon_reconstruction defrecon_features)
+target_sources(reconstruct PRIVATE common/reconstruction_options.cc)
 # The report copies three.js and its viewer from the build's share/defrecon/report.
 defrecon_tool(report defrecon_report)
 add_dependencies(report report_web)

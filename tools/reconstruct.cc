@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "common/reconstruction_options.h"
 #include "common/tool_main.h"
 #include "objectdb/object_database.h"
 #include "reconstruction/batch_summary.h"
@@ -50,7 +51,6 @@ int Summarize(const Options& o) {
 
 int main(int argc, char** argv) {
   Options o;
-  ReconstructionOptions& ro = o.photo.reconstruction;
   return RunTool(
       "reconstruct",
       "Reconstructs in 3D every object detect-warp accepted in each photo folder OUT/<stem>/ "
@@ -65,7 +65,6 @@ int main(int argc, char** argv) {
         app.add_option("--photo", o.summary_photos,
                        "With --summarize: the photo stems of the batch (default: every folder)");
         app.add_option("--db", o.db, "Object database")->check(CLI::ExistingFile);
-        app.add_flag("!--no-refine", ro.refine, "Keep the analytical solution (no Ceres)");
         app.add_flag("--obj", o.obj, "Also write a textured <name>.obj per object");
         app.add_flag("!--fixed-focal", o.photo.refine_focal,
                      "Keep the default focal length of photos without calibration");
@@ -74,39 +73,11 @@ int main(int argc, char** argv) {
                        "before the refinement (0: refine from the default)")
             ->capture_default_str();
         app.add_flag("-f,--force", o.force, "Redo photos whose results are up to date");
-        app.add_option("--isometry-weight", ro.refine_options.isometry_weight, "Isometry weight")
-            ->capture_default_str();
-        app.add_option("--uncalibrated-isometry-weight", ro.uncalibrated_isometry_weight,
-                       "The same for photos without calibration (guessed intrinsics)")
-            ->capture_default_str();
-        app.add_option("--support-radius", ro.support_radius_mm,
-                       "Template mm around a vertex in which --support-matches inliers make the "
-                       "warp's depth there trusted (negative: the warp everywhere)")
-            ->capture_default_str();
-        app.add_option_function<std::string>(
-               "--continuation",
-               [&](const std::string& m) { ro.continuation.mode = ParseContinuation(m); },
-               "Unmatched parts of sheets: bending (the matched part's bend carried on), template")
-            ->default_str("bending");
-        app.add_flag("!--no-rigid", ro.rigid_hypothesis, "Never start from the rigid pose");
-        app.add_option("--support-matches", ro.support_matches,
-                       "Inliers a vertex needs within --support-radius")
-            ->capture_default_str()
-            ->check(CLI::Range(1, 1000));
-        app.add_option("--max-iterations", ro.refine_options.max_iterations,
-                       "Solver iterations of the refinement, at most")
-            ->check(CLI::Range(1, 10000))
-            ->capture_default_str();
-        app.add_option("--bending-weight", ro.refine_options.bending_weight,
-                       "Weight of the Laplacian bending residuals")
-            ->capture_default_str();
+        AddReconstructionOptions(app, o.photo.reconstruction);
         app.add_option("--deformation", o.deformation,
                        "Reconstruct every object with this model instead of its own (" +
                            DeformationKindNames() + ")");
         app.add_option("--stiffness", o.stiffness, "With --deformation extensible: its stiffness");
-        app.add_option("--max-reprojection-px", ro.max_reprojection_rms_px,
-                       "Reject a reconstruction whose reprojection RMS exceeds this")
-            ->capture_default_str();
       },
       [&]() {
         if (!o.summarize.empty()) return Summarize(o);

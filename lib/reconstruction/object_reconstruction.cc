@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "sft/deformation_model.h"
+#include "sft/rolled_start.h"
 #include "util/option_check.h"
 #include "util/progress.h"
 
@@ -34,6 +35,7 @@ std::vector<char> SupportedVertices(const TriMesh& templ, const std::vector<Warp
 void ReconstructionOptions::Check() const {
   refine_options.Check();
   continuation.Check();
+  roll_search.Check();
   const char* where = "ReconstructionOptions";
   CheckAtLeast(where, "uncalibrated_isometry_weight", uncalibrated_isometry_weight, 0);
   CheckFinite(where, "support_radius_mm", support_radius_mm);  // negative: no support test
@@ -129,15 +131,38 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     starts.push_back(
         {rigid ? "rigid" : "analytic", shape.vertices, out.analytic_reprojection_rms_px});
   if (rigid) out.rigid_reprojection_rms_px = out.analytic_reprojection_rms_px;
+  Stopwatch pose_clock;
+  std::vector<Eigen::Vector3d> posed;
   if (!rigid && options.rigid_hypothesis && !starts.empty()) {
-    std::vector<Eigen::Vector3d> posed = PoseTemplate(input);
-    if (!posed.empty()) {
+    posed = PoseTemplate(input);
+    if (!posed.empty())
       out.rigid_reprojection_rms_px = ReprojectionRms(templ, posed, observations, camera.K);
-      if (out.rigid_reprojection_rms_px <=
-          options.rigid_max_rms_ratio * starts[0].reprojection_rms_px)
-        starts.push_back({"rigid", std::move(posed), out.rigid_reprojection_rms_px});
+    if (out.rigid_reprojection_rms_px > options.rigid_max_rms_ratio * starts[0].reprojection_rms_px)
+      posed.clear();
+  }
+  // A sheet bent far, or matched over too little of it, can have both starts outside the
+  // right basin (on hard sets the truth refines to a cost many times lower than either's):
+  // the template rolled into the cylinder that best explains the matches replaces the flat
+  // one when it reprojects them better (capped errors: a few bad matches must not decide).
+  const bool rollable = !rigid && face_metric.empty() &&
+                        deformation.kind != DeformationKind::kConformal && options.rolled_start;
+  if (rollable && !starts.empty()) {
+    const RolledPose rolled = PoseRolledTemplate(input, options.roll_search);
+    if (!rolled.vertices.empty()) {
+      out.rolled = rolled;
+      out.rolled.vertices.clear();
+      out.rolled_reprojection_rms_px =
+          ReprojectionRms(templ, rolled.vertices, observations, camera.K);
+      if (posed.empty() ||
+          rolled.capped_rms_px < CappedReprojectionRms(templ, posed, observations, camera.K,
+                                                       input.inlier_threshold_px)) {
+        starts.push_back({"rolled", rolled.vertices, out.rolled_reprojection_rms_px});
+        posed.clear();
+      }
     }
   }
+  if (!posed.empty()) starts.push_back({"rigid", std::move(posed), out.rigid_reprojection_rms_px});
+  out.pose_ms = pose_clock.Ms();
   char text[160];
   if (starts.empty()) {
     std::snprintf(text, sizeof(text),

@@ -9,6 +9,7 @@
 #include "reconstruction/confidence.h"
 #include "sft/continuation.h"
 #include "sft/refinement.h"
+#include "sft/rolled_start.h"
 #include "warp/warp_file.h"
 
 namespace defrecon {
@@ -32,6 +33,11 @@ struct ReconstructionOptions {
   // non-developable one) is then its template, even where it has no matches.
   bool rigid_hypothesis = true;
   double rigid_max_rms_ratio = 5;  // rigid start tried when its RMS <= this x the analytic's
+  // Sheets (isometric or extensible, G = I): also the template rolled into the cylinder that
+  // best explains the matches (PoseRolledTemplate), instead of the flat one when it
+  // reprojects them better.
+  bool rolled_start = true;
+  RollSearchOptions roll_search;
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
   double max_reprojection_rms_px = 8;  // after refinement
@@ -51,15 +57,20 @@ struct ObjectReconstruction {
   int valid_vertices = 0;
   int supported_vertices = 0;  // supported by matches; the rest extended from the template
   double analytic_reprojection_rms_px = 0;
-  double rigid_reprojection_rms_px = -1;   // of the rigid hypothesis; -1 when none was found
-  std::string initial_shape = "analytic";  // where the refinement started: analytic or rigid
+  double rigid_reprojection_rms_px = -1;  // of the rigid hypothesis; -1 when none was found
+  // Where the refinement started: analytic, rigid or rolled.
+  std::string initial_shape = "analytic";
+  // The best rolled template found (vertices not kept) and its reprojection RMS; -1: none.
+  RolledPose rolled;
+  double rolled_reprojection_rms_px = -1;
   DeformationKind deformation = DeformationKind::kIsometric;  // the model it was reconstructed with
   RefineReport refine;
   // Accepted objects: what the confidence is computed from, and the confidence (the vertex
   // quality is also mesh.quality).
   ConfidenceFigures confidence_figures;
   ObjectConfidence confidence;
-  double analytic_ms = 0, refine_ms = 0;
+  // The analytical start; posing the rigid and rolled starts; the refinement.
+  double analytic_ms = 0, pose_ms = 0, refine_ms = 0;
 };
 
 // Shape-from-template for one accepted warp with the object's deformation model (lib/sft
@@ -67,8 +78,8 @@ struct ObjectReconstruction {
 // template metric G: identity when `face_metric` is empty), continued from the template
 // where no inliers are near; then the model's refinement with the warp's inlier matches seen
 // through their barycentric positions on the mesh, from that shape and from the template
-// posed rigidly, the lower final cost kept (a rigid object: its pose alone). `camera` is the
-// photo's (the warp maps P to undistorted pixels, so K applies directly).
+// posed rigidly or, for a sheet, rolled, the lower final cost kept (a rigid object: its pose
+// alone). `camera` is the photo's (the warp maps P to undistorted pixels, so K applies directly).
 ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const std::vector<Eigen::Vector3f>& face_metric,
                                        const ObjectFeatures& features, const WarpResult& warp,

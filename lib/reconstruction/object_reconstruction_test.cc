@@ -28,10 +28,11 @@ struct Case {
 };
 
 // Features where `seen(uv)`, imaged through `shape` (template vertex -> camera frame, applied
-// to the barycentric interpolation of T, i.e. exact on the mesh) with 0.5 px noise.
+// to the barycentric interpolation of T, i.e. exact on the mesh) with noise_px of noise.
 Case MakeCase(bool non_developable,
               const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& shape,
-              const std::function<bool(const Eigen::Vector2f&)>& seen) {
+              const std::function<bool(const Eigen::Vector2f&)>& seen, size_t matches = 800,
+              double noise_px = 0.5) {
   Case c;
   c.templ = MakeGridMesh(200, 150, 10);
   if (non_developable) {
@@ -50,9 +51,9 @@ Case MakeCase(bool non_developable,
   std::mt19937 rng(5);
   std::uniform_int_distribution<int> face(0, static_cast<int>(c.templ.NumFaces()) - 1);
   std::uniform_real_distribution<double> unit(0, 1);
-  std::normal_distribution<double> noise(0, 0.5);
+  std::normal_distribution<double> noise(0, noise_px);
   std::vector<Eigen::Vector2d> uv, px;
-  while (uv.size() < 800) {
+  while (uv.size() < matches) {
     const int f = face(rng);
     double a = unit(rng), b = unit(rng);
     if (a + b > 1) a = 1 - a, b = 1 - b;
@@ -146,6 +147,38 @@ TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
   EXPECT_LT(Rmse(r.mesh, c.truth, [](const Eigen::Vector2f&) { return true; }), 1.0);
 }
 
+TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
+  // R = 55 mm: 208 degrees over the 200 mm side, 0.9 m away, 100 matches (1 px of noise)
+  // where u < 150 mm only: the analytical solution is far off and the flat template further.
+  const auto rolled_far = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
+    const double a = (t.x() - 100) / 55;
+    const Eigen::Vector3d local(55 * std::sin(a), t.y() - 75, 55 * (1 - std::cos(a)));
+    return kRotation * local + Eigen::Vector3d(-60, 30, 900);
+  };
+  const auto matched = [](const Eigen::Vector2f& uv) { return uv.x() < 150; };
+  const auto all = [](const Eigen::Vector2f&) { return true; };
+  const Case c = MakeCase(false, rolled_far, matched, 100, 1.0);
+  ReconstructionOptions o;
+  const ObjectReconstruction r =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  o.rolled_start = false;
+  const ObjectReconstruction without =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  ASSERT_TRUE(without.accepted) << without.reason;
+  std::printf(
+      "sheet rolled 208 degrees, matched over 3/4: from the %s start (rolled %.0f deg) RMSE "
+      "%.2f mm (matched part %.2f); without the rolled start, from the %s start, %.2f mm "
+      "(%.2f)\n",
+      r.initial_shape.c_str(), r.rolled.bend_deg, Rmse(r.mesh, c.truth, all),
+      Rmse(r.mesh, c.truth, matched), without.initial_shape.c_str(),
+      Rmse(without.mesh, c.truth, all), Rmse(without.mesh, c.truth, matched));
+  EXPECT_EQ(r.initial_shape, "rolled");
+  EXPECT_GE(r.rolled_reprojection_rms_px, 0);
+  EXPECT_LT(Rmse(r.mesh, c.truth, all), 0.7 * Rmse(without.mesh, c.truth, all));
+  EXPECT_LT(Rmse(r.mesh, c.truth, matched), 0.8 * Rmse(without.mesh, c.truth, matched));
+}
+
 // A model of one figure: confidence = sigmoid(2 (hull fraction - 0.5) / 0.25).
 ConfidenceModel HullModel() {
   return ConfidenceModel::FromJson({{"features", {"inlier_hull_fraction"}},
@@ -236,6 +269,7 @@ TEST(ReconstructionOptions, CheckRefusesValuesOutOfRange) {
   ExpectRefused<O>("min_valid_fraction", [](O& o) { o.min_valid_fraction = 1.5; });
   ExpectRefused<O>("max_reprojection_rms_px", [](O& o) { o.max_reprojection_rms_px = 0; });
   ExpectRefused<O>("max_iterations", [](O& o) { o.refine_options.max_iterations = 0; });
+  ExpectRefused<O>("directions", [](O& o) { o.roll_search.directions = 0; });
   ExpectRefused<PhotoReconstructionOptions>("support_matches", [](PhotoReconstructionOptions& o) {
     o.reconstruction.support_matches = 0;
   });

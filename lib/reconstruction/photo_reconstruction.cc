@@ -80,6 +80,7 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
   fixed_focal.refine_options.refine_focal = false;
   fixed_focal.refine_options.max_iterations = 15;
   fixed_focal.rigid_hypothesis = false;
+  fixed_focal.rolled_start = false;
   std::vector<const Job*> isometric;
   for (const Job& j : jobs)
     if (j.deformation.kind == DeformationKind::kIsometric) isometric.push_back(&j);
@@ -164,7 +165,12 @@ Json Figures(const Job& j, bool refined) {
                   {"refine_iterations", r.refine.iterations},
                   {"isometry_rms", r.refine.isometry_rms},
                   {"analytic_ms", r.analytic_ms},
+                  {"pose_ms", r.pose_ms},
                   {"refine_ms", r.refine_ms}};
+  if (r.rolled_reprojection_rms_px >= 0)
+    figures["rolled"] = {{"direction_deg", r.rolled.direction_deg},
+                         {"bend_deg", r.rolled.bend_deg},
+                         {"reprojection_rms_px", r.rolled_reprojection_rms_px}};
   if (r.deformation == DeformationKind::kExtensible && r.refine.model_parameters.size() == 3)
     figures["stretch"] = r.refine.model_parameters;
   if (r.deformation == DeformationKind::kRigid && r.accepted) {
@@ -187,18 +193,20 @@ Json Figures(const Job& j, bool refined) {
 // between them), then this step's.
 std::vector<std::pair<std::string, double>> Timings(const PhotoInputs& in,
                                                     const std::vector<Job>& jobs) {
-  double recognize_ms = 0, warp_ms = 0, analytic_ms = 0, refine_ms = 0;
+  double recognize_ms = 0, warp_ms = 0, analytic_ms = 0, pose_ms = 0, refine_ms = 0;
   for (const auto& [stage, ms] : in.hypotheses.timings_ms) recognize_ms += ms;
   for (const WarpResult& w : in.warps)
     if (const auto total = w.timings_ms.find("total"); total != w.timings_ms.end())
       warp_ms += total->second;
   for (const Job& j : jobs) {
     analytic_ms += j.result.analytic_ms;
+    pose_ms += j.result.pose_ms;
     refine_ms += j.result.refine_ms;
   }
   return {{"recognize", recognize_ms},
           {"detect_warp", warp_ms},
           {"reconstruct_analytic", analytic_ms},
+          {"reconstruct_pose", pose_ms},
           {"reconstruct_refine", refine_ms}};
 }
 

@@ -7,6 +7,7 @@
 #include "sft/continuation.h"
 #include "sft/isometric_sft.h"
 #include "sft/refinement.h"
+#include "sft/rolled_start.h"
 
 namespace defrecon {
 namespace {
@@ -250,6 +251,98 @@ TEST(Refinement, RecoversFromAPerturbedStart) {
   // sigma = 1 px per axis: the RMS of a pure-noise residual vector is sqrt(2) px.
   EXPECT_LT(report.reprojection_rms_px, 1.45);
   EXPECT_LT(report.isometry_rms, 0.01);
+}
+
+TEST(RollTemplate, RollsTheSheetIsometricallyByTheGivenBend) {
+  const TriMesh mesh = MakeGridMesh(200, 150, 5);
+  constexpr double kPi = 3.14159265358979323846;
+  for (double direction_deg : {0.0, 30.0, 90.0}) {
+    for (double bend_deg : {0.0, 60.0, -180.0}) {
+      const double a = direction_deg * kPi / 180;
+      const std::vector<Eigen::Vector3d> x = RollTemplate(mesh, a, bend_deg * kPi / 180);
+      // Edges become chords of arcs, short by (k h)^2 / 24: at most 9e-4 here (h = 7 mm
+      // across the 150 mm side bent 180 degrees).
+      EXPECT_LT(IsometryRms(mesh, x), 1e-3) << direction_deg << " " << bend_deg;
+      // Across the bending direction, the chord between its extremes is that of the arc.
+      const Eigen::Vector2d d(std::cos(a), std::sin(a));
+      size_t low = 0, high = 0;
+      for (size_t i = 0; i < mesh.NumVertices(); ++i) {
+        const double s = mesh.uv[i].cast<double>().dot(d);
+        if (s < mesh.uv[low].cast<double>().dot(d)) low = i;
+        if (s > mesh.uv[high].cast<double>().dot(d)) high = i;
+      }
+      const double s_low = mesh.uv[low].cast<double>().dot(d);
+      const double s_high = mesh.uv[high].cast<double>().dot(d);
+      ASSERT_GT(s_high, s_low);
+      // 2 sin(b / 2) / k for the bend b over the extent L, k = b / L.
+      const double extent = s_high - s_low, b = std::abs(bend_deg) * kPi / 180;
+      const double chord = b > 0 ? 2 * std::sin(b / 2) * extent / b : extent;
+      const double measured =
+          ((x[high] - x[low]) - (x[high] - x[low]).dot(Eigen::Vector3d(-d.y(), d.x(), 0)) *
+                                    Eigen::Vector3d(-d.y(), d.x(), 0))
+              .norm();
+      EXPECT_NEAR(measured, chord, 1e-6 * extent) << direction_deg << " " << bend_deg;
+      if (bend_deg == 0) {
+        for (const Eigen::Vector3d& v : x) EXPECT_EQ(v.z(), 0.0);
+      }
+    }
+  }
+}
+
+TEST(PoseRolledTemplate, FindsTheCylinderOfAStronglyBentSheet) {
+  // R = 60 mm over 200 mm: a bend of 191 degrees, matches on 70% of it. Neither the flat
+  // template nor any other roll reprojects them as well.
+  const Surface truth = Cylinder(60);
+  const TriMesh mesh = MakeGridMesh(200, 150, 10);
+  Eigen::Matrix3d K;
+  K << 1000, 0, 640, 0, 1000, 360, 0, 0, 1;
+  std::vector<Eigen::Vector3d> true_vertices;
+  for (const auto& uv : mesh.uv) true_vertices.push_back(truth.point(uv.cast<double>()));
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0, 0.5);
+  std::vector<MeshObservation> observations;
+  for (size_t f = 0; f < mesh.NumFaces(); ++f) {
+    const Eigen::Vector3d b(1 / 3.0, 1 / 3.0, 1 / 3.0);
+    MeshObservation o{static_cast<int>(f), b, {}};
+    const Eigen::Vector3d X = PointOn(mesh, true_vertices, o);
+    if (mesh.uv[mesh.faces[f][0]].x() > 140) continue;
+    const Eigen::Vector3d p = K * X;
+    o.pixel = p.head<2>() / p.z() + Eigen::Vector2d(noise(rng), noise(rng));
+    observations.push_back(o);
+  }
+  const std::vector<Eigen::Matrix2d> metric;
+  const SftInput input{mesh, metric, nullptr, observations, K};
+  const RolledPose rolled = PoseRolledTemplate(input);
+  ASSERT_FALSE(rolled.vertices.empty());
+  double rmse = 0;
+  for (size_t i = 0; i < mesh.NumVertices(); ++i)
+    rmse += (rolled.vertices[i] - true_vertices[i]).squaredNorm() / mesh.NumVertices();
+  rmse = std::sqrt(rmse);
+  const std::vector<Eigen::Vector3d> flat = PoseTemplate(input);
+  std::printf(
+      "rolled start of a 191-degree cylinder: direction %.0f deg, bend %.0f deg, reprojection "
+      "%.2f px (capped), RMSE %.1f mm over the whole sheet; the flat template posed: %.2f px\n",
+      rolled.direction_deg, rolled.bend_deg, rolled.capped_rms_px, rmse,
+      flat.empty() ? -1.0 : CappedReprojectionRms(mesh, flat, observations, K, 8));
+  // Bent along u (direction 0 or 180), by the grid's nearest bend.
+  EXPECT_LT(std::min(rolled.direction_deg, 180 - rolled.direction_deg), 1e-6);
+  EXPECT_NEAR(std::abs(rolled.bend_deg), 180, 1e-6);
+  EXPECT_LT(rmse, 15.0);
+  if (!flat.empty()) {
+    EXPECT_LT(rolled.capped_rms_px, 0.5 * CappedReprojectionRms(mesh, flat, observations, K, 8));
+  }
+  // Deterministic.
+  EXPECT_EQ(PoseRolledTemplate(input).vertices, rolled.vertices);
+}
+
+TEST(RollSearchOptions, CheckRefusesValuesOutOfRange) {
+  using testing::ExpectRefused;
+  ExpectRefused<RollSearchOptions>("directions", [](RollSearchOptions& o) { o.directions = 0; });
+  ExpectRefused<RollSearchOptions>("bends_deg", [](RollSearchOptions& o) { o.bends_deg = {-5}; });
+  ExpectRefused<RollSearchOptions>("sampled_observations",
+                                   [](RollSearchOptions& o) { o.sampled_observations = 2; });
+  ExpectRefused<RollSearchOptions>("refined_hypotheses",
+                                   [](RollSearchOptions& o) { o.refined_hypotheses = 0; });
 }
 
 // A bump template T (vertices) over a 200 x 150 mm parameterization.
