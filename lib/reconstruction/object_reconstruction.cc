@@ -41,6 +41,7 @@ void ReconstructionOptions::Check() const {
   CheckFinite(where, "support_radius_mm", support_radius_mm);  // negative: no support test
   CheckAtLeast(where, "support_matches", support_matches, 1);
   CheckAtLeast(where, "rigid_max_rms_ratio", rigid_max_rms_ratio, 0);
+  CheckAtLeast(where, "analytic_max_rms_ratio", analytic_max_rms_ratio, 1);
   CheckInRange(where, "min_valid_fraction", min_valid_fraction, 0, 1);
   CheckPositive(where, "max_reprojection_rms_px", max_reprojection_rms_px);
 }
@@ -156,6 +157,13 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
       if (posed.empty() ||
           rolled.capped_rms_px < CappedReprojectionRms(templ, posed, observations, camera.K,
                                                        input.inlier_threshold_px)) {
+        // An analytical start reprojecting far worse than the roll is not refined: on the
+        // hard and evaluation sets it never won from there (every result the same without
+        // it), and each refinement is most of an object's time.
+        if (CappedReprojectionRms(templ, starts[0].vertices, observations, camera.K,
+                                  input.inlier_threshold_px) >
+            options.analytic_max_rms_ratio * rolled.capped_rms_px)
+          starts.clear();
         starts.push_back({"rolled", rolled.vertices, out.rolled_reprojection_rms_px});
         posed.clear();
       }

@@ -38,6 +38,9 @@ struct ReconstructionOptions {
   // reprojects them better.
   bool rolled_start = true;
   RollSearchOptions roll_search;
+  // ... and then the analytical start is refined only when its capped reprojection RMS is
+  // within this factor of the rolled one's.
+  double analytic_max_rms_ratio = 2;
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
   double max_reprojection_rms_px = 8;  // after refinement

@@ -270,6 +270,7 @@ TEST(ReconstructionOptions, CheckRefusesValuesOutOfRange) {
   ExpectRefused<O>("max_reprojection_rms_px", [](O& o) { o.max_reprojection_rms_px = 0; });
   ExpectRefused<O>("max_iterations", [](O& o) { o.refine_options.max_iterations = 0; });
   ExpectRefused<O>("directions", [](O& o) { o.roll_search.directions = 0; });
+  ExpectRefused<O>("analytic_max_rms_ratio", [](O& o) { o.analytic_max_rms_ratio = 0.5; });
   ExpectRefused<PhotoReconstructionOptions>("support_matches", [](PhotoReconstructionOptions& o) {
     o.reconstruction.support_matches = 0;
   });
