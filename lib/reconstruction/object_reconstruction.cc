@@ -148,23 +148,21 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   const bool rollable = !rigid && face_metric.empty() &&
                         deformation.kind != DeformationKind::kConformal && options.rolled_start;
   if (rollable && !starts.empty()) {
-    const RolledPose rolled = PoseRolledTemplate(input, options.roll_search);
+    RolledPose rolled = PoseRolledTemplate(input, options.roll_search);
     if (!rolled.vertices.empty()) {
-      out.rolled = rolled;
-      out.rolled.vertices.clear();
-      out.rolled_reprojection_rms_px =
-          ReprojectionRms(templ, rolled.vertices, observations, camera.K);
+      out.rolled = {rolled.direction_deg, rolled.bend_deg,
+                    ReprojectionRms(templ, rolled.vertices, observations, camera.K)};
       if (posed.empty() ||
-          rolled.capped_rms_px < CappedReprojectionRms(templ, posed, observations, camera.K,
-                                                       input.inlier_threshold_px)) {
+          rolled.capped_rms_px <
+              ReprojectionRms(templ, posed, observations, camera.K, input.inlier_threshold_px)) {
         // An analytical start reprojecting far worse than the roll is not refined: on the
         // hard and evaluation sets it never won from there (every result the same without
         // it), and each refinement is most of an object's time.
-        if (CappedReprojectionRms(templ, starts[0].vertices, observations, camera.K,
-                                  input.inlier_threshold_px) >
+        if (ReprojectionRms(templ, starts[0].vertices, observations, camera.K,
+                            input.inlier_threshold_px) >
             options.analytic_max_rms_ratio * rolled.capped_rms_px)
           starts.clear();
-        starts.push_back({"rolled", rolled.vertices, out.rolled_reprojection_rms_px});
+        starts.push_back({"rolled", std::move(rolled.vertices), out.rolled.reprojection_rms_px});
         posed.clear();
       }
     }

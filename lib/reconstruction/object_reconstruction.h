@@ -63,9 +63,10 @@ struct ObjectReconstruction {
   double rigid_reprojection_rms_px = -1;  // of the rigid hypothesis; -1 when none was found
   // Where the refinement started: analytic, rigid or rolled.
   std::string initial_shape = "analytic";
-  // The best rolled template found (vertices not kept) and its reprojection RMS; -1: none.
-  RolledPose rolled;
-  double rolled_reprojection_rms_px = -1;
+  // The best rolled template found: its roll and its inliers' reprojection RMS (-1: none).
+  struct Rolled {
+    double direction_deg = 0, bend_deg = 0, reprojection_rms_px = -1;
+  } rolled;
   DeformationKind deformation = DeformationKind::kIsometric;  // the model it was reconstructed with
   RefineReport refine;
   // Accepted objects: what the confidence is computed from, and the confidence (the vertex

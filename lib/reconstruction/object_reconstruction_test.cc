@@ -174,7 +174,7 @@ TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
       Rmse(r.mesh, c.truth, matched), without.initial_shape.c_str(),
       Rmse(without.mesh, c.truth, all), Rmse(without.mesh, c.truth, matched));
   EXPECT_EQ(r.initial_shape, "rolled");
-  EXPECT_GE(r.rolled_reprojection_rms_px, 0);
+  EXPECT_GE(r.rolled.reprojection_rms_px, 0);
   EXPECT_LT(Rmse(r.mesh, c.truth, all), 0.7 * Rmse(without.mesh, c.truth, all));
   EXPECT_LT(Rmse(r.mesh, c.truth, matched), 0.8 * Rmse(without.mesh, c.truth, matched));
 }

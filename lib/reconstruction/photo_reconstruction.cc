@@ -167,10 +167,10 @@ Json Figures(const Job& j, bool refined) {
                   {"analytic_ms", r.analytic_ms},
                   {"pose_ms", r.pose_ms},
                   {"refine_ms", r.refine_ms}};
-  if (r.rolled_reprojection_rms_px >= 0)
+  if (r.rolled.reprojection_rms_px >= 0)
     figures["rolled"] = {{"direction_deg", r.rolled.direction_deg},
                          {"bend_deg", r.rolled.bend_deg},
-                         {"reprojection_rms_px", r.rolled_reprojection_rms_px}};
+                         {"reprojection_rms_px", r.rolled.reprojection_rms_px}};
   if (r.deformation == DeformationKind::kExtensible && r.refine.model_parameters.size() == 3)
     figures["stretch"] = r.refine.model_parameters;
   if (r.deformation == DeformationKind::kRigid && r.accepted) {

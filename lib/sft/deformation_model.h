@@ -59,7 +59,7 @@ std::unique_ptr<DeformationModel> MakeRigidModel();
 // Levenberg-Marquardt on the consensus): what the rigid model starts from, and the second
 // start the other models try. Empty when too few observations agree or the pose puts part of
 // the surface behind the camera. `refine` false skips the Levenberg-Marquardt step (for a
-// caller that refines the pose itself).
+// caller that refines the pose itself). Defined beside the rolled poses (rolled_start.cc).
 std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input, bool refine = true);
 
 }  // namespace defrecon

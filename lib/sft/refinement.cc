@@ -2,6 +2,7 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -104,12 +105,13 @@ Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>&
 }
 
 double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,
-                       const std::vector<MeshObservation>& observations, const Eigen::Matrix3d& K) {
+                       const std::vector<MeshObservation>& observations, const Eigen::Matrix3d& K,
+                       double cap_px) {
   if (observations.empty()) return 0;
   double sum = 0;
   for (const auto& o : observations) {
     const Eigen::Vector3d p = K * PointOn(mesh, vertices, o);
-    sum += (p.head<2>() / p.z() - o.pixel).squaredNorm();
+    sum += std::min((p.head<2>() / p.z() - o.pixel).squaredNorm(), cap_px * cap_px);
   }
   return std::sqrt(sum / observations.size());
 }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include "geometry/mesh.h"
@@ -61,8 +62,11 @@ Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>&
                         const MeshObservation& o);
 
 // Reprojection error RMS (pixels) of the observations for a shape (camera frame, K).
+// Each error capped at `cap_px` (the rolled start compares starting shapes so, that a few bad
+// matches do not decide).
 double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,
-                       const std::vector<MeshObservation>& observations, const Eigen::Matrix3d& K);
+                       const std::vector<MeshObservation>& observations, const Eigen::Matrix3d& K,
+                       double cap_px = std::numeric_limits<double>::infinity());
 
 // RMS of (|Xi - Xj| - Lij) / Lij over the mesh edges, Lij from the template `mesh.vertices`.
 double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices);

@@ -32,12 +32,53 @@ bool ApplyPose(const cv::Mat& rvec, const cv::Mat& tvec, std::vector<Eigen::Vect
   return true;
 }
 
+// The observations' template points on the shape x and their pixels, for OpenCV's PnP.
+void Correspondences(const TriMesh& templ, const std::vector<Eigen::Vector3d>& x,
+                     const std::vector<MeshObservation>& observations,
+                     std::vector<cv::Point3d>& object, std::vector<cv::Point2d>& image) {
+  object.clear();
+  image.clear();
+  for (const MeshObservation& o : observations) {
+    const Eigen::Vector3d p = PointOn(templ, x, o);
+    object.emplace_back(p.x(), p.y(), p.z());
+    image.emplace_back(o.pixel.x(), o.pixel.y());
+  }
+}
+
 struct Hypothesis {
   double direction_rad = 0, bend_rad = 0, capped_rms_px = 0;
   cv::Mat rvec, tvec;
 };
 
 }  // namespace
+
+std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input, bool refine) {
+  constexpr int kMinPoints = 6;
+  if (static_cast<int>(input.observations.size()) < kMinPoints) return {};
+  std::vector<Eigen::Vector3d> T;
+  for (const Eigen::Vector3f& v : input.templ.vertices) T.push_back(v.cast<double>());
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  Correspondences(input.templ, T, input.observations, object, image);
+  const cv::Matx33d k = ToCv(input.K);
+  cv::Mat rvec, tvec;
+  std::vector<int> agree;
+  if (!cv::solvePnPRansac(object, image, k, cv::noArray(), rvec, tvec, false, 200,
+                          input.inlier_threshold_px, 0.999, agree, cv::SOLVEPNP_AP3P) ||
+      static_cast<int>(agree.size()) < kMinPoints)
+    return {};
+  if (refine) {
+    std::vector<cv::Point3d> object_in;
+    std::vector<cv::Point2d> image_in;
+    for (int i : agree) {
+      object_in.push_back(object[static_cast<size_t>(i)]);
+      image_in.push_back(image[static_cast<size_t>(i)]);
+    }
+    cv::solvePnPRefineLM(object_in, image_in, k, cv::noArray(), rvec, tvec);
+  }
+  if (!ApplyPose(rvec, tvec, T)) return {};
+  return T;
+}
 
 std::vector<Eigen::Vector3d> RollTemplate(const TriMesh& templ, double direction_rad,
                                           double bend_rad) {
@@ -76,18 +117,6 @@ void RollSearchOptions::Check() const {
   CheckAtLeast(where, "refined_hypotheses", refined_hypotheses, 1);
 }
 
-double CappedReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,
-                             const std::vector<MeshObservation>& observations,
-                             const Eigen::Matrix3d& K, double cap_px) {
-  if (observations.empty()) return 0;
-  double sum = 0;
-  for (const MeshObservation& o : observations) {
-    const Eigen::Vector3d p = K * PointOn(mesh, vertices, o);
-    sum += std::min((p.head<2>() / p.z() - o.pixel).squaredNorm(), cap_px * cap_px);
-  }
-  return std::sqrt(sum / observations.size());
-}
-
 RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& options) {
   options.Check();
   constexpr size_t kMinObservations = 8;
@@ -98,17 +127,6 @@ RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& op
   std::vector<MeshObservation> sample;
   const size_t n = std::min(all.size(), static_cast<size_t>(options.sampled_observations));
   for (size_t i = 0; i < n; ++i) sample.push_back(all[i * all.size() / n]);
-  auto correspondences = [&](const std::vector<Eigen::Vector3d>& x,
-                             const std::vector<MeshObservation>& obs,
-                             std::vector<cv::Point3d>& object, std::vector<cv::Point2d>& image) {
-    object.clear();
-    image.clear();
-    for (const MeshObservation& o : obs) {
-      const Eigen::Vector3d p = PointOn(input.templ, x, o);
-      object.emplace_back(p.x(), p.y(), p.z());
-      image.emplace_back(o.pixel.x(), o.pixel.y());
-    }
-  };
   // Every roll posed by EPnP on the sample (a rolled sheet is not planar) and scored there.
   std::vector<Hypothesis> hypotheses;
   std::vector<cv::Point3d> object;
@@ -120,13 +138,13 @@ RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& op
         h.direction_rad = kPi * i / options.directions;
         h.bend_rad = sign * bend_deg * kPi / 180;
         std::vector<Eigen::Vector3d> x = RollTemplate(input.templ, h.direction_rad, h.bend_rad);
-        correspondences(x, sample, object, image);
+        Correspondences(input.templ, x, sample, object, image);
         if (!cv::solvePnP(object, image, k, cv::noArray(), h.rvec, h.tvec, false,
                           cv::SOLVEPNP_EPNP) ||
             !ApplyPose(h.rvec, h.tvec, x))
           continue;
         h.capped_rms_px =
-            CappedReprojectionRms(input.templ, x, sample, input.K, input.inlier_threshold_px);
+            ReprojectionRms(input.templ, x, sample, input.K, input.inlier_threshold_px);
         hypotheses.push_back(h);
       }
     }
@@ -141,11 +159,10 @@ RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& op
   for (size_t i = 0; i < refined; ++i) {
     Hypothesis& h = hypotheses[i];
     std::vector<Eigen::Vector3d> x = RollTemplate(input.templ, h.direction_rad, h.bend_rad);
-    correspondences(x, all, object, image);
+    Correspondences(input.templ, x, all, object, image);
     cv::solvePnPRefineLM(object, image, k, cv::noArray(), h.rvec, h.tvec);
     if (!ApplyPose(h.rvec, h.tvec, x)) continue;
-    const double rms =
-        CappedReprojectionRms(input.templ, x, all, input.K, input.inlier_threshold_px);
+    const double rms = ReprojectionRms(input.templ, x, all, input.K, input.inlier_threshold_px);
     if (rms < best_rms) {
       best_rms = rms;
       best.vertices = std::move(x);

@@ -30,7 +30,7 @@ struct RollSearchOptions {
 struct RolledPose {
   std::vector<Eigen::Vector3d> vertices;  // camera frame; empty when no roll could be posed
   double direction_deg = 0, bend_deg = 0;
-  double capped_rms_px = 0;  // CappedReprojectionRms at input.inlier_threshold_px
+  double capped_rms_px = 0;  // ReprojectionRms capped at input.inlier_threshold_px
 };
 
 // The rolled template that, posed by PnP, best explains the observations: a start for the
@@ -38,11 +38,5 @@ struct RolledPose {
 // solution to be in the right basin (the flat template posed rigidly is the other such start).
 // Deterministic: a fixed grid of directions and bends.
 RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& options = {});
-
-// Reprojection RMS with each error capped at `cap_px`, so that a few bad matches do not
-// decide between starting shapes.
-double CappedReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,
-                             const std::vector<MeshObservation>& observations,
-                             const Eigen::Matrix3d& K, double cap_px);
 
 }  // namespace defrecon

@@ -323,13 +323,13 @@ TEST(PoseRolledTemplate, FindsTheCylinderOfAStronglyBentSheet) {
       "rolled start of a 191-degree cylinder: direction %.0f deg, bend %.0f deg, reprojection "
       "%.2f px (capped), RMSE %.1f mm over the whole sheet; the flat template posed: %.2f px\n",
       rolled.direction_deg, rolled.bend_deg, rolled.capped_rms_px, rmse,
-      flat.empty() ? -1.0 : CappedReprojectionRms(mesh, flat, observations, K, 8));
+      flat.empty() ? -1.0 : ReprojectionRms(mesh, flat, observations, K, 8));
   // Bent along u (direction 0 or 180), by the grid's nearest bend.
   EXPECT_LT(std::min(rolled.direction_deg, 180 - rolled.direction_deg), 1e-6);
   EXPECT_NEAR(std::abs(rolled.bend_deg), 180, 1e-6);
   EXPECT_LT(rmse, 15.0);
   if (!flat.empty()) {
-    EXPECT_LT(rolled.capped_rms_px, 0.5 * CappedReprojectionRms(mesh, flat, observations, K, 8));
+    EXPECT_LT(rolled.capped_rms_px, 0.5 * ReprojectionRms(mesh, flat, observations, K, 8));
   }
   // Deterministic.
   EXPECT_EQ(PoseRolledTemplate(input).vertices, rolled.vertices);
