@@ -371,5 +371,45 @@ TEST_F(Reconstruct, DegenerateWarpIsARecordedRejection) {
   EXPECT_FALSE(fs::exists(dir / "poster.ply"));  // the previous result's mesh is withdrawn
 }
 
+TEST_F(Reconstruct, ThePhotometricStageAlignsTheTextureAndKeepsTheShape) {
+  // Every object made to qualify (--photometric-max-inliers): the textures come from the
+  // database, the photo from hypotheses.json; the poster's and magazine's texture aligned
+  // with the photo must not spoil the figures the matches gave.
+  ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
+  const fs::path out = tmp_ / "photometric";
+  fs::copy(Out(), out, fs::copy_options::recursive);
+  std::string folders;
+  for (const char* stem : {"p00-poster", "p02-poster-magazine"})
+    folders += " " + (out / stem).string();
+  const CommandResult r = testing::RunTool(
+      "reconstruct",
+      "-q --force --photometric --photometric-max-inliers 100000 --db " + Db() + folders);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Evaluation before = EvaluateFolders(Out(), shared_ / "gt");
+  const Evaluation after = EvaluateFolders(out, shared_ / "gt");
+  ASSERT_EQ(after.objects.size(), before.objects.size());
+  for (size_t i = 0; i < after.objects.size(); ++i) {
+    const ObjectError &a = after.objects[i], &b = before.objects[i];
+    std::printf("photometric: %s %s: RMSE %.3f%% (without: %.3f%%)\n", a.image.c_str(),
+                a.name.c_str(), a.rmse_percent(), b.rmse_percent());
+    EXPECT_LT(a.rmse_percent(), b.rmse_percent() + 0.1) << a.image << " " << a.name;
+  }
+  for (const char* stem : {"p00-poster", "p02-poster-magazine"}) {
+    const Json result = ReadJsonFile(out / stem / "result.json");
+    ASSERT_FALSE(result.at("objects").empty()) << stem;
+    for (const Json& o : result.at("objects")) {
+      ASSERT_TRUE(o.contains("photometric")) << stem << " " << o.dump();
+      const Json& p = o.at("photometric");
+      EXPECT_TRUE(p.at("applied").get<bool>()) << stem;
+      EXPECT_GT(p.at("samples").get<int>(), 200) << stem;
+      EXPECT_GT(p.at("visible_samples").get<int>(), p.at("samples").get<int>() / 2) << stem;
+    }
+    EXPECT_TRUE(result.at("timings_ms").contains("reconstruct_photometric")) << stem;
+  }
+  // Off by default: the shared batch has none.
+  const Json plain = ReadJsonFile(Out() / "p00-poster" / "result.json");
+  EXPECT_FALSE(plain.at("objects").at(0).contains("photometric"));
+}
+
 }  // namespace
 }  // namespace defrecon

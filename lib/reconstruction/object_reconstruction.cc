@@ -36,6 +36,7 @@ void ReconstructionOptions::Check() const {
   refine_options.Check();
   continuation.Check();
   roll_search.Check();
+  photometric.Check();
   const char* where = "ReconstructionOptions";
   CheckAtLeast(where, "uncalibrated_isometry_weight", uncalibrated_isometry_weight, 0);
   CheckFinite(where, "support_radius_mm", support_radius_mm);  // negative: no support test
@@ -50,7 +51,8 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const std::vector<Eigen::Vector3f>& face_metric,
                                        const ObjectFeatures& features, const WarpResult& warp,
                                        const Camera& camera, const ReconstructionOptions& options,
-                                       const Deformation& deformation) {
+                                       const Deformation& deformation,
+                                       const ObjectPhotometry* photometry) {
   options.Check();
   ObjectReconstruction out;
   out.deformation = deformation.kind;
@@ -215,6 +217,39 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     out.refine.isometry_rms = IsometryRms(templ, vertices);
   }
   if (options.refine) out.refine_ms = refine_clock.Ms();
+  // Few matches leave parts of the shape to the continuation and the model; the texture's
+  // edges there still say where they project.
+  if (photometry && photometry->photo && !photometry->texture.empty() && options.refine &&
+      options.photometric.enabled && !rigid && !camera.IsDefault() &&
+      static_cast<int>(observations.size()) <= options.photometric.max_inliers) {
+    Stopwatch photometric_clock;
+    const std::vector<TextureSample> samples =
+        SampleTexture(templ, photometry->texture, photometry->px_per_mm,
+                      ProjectedScale(templ, vertices, camera.K), options.photometric);
+    const std::vector<char> visible =
+        VisibleSamples(templ, vertices, samples, observations, camera.K, photometry->photo->width(),
+                       photometry->photo->height());
+    out.photometric.samples = static_cast<int>(samples.size());
+    out.photometric.visible = static_cast<int>(std::count(visible.begin(), visible.end(), 1));
+    RefineOptions refine = options.refine_options;
+    refine.max_iterations = options.photometric.max_iterations;
+    std::vector<double> shading;
+    refine.extra_energy = [&](std::vector<Eigen::Vector3d>& x, double num_observations,
+                              ceres::Problem& problem) {
+      AddPhotometricEnergy(templ, x, samples, visible, *photometry->photo, camera.K,
+                           options.photometric, num_observations, shading, problem);
+    };
+    RefineReport report;
+    std::vector<Eigen::Vector3d> aligned = model->Refine(input, vertices, refine, &report);
+    if (out.photometric.visible >= 10) {
+      vertices = std::move(aligned);
+      out.photometric.applied = true;
+      out.photometric.iterations = report.iterations;
+      out.refine.reprojection_rms_px = report.reprojection_rms_px;
+      out.refine.isometry_rms = report.isometry_rms;
+    }
+    out.photometric.ms = photometric_clock.Ms();
+  }
   out.mesh.faces = templ.faces;
   out.mesh.uv = templ.uv;
   out.mesh.vertices.reserve(vertices.size());

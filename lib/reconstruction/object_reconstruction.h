@@ -8,6 +8,7 @@
 #include "model/object_model.h"
 #include "reconstruction/confidence.h"
 #include "sft/continuation.h"
+#include "sft/photometric.h"
 #include "sft/refinement.h"
 #include "sft/rolled_start.h"
 #include "warp/warp_file.h"
@@ -41,6 +42,9 @@ struct ReconstructionOptions {
   // ... and then the analytical start is refined only when its capped reprojection RMS is
   // within this factor of the rolled one's.
   double analytic_max_rms_ratio = 2;
+  // The texture aligned with the photo after the refinement (objects with few inliers and a
+  // texture, calibrated photos).
+  PhotometricOptions photometric;
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth
   double max_reprojection_rms_px = 8;  // after refinement
@@ -69,12 +73,25 @@ struct ObjectReconstruction {
   } rolled;
   DeformationKind deformation = DeformationKind::kIsometric;  // the model it was reconstructed with
   RefineReport refine;
+  // The photometric stage: texture samples, those the shape showed the camera, its solve.
+  struct Photometric {
+    bool applied = false;
+    int samples = 0, visible = 0, iterations = 0;
+    double ms = 0;
+  } photometric;
   // Accepted objects: what the confidence is computed from, and the confidence (the vertex
   // quality is also mesh.quality).
   ConfidenceFigures confidence_figures;
   ObjectConfidence confidence;
   // The analytical start; posing the rigid and rolled starts; the refinement.
   double analytic_ms = 0, pose_ms = 0, refine_ms = 0;
+};
+
+// What the photometric stage needs of one object in one photo.
+struct ObjectPhotometry {
+  const PhotometricImage* photo = nullptr;  // shared by the photo's objects
+  cv::Mat texture;                          // the object's, grey
+  double px_per_mm = 0;                     // texture pixels per unit of P
 };
 
 // Shape-from-template for one accepted warp with the object's deformation model (lib/sft
@@ -88,6 +105,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const std::vector<Eigen::Vector3f>& face_metric,
                                        const ObjectFeatures& features, const WarpResult& warp,
                                        const Camera& camera, const ReconstructionOptions& options,
-                                       const Deformation& deformation = {});
+                                       const Deformation& deformation = {},
+                                       const ObjectPhotometry* photometry = nullptr);
 
 }  // namespace defrecon

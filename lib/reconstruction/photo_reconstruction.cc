@@ -7,6 +7,9 @@
 #include <cstdio>
 #include <limits>
 #include <map>
+#include <memory>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
 
 #include "geometry/rigid_pose.h"
 #include "imageio/image_io.h"
@@ -15,6 +18,7 @@
 #include "util/error.h"
 #include "util/files.h"
 #include "util/option_check.h"
+#include "util/progress.h"
 
 namespace defrecon {
 
@@ -29,6 +33,7 @@ struct Job {
   std::vector<Eigen::Vector3f> face_metric;
   ObjectFeatures features;
   std::optional<ObjectTexture> texture;
+  ObjectPhotometry photometry;
   ObjectReconstruction result;
 };
 
@@ -38,7 +43,7 @@ void ReconstructAll(std::vector<Job>& jobs, const Camera& camera,
   tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t i) {
     Job& j = jobs[i];
     j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, options,
-                                 j.deformation);
+                                 j.deformation, &j.photometry);
   });
 }
 
@@ -171,6 +176,12 @@ Json Figures(const Job& j, bool refined) {
     figures["rolled"] = {{"direction_deg", r.rolled.direction_deg},
                          {"bend_deg", r.rolled.bend_deg},
                          {"reprojection_rms_px", r.rolled.reprojection_rms_px}};
+  if (r.photometric.samples > 0)
+    figures["photometric"] = {{"applied", r.photometric.applied},
+                              {"samples", r.photometric.samples},
+                              {"visible_samples", r.photometric.visible},
+                              {"iterations", r.photometric.iterations},
+                              {"ms", r.photometric.ms}};
   if (r.deformation == DeformationKind::kExtensible && r.refine.model_parameters.size() == 3)
     figures["stretch"] = r.refine.model_parameters;
   if (r.deformation == DeformationKind::kRigid && r.accepted) {
@@ -192,8 +203,10 @@ Json Figures(const Job& j, bool refined) {
 // recognize's stages and detect-warp's totals (each the sum of its stages and what lies
 // between them), then this step's.
 std::vector<std::pair<std::string, double>> Timings(const PhotoInputs& in,
-                                                    const std::vector<Job>& jobs) {
+                                                    const std::vector<Job>& jobs,
+                                                    double photometric_load_ms) {
   double recognize_ms = 0, warp_ms = 0, analytic_ms = 0, pose_ms = 0, refine_ms = 0;
+  double photometric_ms = photometric_load_ms;
   for (const auto& [stage, ms] : in.hypotheses.timings_ms) recognize_ms += ms;
   for (const WarpResult& w : in.warps)
     if (const auto total = w.timings_ms.find("total"); total != w.timings_ms.end())
@@ -202,12 +215,11 @@ std::vector<std::pair<std::string, double>> Timings(const PhotoInputs& in,
     analytic_ms += j.result.analytic_ms;
     pose_ms += j.result.pose_ms;
     refine_ms += j.result.refine_ms;
+    photometric_ms += j.result.photometric.ms;
   }
-  return {{"recognize", recognize_ms},
-          {"detect_warp", warp_ms},
-          {"reconstruct_analytic", analytic_ms},
-          {"reconstruct_pose", pose_ms},
-          {"reconstruct_refine", refine_ms}};
+  return {{"recognize", recognize_ms},           {"detect_warp", warp_ms},
+          {"reconstruct_analytic", analytic_ms}, {"reconstruct_pose", pose_ms},
+          {"reconstruct_refine", refine_ms},     {"reconstruct_photometric", photometric_ms}};
 }
 
 }  // namespace
@@ -275,13 +287,38 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
     jobs.push_back(std::move(job));
   }
   Camera camera = in.hypotheses.camera;
+  // The photometric stage's photo (undistorted like the matches) and textures.
+  std::unique_ptr<PhotometricImage> photo;
+  Stopwatch photometric_load;
+  if (o.reconstruction.refine && o.reconstruction.photometric.enabled && !camera.IsDefault() &&
+      !jobs.empty()) {
+    cv::Mat grey = ReadImage(in.hypotheses.image, true);
+    if (std::any_of(camera.distortion.begin(), camera.distortion.end(),
+                    [](double d) { return d != 0; })) {
+      cv::Mat K, undistorted;
+      cv::eigen2cv(camera.K, K);
+      cv::undistort(grey, undistorted, K, camera.distortion);
+      grey = undistorted;
+    }
+    photo = std::make_unique<PhotometricImage>(grey, o.reconstruction.photometric.photo_blur_px);
+    for (Job& j : jobs) {
+      if (!j.texture) j.texture = db.LoadTexture(j.record.id);
+      if (!j.texture) continue;
+      j.photometry.photo = photo.get();
+      j.photometry.px_per_mm = j.texture->px_per_mm;
+      j.photometry.texture = DecodeImage(j.texture->data.data(), j.texture->data.size(), true,
+                                         db.path().string() + ": texture of " + j.record.name);
+      if (!o.load_textures) j.texture.reset();
+    }
+  }
+  const double photometric_load_ms = photo ? photometric_load.Ms() : 0.0;
   const std::string focal_note = EstimateFocalLength(jobs, camera, o, &result.focal_estimate);
   ReconstructAll(jobs, camera, o.reconstruction);
   // The source changes only now: the second pass still reconstructs a photo without
   // calibration (IsDefault, so with uncalibrated_isometry_weight).
   if (!focal_note.empty()) camera.source = focal_note;
   result.camera = camera;
-  result.timings_ms = Timings(in, jobs);
+  result.timings_ms = Timings(in, jobs, photometric_load_ms);
 
   for (Job& j : jobs) {
     const Json figures = Figures(j, o.reconstruction.refine);

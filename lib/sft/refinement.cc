@@ -191,6 +191,7 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
                              x[f[1]].data(), x[f[2]].data(), &focal_scale);
   }
   energy(x, n_obs, problem);
+  if (options.extra_energy) options.extra_energy(x, n_obs, problem);
   double mean_edge = 0;
   for (const auto& [a, b] : edges)
     mean_edge += (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm() / edges.size();

@@ -21,6 +21,12 @@ struct MeshObservation {
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
 };
 
+// Adds a deformation model's energy over the vertex blocks `x` (one per vertex, camera
+// frame). A family of n terms weighted by sqrt(num_observations / n) weighs as much as the
+// reprojection whatever the mesh density.
+using DeformationEnergy = std::function<void(std::vector<Eigen::Vector3d>& x,
+                                             double num_observations, ceres::Problem& problem)>;
+
 struct RefineOptions {
   double huber_px = 2.0;  // robust loss scale of the reprojection residuals
   // The weight of the model's constraint: isometric, on (|Xi - Xj| - Lij) / Lij, so that
@@ -41,6 +47,8 @@ struct RefineOptions {
   // Isometry and perspective determine it; a weak log prior holds it in near-affine views.
   bool refine_focal = false;
   double focal_prior_weight = 1.0;
+  // Further terms beside the model's (the photometric one), on the same vertex blocks.
+  DeformationEnergy extra_energy;
   // Fails (defrecon::Error) naming the first option out of its range.
   void Check() const;
 };
@@ -70,12 +78,6 @@ double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& 
 
 // RMS of (|Xi - Xj| - Lij) / Lij over the mesh edges, Lij from the template `mesh.vertices`.
 double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices);
-
-// Adds a deformation model's energy over the vertex blocks `x` (one per vertex, camera
-// frame). A family of n terms weighted by sqrt(num_observations / n) weighs as much as the
-// reprojection whatever the mesh density.
-using DeformationEnergy = std::function<void(std::vector<Eigen::Vector3d>& x,
-                                             double num_observations, ceres::Problem& problem)>;
 
 // (|Xa - Xb| - Lab) / Lab on every edge, times `weight`, Lab from the template T.
 void AddEdgeStrainEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x, double weight,

@@ -1,10 +1,15 @@
 #include "sft/rolled_start.h"
 
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <opencv2/calib3d.hpp>
 
+#include "sft/projection_residual.h"
 #include "util/option_check.h"
 
 namespace defrecon {
@@ -45,6 +50,64 @@ void Correspondences(const TriMesh& templ, const std::vector<Eigen::Vector3d>& x
   }
 }
 
+// The centroid of P, about which the sheet is rolled.
+Eigen::Vector2d Centre(const TriMesh& templ) {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2f& uv : templ.uv) centre += uv.cast<double>();
+  return centre / std::max<size_t>(templ.NumVertices(), 1);
+}
+
+// The point p of P (relative to the centre) on the generalised cylinder bent about axes
+// across `direction` with curvature k0 + k1 s along it (s: the arc length from the centre):
+// the arc (cos phi, sin phi), phi = k0 s + k1 s^2 / 2, integrated by 8-point Gauss-Legendre
+// (exact to 1e-9 of the length for the bends searched, half a turn on either side).
+template <typename T>
+void RollPoint(const Eigen::Vector2d& p, const T& direction, const T& k0, const T& k1, T out[3]) {
+  static constexpr double kNode[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
+                                      -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
+                                      0.7966664774136267,  0.9602898564975363};
+  static constexpr double kWeight[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
+                                        0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
+                                        0.2223810344533745, 0.1012285362903763};
+  using std::cos;
+  using std::sin;
+  const T c = cos(direction), sn = sin(direction);
+  const T s = T(p.x()) * c + T(p.y()) * sn, t = T(p.y()) * c - T(p.x()) * sn;
+  T along = T(0), up = T(0);
+  for (int i = 0; i < 8; ++i) {
+    const T sigma = s * (0.5 * (kNode[i] + 1));
+    const T phi = k0 * sigma + 0.5 * k1 * sigma * sigma;
+    along += kWeight[i] * cos(phi);
+    up += kWeight[i] * sin(phi);
+  }
+  along *= 0.5 * s;
+  up *= 0.5 * s;
+  out[0] = along * c - t * sn;
+  out[1] = along * sn + t * c;
+  out[2] = up;
+}
+
+// Reprojection of a template point on the rolled sheet posed by (angle-axis, translation).
+struct RolledReprojection {
+  RolledReprojection(const Eigen::Vector2d& p, const Eigen::Vector2d& centre,
+                     const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K)
+      : p_(p), centre_(centre), pixel_(pixel), K_(K) {}
+  template <typename T>
+  bool operator()(const T* roll, const T* pose, T* r) const {
+    T local[3], camera[3];
+    RollPoint(p_, roll[0], roll[1], roll[2], local);
+    local[0] += T(centre_.x());
+    local[1] += T(centre_.y());
+    ceres::AngleAxisRotatePoint(pose, local, camera);
+    for (int k = 0; k < 3; ++k) camera[k] += pose[3 + k];
+    const T one(1.0);
+    ProjectionResidual(K_, pixel_, &one, camera, r);
+    return true;
+  }
+  Eigen::Vector2d p_, centre_, pixel_;
+  Eigen::Matrix3d K_;
+};
+
 struct Hypothesis {
   double direction_rad = 0, bend_rad = 0, capped_rms_px = 0;
   cv::Mat rvec, tvec;
@@ -80,33 +143,41 @@ std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input, bool refine) {
   return T;
 }
 
-std::vector<Eigen::Vector3d> RollTemplate(const TriMesh& templ, double direction_rad,
-                                          double bend_rad) {
-  const Eigen::Vector2d d(std::cos(direction_rad), std::sin(direction_rad)), e(-d.y(), d.x());
-  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-  for (const Eigen::Vector2f& uv : templ.uv) centre += uv.cast<double>();
-  centre /= std::max<size_t>(templ.NumVertices(), 1);
+namespace {
+
+// The extent of P along `direction` about the centre: [low, high].
+std::pair<double, double> Extent(const TriMesh& templ, const Eigen::Vector2d& centre,
+                                 double direction_rad) {
+  const Eigen::Vector2d d(std::cos(direction_rad), std::sin(direction_rad));
   double low = 0, high = 0;
   for (const Eigen::Vector2f& uv : templ.uv) {
     const double s = (uv.cast<double>() - centre).dot(d);
     low = std::min(low, s);
     high = std::max(high, s);
   }
-  const double curvature = high > low ? bend_rad / (high - low) : 0.0;
+  return {low, high};
+}
+
+std::vector<Eigen::Vector3d> Roll(const TriMesh& templ, const Eigen::Vector2d& centre,
+                                  const double roll[3]) {
   std::vector<Eigen::Vector3d> x;
   x.reserve(templ.NumVertices());
   for (const Eigen::Vector2f& uv : templ.uv) {
-    const Eigen::Vector2d p = uv.cast<double>() - centre;
-    const double s = p.dot(d), t = p.dot(e);
-    if (std::abs(curvature * (high - low)) < 1e-9) {
-      x.emplace_back(uv.x(), uv.y(), 0.0);
-      continue;
-    }
-    // The arc of length s on the circle of radius 1 / curvature tangent to P at the centre.
-    const Eigen::Vector2d in_plane = centre + t * e + d * (std::sin(curvature * s) / curvature);
-    x.emplace_back(in_plane.x(), in_plane.y(), (1 - std::cos(curvature * s)) / curvature);
+    double p[3];
+    RollPoint(uv.cast<double>() - centre, roll[0], roll[1], roll[2], p);
+    x.emplace_back(p[0] + centre.x(), p[1] + centre.y(), p[2]);
   }
   return x;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> RollTemplate(const TriMesh& templ, double direction_rad,
+                                          double bend_rad) {
+  const Eigen::Vector2d centre = Centre(templ);
+  const auto [low, high] = Extent(templ, centre, direction_rad);
+  const double roll[3] = {direction_rad, high > low ? bend_rad / (high - low) : 0.0, 0.0};
+  return Roll(templ, centre, roll);
 }
 
 void RollSearchOptions::Check() const {
@@ -115,7 +186,70 @@ void RollSearchOptions::Check() const {
   for (double b : bends_deg) CheckInRange(where, "bends_deg", b, 0, 360);
   CheckAtLeast(where, "sampled_observations", sampled_observations, 6);
   CheckAtLeast(where, "refined_hypotheses", refined_hypotheses, 1);
+  CheckAtLeast(where, "fitted_observations", fitted_observations, 6);
+  CheckAtLeast(where, "fit_iterations", fit_iterations, 0);
 }
+
+namespace {
+
+// A roll of the grid fitted continuously: bending direction, curvature and its slope along
+// the direction, and pose, by Levenberg-Marquardt on the reprojection of (at most
+// options.fitted_observations of) the observations; it replaces `best` when it reprojects
+// them better.
+void FitRoll(const SftInput& input, const Hypothesis& h, const RollSearchOptions& options,
+             RolledPose& best) {
+  const TriMesh& templ = input.templ;
+  const Eigen::Vector2d centre = Centre(templ);
+  const auto [low, high] = Extent(templ, centre, h.direction_rad);
+  if (!(high > low)) return;
+  double roll[3] = {h.direction_rad, h.bend_rad / (high - low), 0.0};
+  double pose[6];
+  for (int i = 0; i < 3; ++i) {
+    pose[i] = h.rvec.at<double>(i);
+    pose[3 + i] = h.tvec.at<double>(i);
+  }
+  ceres::Problem problem;
+  const std::vector<MeshObservation>& all = input.observations;
+  const size_t n = std::min(all.size(), static_cast<size_t>(options.fitted_observations));
+  for (size_t i = 0; i < n; ++i) {
+    const MeshObservation& o = all[i * all.size() / n];
+    const auto& f = templ.faces[o.face];
+    Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+    for (int c = 0; c < 3; ++c) uv += o.barycentric[c] * templ.uv[f[c]].cast<double>();
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RolledReprojection, 2, 3, 6>(
+                                 new RolledReprojection(uv - centre, centre, o.pixel, input.K)),
+                             new ceres::HuberLoss(2.0), roll, pose);
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = options.fit_iterations;
+  solver.num_threads = 1;
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+  std::vector<Eigen::Vector3d> x = Roll(templ, centre, roll);
+  const Eigen::AngleAxisd R(Eigen::Vector3d(pose[0], pose[1], pose[2]).norm(),
+                            Eigen::Vector3d(pose[0], pose[1], pose[2]).normalized());
+  const Eigen::Matrix3d rotation = Eigen::Vector3d(pose[0], pose[1], pose[2]).norm() > 0
+                                       ? R.toRotationMatrix()
+                                       : Eigen::Matrix3d::Identity();
+  for (Eigen::Vector3d& v : x) {
+    v = rotation * v + Eigen::Vector3d(pose[3], pose[4], pose[5]);
+    if (!(v.z() > 0) || !v.allFinite()) return;
+  }
+  const double rms = ReprojectionRms(templ, x, all, input.K, input.inlier_threshold_px);
+  if (!(rms < best.capped_rms_px)) return;
+  const auto [new_low, new_high] = Extent(templ, centre, roll[0]);
+  best.vertices = std::move(x);
+  best.direction_deg = roll[0] * 180 / kPi;
+  // The total bend: phi(high) - phi(low).
+  best.bend_deg =
+      (roll[1] * (new_high - new_low) + 0.5 * roll[2] * (new_high * new_high - new_low * new_low)) *
+      180 / kPi;
+  best.capped_rms_px = rms;
+}
+
+}  // namespace
 
 RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& options) {
   options.Check();
@@ -149,13 +283,14 @@ RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& op
       }
     }
   }
-  // The best few refined on every observation (Levenberg-Marquardt), scored again on all.
   std::stable_sort(
       hypotheses.begin(), hypotheses.end(),
       [](const Hypothesis& a, const Hypothesis& b) { return a.capped_rms_px < b.capped_rms_px; });
-  double best_rms = std::numeric_limits<double>::infinity();
+  // The best few refined on every observation (pose by Levenberg-Marquardt, then the roll
+  // fitted with it), scored again on all.
   const size_t refined =
       std::min(hypotheses.size(), static_cast<size_t>(options.refined_hypotheses));
+  best.capped_rms_px = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < refined; ++i) {
     Hypothesis& h = hypotheses[i];
     std::vector<Eigen::Vector3d> x = RollTemplate(input.templ, h.direction_rad, h.bend_rad);
@@ -163,14 +298,15 @@ RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& op
     cv::solvePnPRefineLM(object, image, k, cv::noArray(), h.rvec, h.tvec);
     if (!ApplyPose(h.rvec, h.tvec, x)) continue;
     const double rms = ReprojectionRms(input.templ, x, all, input.K, input.inlier_threshold_px);
-    if (rms < best_rms) {
-      best_rms = rms;
+    if (rms < best.capped_rms_px) {
       best.vertices = std::move(x);
       best.direction_deg = h.direction_rad * 180 / kPi;
       best.bend_deg = h.bend_rad * 180 / kPi;
       best.capped_rms_px = rms;
     }
+    if (options.fit_iterations > 0) FitRoll(input, h, options, best);
   }
+  if (best.vertices.empty()) best.capped_rms_px = 0;
   return best;
 }
 

@@ -16,21 +16,25 @@ std::vector<Eigen::Vector3d> RollTemplate(const TriMesh& templ, double direction
                                           double bend_rad);
 
 struct RollSearchOptions {
-  int directions = 12;  // bending directions over 180 degrees
+  int directions = 8;  // bending directions over 180 degrees
   // Total bends tried, each with both signs (towards and away from the template's normal).
   std::vector<double> bends_deg = {20, 40, 70, 100, 140, 180};
   // Each roll is posed by EPnP on this many observations (evenly spread over the list) and
   // scored on them; the best `refined_hypotheses` then have their pose refined on all.
   int sampled_observations = 60;
   int refined_hypotheses = 3;
+  // The best then fitted continuously (direction, curvature and its slope, pose) on this many
+  // observations for at most `fit_iterations` (0: not fitted).
+  int fitted_observations = 200;
+  int fit_iterations = 25;
   // Fails (defrecon::Error) naming the first option out of its range.
   void Check() const;
 };
 
 struct RolledPose {
-  std::vector<Eigen::Vector3d> vertices;  // camera frame; empty when no roll could be posed
-  double direction_deg = 0, bend_deg = 0;
-  double capped_rms_px = 0;  // ReprojectionRms capped at input.inlier_threshold_px
+  std::vector<Eigen::Vector3d> vertices;   // camera frame; empty when no roll could be posed
+  double direction_deg = 0, bend_deg = 0;  // bend: the total turn across P
+  double capped_rms_px = 0;                // ReprojectionRms capped at input.inlier_threshold_px
 };
 
 // The rolled template that, posed by PnP, best explains the observations: a start for the

@@ -324,15 +324,87 @@ TEST(PoseRolledTemplate, FindsTheCylinderOfAStronglyBentSheet) {
       "%.2f px (capped), RMSE %.1f mm over the whole sheet; the flat template posed: %.2f px\n",
       rolled.direction_deg, rolled.bend_deg, rolled.capped_rms_px, rmse,
       flat.empty() ? -1.0 : ReprojectionRms(mesh, flat, observations, K, 8));
-  // Bent along u (direction 0 or 180), by the grid's nearest bend.
-  EXPECT_LT(std::min(rolled.direction_deg, 180 - rolled.direction_deg), 1e-6);
-  EXPECT_NEAR(std::abs(rolled.bend_deg), 180, 1e-6);
-  EXPECT_LT(rmse, 15.0);
+  // Bent along u (direction 0 or 180) by about the true 191 degrees: the grid's nearest roll
+  // (180 degrees), fitted continuously.
+  EXPECT_LT(
+      std::min(std::abs(rolled.direction_deg), std::abs(180 - std::abs(rolled.direction_deg))),
+      1.0);
+  EXPECT_NEAR(std::abs(rolled.bend_deg), 191, 8);
+  EXPECT_LT(rmse, 3.0);
   if (!flat.empty()) {
     EXPECT_LT(rolled.capped_rms_px, 0.5 * ReprojectionRms(mesh, flat, observations, K, 8));
   }
   // Deterministic.
   EXPECT_EQ(PoseRolledTemplate(input).vertices, rolled.vertices);
+  // Without the fit, the grid's roll itself.
+  RollSearchOptions grid_only;
+  grid_only.fit_iterations = 0;
+  const RolledPose grid = PoseRolledTemplate(input, grid_only);
+  ASSERT_FALSE(grid.vertices.empty());
+  EXPECT_NEAR(std::abs(grid.bend_deg), 180, 1e-6);
+  EXPECT_LT(rolled.capped_rms_px, grid.capped_rms_px);
+}
+
+TEST(PoseRolledTemplate, FitsACurvatureThatChangesAlongTheSheet) {
+  // k(s) = k0 + k1 s along u from the centre, 126 degrees of turn on one side and 27 on the
+  // other, 153 in all (a sheet curling more towards one edge), integrated numerically (the fit
+  // integrates by Gauss-Legendre: an independent computation); matches on the first 65% of u only.
+  constexpr double kPi = 3.14159265358979323846;
+  const double k0 = 0.85 * kPi / 200, k1 = 0.55 * kPi / (100 * 100);
+  auto arc = [&](double s) {
+    constexpr int kSteps = 4000;
+    Eigen::Vector2d p = Eigen::Vector2d::Zero();
+    for (int i = 0; i < kSteps; ++i) {
+      const double m = s * (i + 0.5) / kSteps, phi = k0 * m + 0.5 * k1 * m * m;
+      p += s / kSteps * Eigen::Vector2d(std::cos(phi), std::sin(phi));
+    }
+    return p;
+  };
+  const TriMesh mesh = MakeGridMesh(200, 150, 10);
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (const auto& uv : mesh.uv) centre += uv.cast<double>() / mesh.NumVertices();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  std::vector<Eigen::Vector3d> true_vertices;
+  for (const auto& uv : mesh.uv) {
+    const Eigen::Vector2d a = arc(uv.x() - centre.x());
+    true_vertices.push_back(R * Eigen::Vector3d(a.x(), uv.y() - centre.y(), a.y()) +
+                            Eigen::Vector3d(10, -5, 600));
+  }
+  Eigen::Matrix3d K;
+  K << 1000, 0, 640, 0, 1000, 360, 0, 0, 1;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0, 0.5);
+  std::vector<MeshObservation> observations;
+  for (size_t f = 0; f < mesh.NumFaces(); ++f) {
+    if (mesh.uv[mesh.faces[f][0]].x() > 130) continue;
+    MeshObservation o{static_cast<int>(f), Eigen::Vector3d(0.2, 0.3, 0.5), {}};
+    const Eigen::Vector3d p = K * PointOn(mesh, true_vertices, o);
+    o.pixel = p.head<2>() / p.z() + Eigen::Vector2d(noise(rng), noise(rng));
+    observations.push_back(o);
+  }
+  const std::vector<Eigen::Matrix2d> metric;
+  const SftInput input{mesh, metric, nullptr, observations, K};
+  auto rmse = [&](const std::vector<Eigen::Vector3d>& x) {
+    double sum = 0;
+    for (size_t i = 0; i < x.size(); ++i) sum += (x[i] - true_vertices[i]).squaredNorm();
+    return std::sqrt(sum / x.size());
+  };
+  const RolledPose fitted = PoseRolledTemplate(input);
+  RollSearchOptions grid_only;
+  grid_only.fit_iterations = 0;
+  const RolledPose grid = PoseRolledTemplate(input, grid_only);
+  ASSERT_FALSE(fitted.vertices.empty());
+  ASSERT_FALSE(grid.vertices.empty());
+  std::printf(
+      "a 153-degree sheet curling towards one edge: grid roll %.0f deg, RMSE %.2f mm; fitted "
+      "%.0f deg, RMSE %.2f mm, %.2f px\n",
+      grid.bend_deg, rmse(grid.vertices), fitted.bend_deg, rmse(fitted.vertices),
+      fitted.capped_rms_px);
+  EXPECT_NEAR(std::abs(fitted.bend_deg), 153, 8);
+  EXPECT_LT(rmse(fitted.vertices), 2.5);
+  EXPECT_LT(rmse(fitted.vertices), rmse(grid.vertices) / 5);
+  EXPECT_LT(IsometryRms(mesh, fitted.vertices), 1e-3);
 }
 
 TEST(RollSearchOptions, CheckRefusesValuesOutOfRange) {
@@ -343,6 +415,10 @@ TEST(RollSearchOptions, CheckRefusesValuesOutOfRange) {
                                    [](RollSearchOptions& o) { o.sampled_observations = 2; });
   ExpectRefused<RollSearchOptions>("refined_hypotheses",
                                    [](RollSearchOptions& o) { o.refined_hypotheses = 0; });
+  ExpectRefused<RollSearchOptions>("fitted_observations",
+                                   [](RollSearchOptions& o) { o.fitted_observations = 5; });
+  ExpectRefused<RollSearchOptions>("fit_iterations",
+                                   [](RollSearchOptions& o) { o.fit_iterations = -1; });
 }
 
 // A bump template T (vertices) over a 200 x 150 mm parameterization.

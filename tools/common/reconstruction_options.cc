@@ -25,6 +25,13 @@ void AddReconstructionOptions(CLI::App& app, ReconstructionOptions& ro) {
   app.add_flag("!--no-rigid", ro.rigid_hypothesis, "Never start from the rigid pose");
   app.add_flag("!--no-rolled", ro.rolled_start,
                "Sheets: never start from the template rolled into the best-fitting cylinder");
+  app.add_flag("--photometric", ro.photometric.enabled,
+               "Align the texture with the photo after the refinement (objects with at most "
+               "--photometric-max-inliers inliers and a texture, calibrated photos)");
+  app.add_option("--photometric-max-inliers", ro.photometric.max_inliers,
+                 "Objects with more inliers skip the photometric stage")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
   app.add_option("--max-iterations", ro.refine_options.max_iterations,
                  "Solver iterations of the refinement, at most")
       ->check(CLI::Range(1, 10000))
