@@ -150,7 +150,14 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   const bool rollable = !rigid && face_metric.empty() &&
                         deformation.kind != DeformationKind::kConformal && options.rolled_start;
   if (rollable && !starts.empty()) {
-    RolledPose rolled = PoseRolledTemplate(input, options.roll_search);
+    // The roll is fitted for isometric sheets in calibrated photos only. Fitted at the sampled
+    // focal length, it holds the refinement there (bench/focal_set.sh: median focal error
+    // 1.18% against 0.65%); fitted as an isometry to a stretched sheet, it did worse than the
+    // grid's (make eval p15: 1.45% against 1.39% scale-aligned).
+    RollSearchOptions roll_search = options.roll_search;
+    if (camera.IsDefault() || deformation.kind != DeformationKind::kIsometric)
+      roll_search.fit_iterations = 0;
+    RolledPose rolled = PoseRolledTemplate(input, roll_search);
     if (!rolled.vertices.empty()) {
       out.rolled = {rolled.direction_deg, rolled.bend_deg,
                     ReprojectionRms(templ, rolled.vertices, observations, camera.K)};

@@ -177,6 +177,18 @@ TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
   EXPECT_GE(r.rolled.reprojection_rms_px, 0);
   EXPECT_LT(Rmse(r.mesh, c.truth, all), 0.7 * Rmse(without.mesh, c.truth, all));
   EXPECT_LT(Rmse(r.mesh, c.truth, matched), 0.8 * Rmse(without.mesh, c.truth, matched));
+  // The roll is fitted (the true 208 degrees, not the grid's 180) for an isometric sheet in a
+  // calibrated photo; an extensible one keeps the grid's roll.
+  EXPECT_GT(std::abs(r.rolled.bend_deg), 190) << r.rolled.bend_deg;
+  o.rolled_start = true;
+  const ObjectReconstruction extensible =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o,
+                        Deformation{DeformationKind::kExtensible, 50.0});
+  ASSERT_TRUE(extensible.accepted) << extensible.reason;
+  const std::vector<double> grid = RollSearchOptions().bends_deg;
+  EXPECT_NE(std::find(grid.begin(), grid.end(), std::abs(std::round(extensible.rolled.bend_deg))),
+            grid.end())
+      << extensible.rolled.bend_deg;
 }
 
 // A model of one figure: confidence = sigmoid(2 (hull fraction - 0.5) / 0.25).
