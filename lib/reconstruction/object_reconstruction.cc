@@ -224,11 +224,12 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     out.refine.isometry_rms = IsometryRms(templ, vertices);
   }
   if (options.refine) out.refine_ms = refine_clock.Ms();
-  // Few matches leave parts of the shape to the continuation and the model; the texture's
-  // edges there still say where they project.
+  // Few matches leave parts of the shape to the continuation and the model, and an
+  // extensible object's stretch to its stiffness; the texture's edges still say where each
+  // part projects.
   if (photometry && photometry->photo && !photometry->texture.empty() && options.refine &&
-      options.photometric.enabled && !rigid && !camera.IsDefault() &&
-      static_cast<int>(observations.size()) <= options.photometric.max_inliers) {
+      !camera.IsDefault() &&
+      options.photometric.Applies(deformation.kind, static_cast<int>(observations.size()))) {
     Stopwatch photometric_clock;
     const std::vector<TextureSample> samples =
         SampleTexture(templ, photometry->texture, photometry->px_per_mm,

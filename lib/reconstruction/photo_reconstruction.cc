@@ -290,8 +290,11 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
   // The photometric stage's photo (undistorted like the matches) and textures.
   std::unique_ptr<PhotometricImage> photo;
   Stopwatch photometric_load;
-  if (o.reconstruction.refine && o.reconstruction.photometric.enabled && !camera.IsDefault() &&
-      !jobs.empty()) {
+  const bool photometric = std::any_of(jobs.begin(), jobs.end(), [&](const Job& j) {
+    return o.reconstruction.photometric.Applies(j.deformation.kind,
+                                                static_cast<int>(j.warp->inliers.size()));
+  });
+  if (o.reconstruction.refine && photometric && !camera.IsDefault()) {
     cv::Mat grey = ReadImage(in.hypotheses.image, true);
     if (std::any_of(camera.distortion.begin(), camera.distortion.end(),
                     [](double d) { return d != 0; })) {

@@ -111,6 +111,12 @@ void PhotometricOptions::Check() const {
   CheckPositive(where, "shading_sigma", shading_sigma);
 }
 
+bool PhotometricOptions::Applies(DeformationKind kind, int inliers) const {
+  if (kind == DeformationKind::kRigid) return false;
+  if (kind == DeformationKind::kExtensible && extensible) return true;
+  return enabled && inliers <= max_inliers;
+}
+
 PhotometricImage::PhotometricImage(const cv::Mat& grey, double blur_px)
     : impl_(std::make_unique<Impl>()) {
   cv::Mat f = GreyFloat(grey);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "geometry/mesh.h"
+#include "model/object_model.h"
 #include "sft/refinement.h"  // MeshObservation, ceres::Problem
 
 namespace defrecon {
@@ -23,9 +24,16 @@ struct TextureSample {
 };
 
 struct PhotometricOptions {
-  // Off by default: on the hard sets it lowers errors a little (mean 0.01-0.03 points of the
-  // diagonal) at about 15% more time per object (README, measured accuracy).
+  // Extensible objects always (their stretch is what sparse matches determine least: make
+  // eval's rubber 0.11-1.39% -> 0.06-0.34% scale-aligned); objects of the other deformable
+  // models with at most `max_inliers` inliers only when `enabled` (on the hard sets it lowers
+  // errors a little, mean 0.01-0.03 points of the diagonal, at about 15% more time per object;
+  // README, measured accuracy). Never rigid objects, nor photos without calibration.
+  bool extensible = true;
   bool enabled = false;
+  int max_inliers = 200;
+  // Whether an object of `kind` with `inliers` gets the stage.
+  bool Applies(DeformationKind kind, int inliers) const;
   // The family's weight against the reprojection: each sample's residual is in units of
   // `intensity_sigma` grey levels, weighted by weight * sqrt(num_observations / samples).
   double weight = 1.0;
@@ -37,9 +45,6 @@ struct PhotometricOptions {
   double photo_blur_px = 1.5;  // Gaussian blur of photo and texture (the alignment's reach)
   double min_gradient = 3;     // grey levels per photo pixel for a texture point to be sampled
   int max_iterations = 15;
-  // Objects with at most this many inliers get the photometric stage (beyond, the matches
-  // already determine the shape and the stage only costs time).
-  int max_inliers = 200;
   // Fails (defrecon::Error) naming the first option out of its range.
   void Check() const;
 };

@@ -204,6 +204,21 @@ TEST(Photometric, ASheetRolledIntoATubeShowsOnlyItsNearSide) {
   EXPECT_LT(shown, samples.size() / 2);
 }
 
+TEST(PhotometricOptions, ExtensibleObjectsAlwaysOthersWithFewInliersOnRequest) {
+  PhotometricOptions o;
+  EXPECT_TRUE(o.Applies(DeformationKind::kExtensible, 5000));
+  EXPECT_FALSE(o.Applies(DeformationKind::kIsometric, 10));
+  EXPECT_FALSE(o.Applies(DeformationKind::kRigid, 10));
+  o.enabled = true;
+  EXPECT_TRUE(o.Applies(DeformationKind::kIsometric, o.max_inliers));
+  EXPECT_FALSE(o.Applies(DeformationKind::kIsometric, o.max_inliers + 1));
+  EXPECT_TRUE(o.Applies(DeformationKind::kConformal, 10));
+  EXPECT_FALSE(o.Applies(DeformationKind::kRigid, 10));
+  o.enabled = false;
+  o.extensible = false;
+  EXPECT_FALSE(o.Applies(DeformationKind::kExtensible, 10));
+}
+
 TEST(PhotometricOptions, CheckRefusesValuesOutOfRange) {
   using testing::ExpectRefused;
   ExpectRefused<PhotometricOptions>("weight", [](PhotometricOptions& o) { o.weight = -1; });

@@ -25,11 +25,21 @@ void AddReconstructionOptions(CLI::App& app, ReconstructionOptions& ro) {
   app.add_flag("!--no-rigid", ro.rigid_hypothesis, "Never start from the rigid pose");
   app.add_flag("!--no-rolled", ro.rolled_start,
                "Sheets: never start from the template rolled into the best-fitting cylinder");
-  app.add_flag("--photometric", ro.photometric.enabled,
-               "Align the texture with the photo after the refinement (objects with at most "
-               "--photometric-max-inliers inliers and a texture, calibrated photos)");
+  CLI::Option* photometric =
+      app.add_flag("--photometric", ro.photometric.enabled,
+                   "Also align the texture with the photo after the refinement for objects of "
+                   "the other deformable models with at most --photometric-max-inliers inliers "
+                   "(extensible objects always are; calibrated photos, objects with a texture)");
+  app.add_flag_callback(
+         "--no-photometric",
+         [&ro] {
+           ro.photometric.enabled = false;
+           ro.photometric.extensible = false;
+         },
+         "Never align the texture with the photo, extensible objects included")
+      ->excludes(photometric);
   app.add_option("--photometric-max-inliers", ro.photometric.max_inliers,
-                 "Objects with more inliers skip the photometric stage")
+                 "With --photometric: objects with more inliers skip it")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
   app.add_option("--max-iterations", ro.refine_options.max_iterations,
