@@ -136,6 +136,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   if (rigid) out.rigid_reprojection_rms_px = out.analytic_reprojection_rms_px;
   Stopwatch pose_clock;
   std::vector<Eigen::Vector3d> posed;
+  std::vector<Eigen::Vector3d> roll_reference;  // the fitted roll, when it is a start
   if (!rigid && options.rigid_hypothesis && !starts.empty()) {
     posed = PoseTemplate(input);
     if (!posed.empty())
@@ -155,8 +156,9 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     // 1.18% against 0.65%); fitted as an isometry to a stretched sheet, it did worse than the
     // grid's (make eval p15: 1.45% against 1.39% scale-aligned).
     RollSearchOptions roll_search = options.roll_search;
-    if (camera.IsDefault() || deformation.kind != DeformationKind::kIsometric)
-      roll_search.fit_iterations = 0;
+    const bool fitted = !camera.IsDefault() && deformation.kind == DeformationKind::kIsometric &&
+                        roll_search.fit_iterations > 0;
+    if (!fitted) roll_search.fit_iterations = 0;
     RolledPose rolled = PoseRolledTemplate(input, roll_search);
     if (!rolled.vertices.empty()) {
       out.rolled = {rolled.direction_deg, rolled.bend_deg,
@@ -171,6 +173,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
                             input.inlier_threshold_px) >
             options.analytic_max_rms_ratio * rolled.capped_rms_px)
           starts.clear();
+        if (fitted && options.roll_continuation) roll_reference = rolled.vertices;
         starts.push_back({"rolled", std::move(rolled.vertices), out.rolled.reprojection_rms_px});
         posed.clear();
       }
@@ -220,7 +223,19 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   if (out.supported_vertices > 0 &&
       out.supported_vertices < static_cast<int>(templ.NumVertices()) &&
       continuation.mode == Continuation::kBending) {
-    vertices = ContinueUnsupported(templ, vertices, supported, continuation);
+    if (out.initial_shape == "rolled" && !roll_reference.empty()) {
+      // The fitted roll, moved onto the refined matched part around each unmatched vertex:
+      // a generalised cylinder fitted to every match is a better guess far from them than
+      // the bend's trend at the border of the matched part (README, Starting shapes).
+      TriMesh reference = templ;
+      for (size_t i = 0; i < reference.vertices.size(); ++i)
+        reference.vertices[i] = roll_reference[i].cast<float>();
+      ContinuationOptions follow = continuation;
+      follow.mode = Continuation::kTemplate;
+      vertices = ContinueUnsupported(reference, vertices, supported, follow);
+    } else {
+      vertices = ContinueUnsupported(templ, vertices, supported, continuation);
+    }
     out.refine.isometry_rms = IsometryRms(templ, vertices);
   }
   if (options.refine) out.refine_ms = refine_clock.Ms();

@@ -42,6 +42,10 @@ struct ReconstructionOptions {
   // ... and then the analytical start is refined only when its capped reprojection RMS is
   // within this factor of the rolled one's.
   double analytic_max_rms_ratio = 2;
+  // When the refinement from a fitted roll (isometric sheets, calibrated photos) wins, the
+  // unmatched part follows that roll, fitted rigidly onto the refined matched part around
+  // each of its vertices, instead of `continuation`.
+  bool roll_continuation = true;
   // The texture aligned with the photo after the refinement (objects with few inliers and a
   // texture, calibrated photos).
   PhotometricOptions photometric;

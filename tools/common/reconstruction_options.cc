@@ -25,6 +25,9 @@ void AddReconstructionOptions(CLI::App& app, ReconstructionOptions& ro) {
   app.add_flag("!--no-rigid", ro.rigid_hypothesis, "Never start from the rigid pose");
   app.add_flag("!--no-rolled", ro.rolled_start,
                "Sheets: never start from the template rolled into the best-fitting cylinder");
+  app.add_flag("!--no-roll-continuation", ro.roll_continuation,
+               "Continue a sheet's unmatched part by --continuation even when the refinement "
+               "from its fitted roll won (by default it follows that roll)");
   CLI::Option* photometric =
       app.add_flag("--photometric", ro.photometric.enabled,
                    "Also align the texture with the photo after the refinement for objects of "
