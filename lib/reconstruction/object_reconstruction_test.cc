@@ -191,6 +191,50 @@ TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
       << extensible.rolled.bend_deg;
 }
 
+TEST(ReconstructObject, AConicalSheetIsNotSpoiledByFollowingItsRoll) {
+  // A developable sheet that is no cylinder: the template wrapped on a cone (half-angle 30
+  // degrees, apex 350 mm below its centre in P: 50-75 degrees of turn, more at its near
+  // edge), 0.8 m away, matched (150 inliers, 1 px) where u < 130 mm. The unmatched part
+  // follows the fitted roll, a generalised cylinder, which a cone is not: what the synthetic
+  // sets never show. It does worse there than carrying the border's bend on
+  // (--no-roll-continuation), 2.8 against 1.7 mm at d76d323, but stays within about 1% of the
+  // diagonal (250 mm).
+  const auto cone = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
+    // Generator length r from the apex and angle theta in P; on the cone, the circle of
+    // radius r sin(a) at r cos(a) along the axis, at azimuth theta / sin(a).
+    const Eigen::Vector2d apex(100, -350);
+    const Eigen::Vector2d d(t.x() - apex.x(), t.y() - apex.y());
+    const double r = d.norm(), theta = std::atan2(d.x(), d.y()), sin_a = 0.5;
+    const double cos_a = std::sqrt(1 - sin_a * sin_a), phi = theta / sin_a, rho = r * sin_a;
+    const Eigen::Vector3d local(rho * std::sin(phi), r * cos_a - 425 * cos_a,
+                                rho * std::cos(phi) - 425 * sin_a);
+    return kRotation * local + Eigen::Vector3d(-40, 20, 800);
+  };
+  const auto matched = [](const Eigen::Vector2f& uv) { return uv.x() < 130; };
+  const auto unmatched = [](const Eigen::Vector2f& uv) { return uv.x() >= 130; };
+  const Case c = MakeCase(false, cone, matched, 150, 1.0);
+  // Isometric by construction: the truth keeps the template's edges (to chords).
+  EXPECT_LT(IsometryRms(c.templ, c.truth), 2e-3);
+  ReconstructionOptions o;
+  const ObjectReconstruction r =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  o.roll_continuation = false;
+  const ObjectReconstruction bend =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  ASSERT_TRUE(bend.accepted) << bend.reason;
+  std::printf(
+      "conical sheet, matched where u < 130 mm: from the %s start (rolled %.0f deg); unmatched "
+      "part RMSE %.2f mm following the roll, %.2f mm carrying the bend on (matched part %.2f / "
+      "%.2f)\n",
+      r.initial_shape.c_str(), r.rolled.bend_deg, Rmse(r.mesh, c.truth, unmatched),
+      Rmse(bend.mesh, c.truth, unmatched), Rmse(r.mesh, c.truth, matched),
+      Rmse(bend.mesh, c.truth, matched));
+  EXPECT_LT(Rmse(r.mesh, c.truth, unmatched), 2.0 * Rmse(bend.mesh, c.truth, unmatched));
+  EXPECT_LT(Rmse(r.mesh, c.truth, unmatched), 3.5);
+  EXPECT_LT(Rmse(r.mesh, c.truth, matched), 1.2 * Rmse(bend.mesh, c.truth, matched));
+}
+
 // A model of one figure: confidence = sigmoid(2 (hull fraction - 0.5) / 0.25).
 ConfidenceModel HullModel() {
   return ConfidenceModel::FromJson({{"features", {"inlier_hull_fraction"}},
