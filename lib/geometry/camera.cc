@@ -320,20 +320,39 @@ Camera ResolveCamera(const std::filesystem::path& image, int width, int height,
   return c;
 }
 
-std::vector<Eigen::Vector2d> UndistortPixels(const Camera& camera,
-                                             const std::vector<Eigen::Vector2d>& pixels) {
-  bool any = false;
-  for (double v : camera.distortion) any = any || v != 0.0;
-  if (!any || pixels.empty()) return pixels;
-  std::vector<cv::Point2d> in(pixels.size()), out;
-  for (size_t i = 0; i < pixels.size(); ++i) in[i] = {pixels[i].x(), pixels[i].y()};
+namespace {
+
+bool HasDistortion(const Camera& camera) {
+  return std::any_of(camera.distortion.begin(), camera.distortion.end(),
+                     [](double v) { return v != 0.0; });
+}
+
+cv::Mat CvMatrix(const Eigen::Matrix3d& K) {
   cv::Mat k(3, 3, CV_64F);
   for (int r = 0; r < 3; ++r)
-    for (int col = 0; col < 3; ++col) k.at<double>(r, col) = camera.K(r, col);
+    for (int col = 0; col < 3; ++col) k.at<double>(r, col) = K(r, col);
+  return k;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2d> UndistortPixels(const Camera& camera,
+                                             const std::vector<Eigen::Vector2d>& pixels) {
+  if (!HasDistortion(camera) || pixels.empty()) return pixels;
+  std::vector<cv::Point2d> in(pixels.size()), out;
+  for (size_t i = 0; i < pixels.size(); ++i) in[i] = {pixels[i].x(), pixels[i].y()};
+  const cv::Mat k = CvMatrix(camera.K);
   cv::undistortPoints(in, out, k, camera.distortion, cv::noArray(), k);
   std::vector<Eigen::Vector2d> result(out.size());
   for (size_t i = 0; i < out.size(); ++i) result[i] = {out[i].x, out[i].y};
   return result;
+}
+
+cv::Mat UndistortImage(const Camera& camera, const cv::Mat& image) {
+  if (!HasDistortion(camera)) return image;
+  cv::Mat out;
+  cv::undistort(image, out, CvMatrix(camera.K), camera.distortion);
+  return out;
 }
 
 Eigen::Vector2d PixelToNormalized(const Camera& camera, const Eigen::Vector2d& pixel) {

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,8 @@ std::vector<std::filesystem::path> CameraFiles(const std::filesystem::path& imag
 // Removes distortion from pixel coordinates (result still in pixels, through K).
 std::vector<Eigen::Vector2d> UndistortPixels(const Camera& camera,
                                              const std::vector<Eigen::Vector2d>& pixels);
+// The same for a whole image (the image itself when the camera has no distortion).
+cv::Mat UndistortImage(const Camera& camera, const cv::Mat& image);
 
 // Pixel -> normalised coordinates K^-1 (x; 1), assuming undistorted pixels.
 Eigen::Vector2d PixelToNormalized(const Camera& camera, const Eigen::Vector2d& pixel);

@@ -7,6 +7,7 @@
 
 #include "geometry/rigid_pose.h"
 #include "reconstruction/confidence_model_json.h"
+#include "sft/refinement.h"
 #include "util/error.h"
 #include "util/statistics.h"
 
@@ -33,13 +34,6 @@ double InlierHullArea(const std::vector<WarpMatch>& inliers) {
   std::vector<cv::Point2f> hull;
   cv::convexHull(points, hull);
   return cv::contourArea(hull);
-}
-
-double RmsDistance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
-  if (a.size() != b.size() || a.empty()) return 0;
-  double sum = 0;
-  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
-  return std::sqrt(sum / a.size());
 }
 
 // Diagonal in pixels of the shape's projection's bounding box.

@@ -152,9 +152,9 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
                         deformation.kind != DeformationKind::kConformal && options.rolled_start;
   if (rollable && !starts.empty()) {
     // The roll is fitted for isometric sheets in calibrated photos only. Fitted at the sampled
-    // focal length, it holds the refinement there (bench/focal_set.sh: median focal error
-    // 1.18% against 0.65%); fitted as an isometry to a stretched sheet, it did worse than the
-    // grid's (make eval p15: 1.45% against 1.39% scale-aligned).
+    // focal length, it holds the refinement there (bench/focal_set.sh at d7a2389: median
+    // focal error 1.18% against 0.65%); fitted as an isometry to a stretched sheet, it did
+    // worse than the grid's (make eval p15 at d7a2389: 1.45% against 1.39% scale-aligned).
     RollSearchOptions roll_search = options.roll_search;
     const bool fitted = !camera.IsDefault() && deformation.kind == DeformationKind::kIsometric &&
                         roll_search.fit_iterations > 0;
@@ -168,7 +168,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
               ReprojectionRms(templ, posed, observations, camera.K, input.inlier_threshold_px)) {
         // An analytical start reprojecting far worse than the roll is not refined: on the
         // hard and evaluation sets it never won from there (every result the same without
-        // it), and each refinement is most of an object's time.
+        // it, at 539c5ba), and each refinement is most of an object's time.
         if (ReprojectionRms(templ, starts[0].vertices, observations, camera.K,
                             input.inlier_threshold_px) >
             options.analytic_max_rms_ratio * rolled.capped_rms_px)
@@ -227,12 +227,9 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
       // The fitted roll, moved onto the refined matched part around each unmatched vertex:
       // a generalised cylinder fitted to every match is a better guess far from them than
       // the bend's trend at the border of the matched part (README, Starting shapes).
-      TriMesh reference = templ;
-      for (size_t i = 0; i < reference.vertices.size(); ++i)
-        reference.vertices[i] = roll_reference[i].cast<float>();
       ContinuationOptions follow = continuation;
       follow.mode = Continuation::kTemplate;
-      vertices = ContinueUnsupported(reference, vertices, supported, follow);
+      vertices = ContinueUnsupported(templ, vertices, supported, follow, &roll_reference);
     } else {
       vertices = ContinueUnsupported(templ, vertices, supported, continuation);
     }
@@ -244,7 +241,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   // part projects.
   if (photometry && photometry->photo && !photometry->texture.empty() && options.refine &&
       !camera.IsDefault() &&
-      options.photometric.Applies(deformation.kind, static_cast<int>(observations.size()))) {
+      options.photometric.Applies(deformation.kind, static_cast<int>(warp.inliers.size()))) {
     Stopwatch photometric_clock;
     const std::vector<TextureSample> samples =
         SampleTexture(templ, photometry->texture, photometry->px_per_mm,
@@ -254,18 +251,17 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
                        photometry->photo->height());
     out.photometric.samples = static_cast<int>(samples.size());
     out.photometric.visible = static_cast<int>(std::count(visible.begin(), visible.end(), 1));
-    RefineOptions refine = options.refine_options;
-    refine.max_iterations = options.photometric.max_iterations;
-    std::vector<double> shading;
-    refine.extra_energy = [&](std::vector<Eigen::Vector3d>& x, double num_observations,
-                              ceres::Problem& problem) {
-      AddPhotometricEnergy(templ, x, samples, visible, *photometry->photo, camera.K,
-                           options.photometric, num_observations, shading, problem);
-    };
-    RefineReport report;
-    std::vector<Eigen::Vector3d> aligned = model->Refine(input, vertices, refine, &report);
-    if (out.photometric.visible >= 10) {
-      vertices = std::move(aligned);
+    if (out.photometric.visible >= kMinPhotometricSamples) {
+      RefineOptions refine = options.refine_options;
+      refine.max_iterations = options.photometric.max_iterations;
+      std::vector<double> shading;
+      refine.extra_energy = [&](std::vector<Eigen::Vector3d>& x, double num_observations,
+                                ceres::Problem& problem) {
+        AddPhotometricEnergy(templ, x, samples, visible, *photometry->photo, camera.K,
+                             options.photometric, num_observations, shading, problem);
+      };
+      RefineReport report;
+      vertices = model->Refine(input, vertices, refine, &report);
       out.photometric.applied = true;
       out.photometric.iterations = report.iterations;
       out.refine.reprojection_rms_px = report.reprojection_rms_px;

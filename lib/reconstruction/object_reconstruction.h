@@ -46,8 +46,8 @@ struct ReconstructionOptions {
   // unmatched part follows that roll, fitted rigidly onto the refined matched part around
   // each of its vertices, instead of `continuation`.
   bool roll_continuation = true;
-  // The texture aligned with the photo after the refinement (objects with few inliers and a
-  // texture, calibrated photos).
+  // The texture aligned with the photo after the refinement (PhotometricOptions::Applies says
+  // for which objects; those with a texture, in calibrated photos).
   PhotometricOptions photometric;
   // Checks that turn a result into a rejection (recorded, never an error).
   double min_valid_fraction = 0.5;     // of vertices with a well-posed analytical depth

@@ -89,6 +89,12 @@ Case MakeCase(bool non_developable,
   return c;
 }
 
+// ReconstructObject on a case.
+ObjectReconstruction Reconstruct(const Case& c, const ReconstructionOptions& o,
+                                 const Deformation& deformation = {}) {
+  return ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o, deformation);
+}
+
 double Rmse(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& truth,
             const std::function<bool(const Eigen::Vector2f&)>& where) {
   double sum = 0;
@@ -115,15 +121,13 @@ const auto kRolled = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
 TEST(ReconstructObject, AnUndeformedObjectIsItsTemplateEvenWhereUnmatched) {
   const Case c = MakeCase(true, kRigid, kRightPart);
   ReconstructionOptions o;
-  const ObjectReconstruction r =
-      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  const ObjectReconstruction r = Reconstruct(c, o);
   ASSERT_TRUE(r.accepted) << r.reason;
   EXPECT_EQ(r.initial_shape, "rigid");
   const double all = Rmse(r.mesh, c.truth, [](const Eigen::Vector2f&) { return true; });
   const double unmatched = Rmse(r.mesh, c.truth, kLeftPart);
   o.rigid_hypothesis = false;
-  const ObjectReconstruction a =
-      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  const ObjectReconstruction a = Reconstruct(c, o);
   ASSERT_TRUE(a.accepted) << a.reason;
   EXPECT_EQ(a.initial_shape, "analytic");
   const double analytic_unmatched = Rmse(a.mesh, c.truth, kLeftPart);
@@ -139,8 +143,7 @@ TEST(ReconstructObject, AnUndeformedObjectIsItsTemplateEvenWhereUnmatched) {
 TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
   // A flat sheet rolled: the rigid template cannot explain it.
   const Case c = MakeCase(false, kRolled, [](const Eigen::Vector2f&) { return true; });
-  const ObjectReconstruction r =
-      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, {});
+  const ObjectReconstruction r = Reconstruct(c, {});
   ASSERT_TRUE(r.accepted) << r.reason;
   EXPECT_EQ(r.initial_shape, "analytic");
   EXPECT_GT(r.rigid_reprojection_rms_px, 3 * r.analytic_reprojection_rms_px);
@@ -159,12 +162,10 @@ TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
   const auto all = [](const Eigen::Vector2f&) { return true; };
   const Case c = MakeCase(false, rolled_far, matched, 100, 1.0);
   ReconstructionOptions o;
-  const ObjectReconstruction r =
-      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  const ObjectReconstruction r = Reconstruct(c, o);
   ASSERT_TRUE(r.accepted) << r.reason;
   o.rolled_start = false;
-  const ObjectReconstruction without =
-      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  const ObjectReconstruction without = Reconstruct(c, o);
   ASSERT_TRUE(without.accepted) << without.reason;
   std::printf(
       "sheet rolled 208 degrees, matched over 3/4: from the %s start (rolled %.0f deg) RMSE "
@@ -182,8 +183,7 @@ TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
   EXPECT_GT(std::abs(r.rolled.bend_deg), 190) << r.rolled.bend_deg;
   o.rolled_start = true;
   const ObjectReconstruction extensible =
-      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o,
-                        Deformation{DeformationKind::kExtensible, 50.0});
+      Reconstruct(c, o, Deformation{DeformationKind::kExtensible, 50.0});
   ASSERT_TRUE(extensible.accepted) << extensible.reason;
   const std::vector<double> grid = RollSearchOptions().bends_deg;
   EXPECT_NE(std::find(grid.begin(), grid.end(), std::abs(std::round(extensible.rolled.bend_deg))),
@@ -193,8 +193,8 @@ TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
 
 TEST(ReconstructObject, AConicalSheetIsNotSpoiledByFollowingItsRoll) {
   // A developable sheet that is no cylinder: the template wrapped on a cone (half-angle 30
-  // degrees, apex 350 mm below its centre in P: 50-75 degrees of turn, more at its near
-  // edge), 0.8 m away, matched (150 inliers, 1 px) where u < 130 mm. The unmatched part
+  // degrees, apex 350 mm below its centre in P: 45-64 degrees of turn, more at the edge
+  // nearer the apex), 0.8 m away, matched (150 inliers, 1 px) where u < 130 mm. The unmatched part
   // follows the fitted roll, a generalised cylinder, which a cone is not: what the synthetic
   // sets never show. It does worse there than carrying the border's bend on
   // (--no-roll-continuation), 2.8 against 1.7 mm at d76d323, but stays within about 1% of the
@@ -216,11 +216,9 @@ TEST(ReconstructObject, AConicalSheetIsNotSpoiledByFollowingItsRoll) {
   // Isometric by construction: the truth keeps the template's edges (to chords).
   EXPECT_LT(IsometryRms(c.templ, c.truth), 2e-3);
   ReconstructionOptions o;
-  const ObjectReconstruction r =
-      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  const ObjectReconstruction r = Reconstruct(c, o);
   o.roll_continuation = false;
-  const ObjectReconstruction bend =
-      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o);
+  const ObjectReconstruction bend = Reconstruct(c, o);
   ASSERT_TRUE(r.accepted) << r.reason;
   ASSERT_TRUE(bend.accepted) << bend.reason;
   std::printf(
@@ -253,10 +251,8 @@ TEST(Confidence, FiguresSayWhatTheMatchesCover) {
   const ConfidenceModel model = HullModel();
   ReconstructionOptions o;
   o.confidence_model = &model;
-  const ObjectReconstruction a =
-      ReconstructObject(all.templ, {}, all.features, all.warp, all.camera, o);
-  const ObjectReconstruction r =
-      ReconstructObject(right.templ, {}, right.features, right.warp, right.camera, o);
+  const ObjectReconstruction a = Reconstruct(all, o);
+  const ObjectReconstruction r = Reconstruct(right, o);
   ASSERT_TRUE(a.accepted && r.accepted) << a.reason << r.reason;
   const ConfidenceFigures& fa = a.confidence_figures;
   const ConfidenceFigures& fr = r.confidence_figures;
@@ -338,7 +334,7 @@ TEST(ReconstructionOptions, CheckRefusesValuesOutOfRange) {
   const Case c = MakeCase(true, kRigid, kRightPart);
   O bad;
   bad.support_matches = 0;
-  EXPECT_THROW(ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, bad), Error);
+  EXPECT_THROW(Reconstruct(c, bad), Error);
 }
 
 }  // namespace

@@ -8,8 +8,6 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 
 #include "geometry/rigid_pose.h"
 #include "imageio/image_io.h"
@@ -287,32 +285,26 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
     jobs.push_back(std::move(job));
   }
   Camera camera = in.hypotheses.camera;
-  // The photometric stage's photo (undistorted like the matches) and textures.
+  // The photometric stage's photo (undistorted like the matches, read once for the photo)
+  // and the textures of the objects it applies to.
   std::unique_ptr<PhotometricImage> photo;
   Stopwatch photometric_load;
-  const bool photometric = std::any_of(jobs.begin(), jobs.end(), [&](const Job& j) {
-    return o.reconstruction.photometric.Applies(j.deformation.kind,
-                                                static_cast<int>(j.warp->inliers.size()));
-  });
-  if (o.reconstruction.refine && photometric && !camera.IsDefault()) {
-    cv::Mat grey = ReadImage(in.hypotheses.image, true);
-    if (std::any_of(camera.distortion.begin(), camera.distortion.end(),
-                    [](double d) { return d != 0; })) {
-      cv::Mat K, undistorted;
-      cv::eigen2cv(camera.K, K);
-      cv::undistort(grey, undistorted, K, camera.distortion);
-      grey = undistorted;
-    }
-    photo = std::make_unique<PhotometricImage>(grey, o.reconstruction.photometric.photo_blur_px);
-    for (Job& j : jobs) {
-      if (!j.texture) j.texture = db.LoadTexture(j.record.id);
-      if (!j.texture) continue;
-      j.photometry.photo = photo.get();
-      j.photometry.px_per_mm = j.texture->px_per_mm;
-      j.photometry.texture = DecodeImage(j.texture->data.data(), j.texture->data.size(), true,
-                                         db.path().string() + ": texture of " + j.record.name);
-      if (!o.load_textures) j.texture.reset();
-    }
+  for (Job& j : jobs) {
+    if (!o.reconstruction.refine || camera.IsDefault() ||
+        !o.reconstruction.photometric.Applies(j.deformation.kind,
+                                              static_cast<int>(j.warp->inliers.size())))
+      continue;
+    if (!j.texture) j.texture = db.LoadTexture(j.record.id);
+    if (!j.texture) continue;
+    if (!photo)
+      photo = std::make_unique<PhotometricImage>(
+          UndistortImage(camera, ReadImage(in.hypotheses.image, true)),
+          o.reconstruction.photometric.photo_blur_px);
+    j.photometry.photo = photo.get();
+    j.photometry.px_per_mm = j.texture->px_per_mm;
+    j.photometry.texture = DecodeImage(j.texture->data.data(), j.texture->data.size(), true,
+                                       db.path().string() + ": texture of " + j.record.name);
+    if (!o.load_textures) j.texture.reset();
   }
   const double photometric_load_ms = photo ? photometric_load.Ms() : 0.0;
   const std::string focal_note = EstimateFocalLength(jobs, camera, o, &result.focal_estimate);

@@ -53,12 +53,12 @@ Eigen::Vector2d WeightedMean(const Neighbourhood& n, const std::vector<Eigen::Ve
   return sum / total;
 }
 
-// The rigid motion taking the template onto the shape over a neighbourhood.
-RigidPose FitNeighbourhood(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& shape,
-                           const Neighbourhood& n) {
+// The rigid motion taking the reference onto the shape over a neighbourhood.
+RigidPose FitNeighbourhood(const std::vector<Eigen::Vector3d>& reference,
+                           const std::vector<Eigen::Vector3d>& shape, const Neighbourhood& n) {
   std::vector<Eigen::Vector3d> from, to;
   for (int v : n.vertices) {
-    from.push_back(mesh.vertices[v].cast<double>());
+    from.push_back(reference[v]);
     to.push_back(shape[v]);
   }
   return FitRigidPose(from, to, n.weights);
@@ -137,11 +137,18 @@ Continuation ParseContinuation(const std::string& name) {
 std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
                                                  const std::vector<Eigen::Vector3d>& shape,
                                                  const std::vector<char>& supported,
-                                                 const ContinuationOptions& options) {
+                                                 const ContinuationOptions& options,
+                                                 const std::vector<Eigen::Vector3d>* reference_in) {
   options.Check();
   const size_t n = mesh.vertices.size();
   if (shape.size() != n || supported.size() != n)
     Fail("ContinueUnsupported", "shape", "expected one position and one flag per vertex");
+  if (reference_in && reference_in->size() != n)
+    Fail("ContinueUnsupported", "reference", "expected one position per vertex");
+  std::vector<Eigen::Vector3d> template_shape;
+  if (!reference_in)
+    for (const Eigen::Vector3f& v : mesh.vertices) template_shape.push_back(v.cast<double>());
+  const std::vector<Eigen::Vector3d>& reference = reference_in ? *reference_in : template_shape;
   std::vector<int> anchors;
   for (size_t i = 0; i < n; ++i)
     if (supported[i]) anchors.push_back(static_cast<int>(i));
@@ -152,7 +159,7 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
   const size_t k = std::min(anchors.size(), static_cast<size_t>(options.neighbours));
   std::vector<std::pair<double, int>> scratch;
 
-  // The template moved rigidly onto each unsupported vertex's neighbours: the kTemplate
+  // The reference moved rigidly onto each unsupported vertex's neighbours: the kTemplate
   // result, and the kBending one's reference rotation and fallback.
   std::vector<int> unknown(n, -1);
   std::vector<int> unsupported;
@@ -163,8 +170,8 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
     unknown[i] = static_cast<int>(unsupported.size());
     unsupported.push_back(static_cast<int>(i));
     near[i] = Nearest(uv, anchors, uv[i], k, scratch);
-    const RigidPose pose = FitNeighbourhood(mesh, shape, near[i]);
-    out[i] = pose.Apply(mesh.vertices[i].cast<double>());
+    const RigidPose pose = FitNeighbourhood(reference, shape, near[i]);
+    out[i] = pose.Apply(reference[i]);
     rotation[i] = pose.R;
   }
   if (options.mode == Continuation::kTemplate) return out;
@@ -175,7 +182,7 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
   std::vector<Eigen::Vector2d> rotation_at(n, Eigen::Vector2d::Zero());
   for (int a : anchors) {
     const Neighbourhood patch = Nearest(uv, anchors, uv[a], kr, scratch);
-    rotation[a] = FitNeighbourhood(mesh, shape, patch).R;
+    rotation[a] = FitNeighbourhood(reference, shape, patch).R;
     rotation_at[a] = WeightedMean(patch, uv);
   }
   // The trend is fitted on the patch around the nearest supported vertex (once per such
@@ -187,7 +194,7 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
     std::optional<RotationTrend>& trend = trends[near[i].vertices[0]];
     if (!trend) {
       const Neighbourhood patch = Nearest(uv, anchors, uv[near[i].vertices[0]], kt, scratch);
-      trend = FitTrend(patch, FitNeighbourhood(mesh, shape, patch).R, rotation, rotation_at);
+      trend = FitTrend(patch, FitNeighbourhood(reference, shape, patch).R, rotation, rotation_at);
     }
     rotation[i] = trend->At(uv[i], options.max_turn);
   }
@@ -207,8 +214,7 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
   for (const auto& [a, b] : MeshEdges(mesh)) {
     const int ua = unknown[a], ub = unknown[b];
     if (ua < 0 && ub < 0) continue;
-    const Eigen::Vector3d e =
-        0.5 * (rotation[a] + rotation[b]) * (mesh.vertices[a] - mesh.vertices[b]).cast<double>();
+    const Eigen::Vector3d e = 0.5 * (rotation[a] + rotation[b]) * (reference[a] - reference[b]);
     // (X_a - X_b - e)^2: d/dX_a = X_a - X_b - e, d/dX_b = -(X_a - X_b - e).
     if (ua >= 0) {
       triplets.emplace_back(ua, ua, 1.0);

@@ -10,8 +10,9 @@ namespace defrecon {
 
 // How the part of a shape that no match supports is continued from the part that is.
 enum class Continuation {
-  // The template's own shape T moved rigidly onto the nearest supported vertices: flat where
-  // the template is flat, whatever the observed part does at its border.
+  // The template's own shape T (or a given reference) moved rigidly onto the nearest
+  // supported vertices: flat where the template is flat, whatever the observed part does at
+  // its border.
   kTemplate,
   // The observed part's bending carried on: each unsupported vertex turns as far as the
   // surface's rotation, fitted linearly in the template coordinates over the supported patch
@@ -47,10 +48,12 @@ struct ContinuationOptions {
 // continued from the supported ones (`options.mode`); supported vertices are unchanged. Where
 // the warp has no matches its analytical depths are extrapolations that can lift a border
 // 100 mm off the surface; the continuation replaces them. With fewer than 3 supported vertices
-// the shape is returned unchanged.
-std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
-                                                 const std::vector<Eigen::Vector3d>& shape,
-                                                 const std::vector<char>& supported,
-                                                 const ContinuationOptions& options = {});
+// the shape is returned unchanged. The shape moved and turned is `reference` (one position per
+// vertex), the template T (`mesh.vertices`) when null: a sheet's fitted roll is a better guess
+// than its flat template (ReconstructObject).
+std::vector<Eigen::Vector3d> ContinueUnsupported(
+    const TriMesh& mesh, const std::vector<Eigen::Vector3d>& shape,
+    const std::vector<char>& supported, const ContinuationOptions& options = {},
+    const std::vector<Eigen::Vector3d>* reference = nullptr);
 
 }  // namespace defrecon

@@ -254,9 +254,7 @@ std::vector<char> VisibleSamples(const TriMesh& mesh, const std::vector<Eigen::V
   for (size_t i = 0; i < samples.size(); ++i) {
     const TextureSample& s = samples[i];
     if (!facing[s.face]) continue;
-    const auto& f = mesh.faces[s.face];
-    const Eigen::Vector3d X = s.barycentric[0] * shape[f[0]] + s.barycentric[1] * shape[f[1]] +
-                              s.barycentric[2] * shape[f[2]];
+    const Eigen::Vector3d X = PointOn(mesh, shape, s.face, s.barycentric);
     if (!(X.z() > 0)) continue;
     const Eigen::Vector3d q = Project(K, X);
     constexpr double kMargin = 4;
@@ -283,7 +281,7 @@ void AddPhotometricEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x,
     if (i < visible.size() && visible[i]) used.push_back(i);
   shading.assign(5, 0.0);
   shading[0] = 1.0;
-  if (used.size() < 10 || options.weight <= 0) return;
+  if (static_cast<int>(used.size()) < kMinPhotometricSamples || options.weight <= 0) return;
   // The texture side faces the camera at the start (VisibleSamples kept only those faces):
   // the normals' sign follows from the first used face.
   const auto& f0 = mesh.faces[samples[used[0]].face];
@@ -296,9 +294,7 @@ void AddPhotometricEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x,
     const TextureSample& s = samples[i];
     const auto& f = mesh.faces[s.face];
     const Eigen::Vector3d n = FaceNormal(x[f[0]].data(), x[f[1]].data(), x[f[2]].data(), side);
-    const Eigen::Vector3d X =
-        s.barycentric[0] * x[f[0]] + s.barycentric[1] * x[f[1]] + s.barycentric[2] * x[f[2]];
-    const Eigen::Vector3d q = Project(K, X);
+    const Eigen::Vector3d q = Project(K, PointOn(mesh, x, s.face, s.barycentric));
     double observed;
     photo.impl().interpolator->Evaluate(q.y(), q.x(), &observed);
     Eigen::Matrix<double, 5, 1> row;

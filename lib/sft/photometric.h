@@ -25,10 +25,11 @@ struct TextureSample {
 
 struct PhotometricOptions {
   // Extensible objects always (their stretch is what sparse matches determine least: make
-  // eval's rubber 0.11-1.39% -> 0.06-0.34% scale-aligned); objects of the other deformable
-  // models with at most `max_inliers` inliers only when `enabled` (on the hard sets it lowers
-  // errors a little, mean 0.01-0.03 points of the diagonal, at about 15% more time per object;
-  // README, measured accuracy). Never rigid objects, nor photos without calibration.
+  // eval's rubber 0.11-1.39% -> 0.06-0.34% scale-aligned at 8735020); objects of the other
+  // deformable models with at most `max_inliers` inliers only when `enabled` (on the hard
+  // sets at 8735020 it lowered errors a little, mean 0.002-0.035 points of the diagonal, at
+  // about 15% more time per object; README, measured accuracy). Never rigid objects, nor
+  // photos without calibration.
   bool extensible = true;
   bool enabled = false;
   int max_inliers = 200;
@@ -83,10 +84,13 @@ std::vector<char> VisibleSamples(const TriMesh& mesh, const std::vector<Eigen::V
                                  const std::vector<MeshObservation>& observations,
                                  const Eigen::Matrix3d& K, int width, int height);
 
+// Fewer visible samples than this add no photometric energy (a shading fit needs more).
+constexpr int kMinPhotometricSamples = 10;
+
 // The photometric energy on the visible samples: texture grey level times a first-order
 // shading of the face normal (a0 + a . n, Lambertian light with ambient) plus a bias, against
 // the photo at the sample's projection. `shading` (5 unknowns) is initialised by least squares
-// at x; it must outlive the solve.
+// at x; it must outlive the solve. Nothing is added under kMinPhotometricSamples.
 void AddPhotometricEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x,
                           const std::vector<TextureSample>& samples,
                           const std::vector<char>& visible, const PhotometricImage& photo,

@@ -68,12 +68,6 @@ struct PlanarScene {
   }
 };
 
-double Rmse(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
-  double sum = 0;
-  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
-  return std::sqrt(sum / a.size());
-}
-
 TEST(Photometric, SamplesTheTexturesEdgesAtThePhotosScale) {
   const PlanarScene s;
   const double scale = ProjectedScale(s.mesh, s.truth, s.K);
@@ -154,13 +148,13 @@ TEST(Photometric, AlignsASheetWithFewNoisyMatchesBetterThanTheMatchesAlone) {
       "15 matches with 2 px noise: vertices %.2f px from the truth's projections at the start, "
       "%.3f px refined on them, %.3f px with the texture (RMSE %.2f / %.2f mm); shading %.3f + "
       "n . (%.3f %.3f %.3f), bias %.1f\n",
-      image_rms(start), image_rms(matched), image_rms(aligned), Rmse(matched, s.truth),
-      Rmse(aligned, s.truth), shading[0], shading[1], shading[2], shading[3], shading[4]);
+      image_rms(start), image_rms(matched), image_rms(aligned), RmsDistance(matched, s.truth),
+      RmsDistance(aligned, s.truth), shading[0], shading[1], shading[2], shading[3], shading[4]);
   EXPECT_GT(image_rms(start), 3.0);
   // With so few matches the sheet bends freely where none is (its vertices there drift); the
   // texture holds where it has edges.
   EXPECT_LT(image_rms(aligned), 0.75 * image_rms(matched));
-  EXPECT_LT(Rmse(aligned, s.truth), Rmse(matched, s.truth));
+  EXPECT_LT(RmsDistance(aligned, s.truth), RmsDistance(matched, s.truth));
   // A flat sheet shades uniformly: the intercept and the normal's part together come to the
   // photo's gain, the bias to its bias.
   ASSERT_EQ(shading.size(), 5u);

@@ -98,10 +98,22 @@ class LaplacianCost : public ceres::CostFunction {
 
 }  // namespace
 
+Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v, int face,
+                        const Eigen::Vector3d& barycentric) {
+  const auto& f = mesh.faces[face];
+  return barycentric[0] * v[f[0]] + barycentric[1] * v[f[1]] + barycentric[2] * v[f[2]];
+}
+
 Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v,
                         const MeshObservation& o) {
-  const auto& f = mesh.faces[o.face];
-  return o.barycentric[0] * v[f[0]] + o.barycentric[1] * v[f[1]] + o.barycentric[2] * v[f[2]];
+  return PointOn(mesh, v, o.face, o.barycentric);
+}
+
+double RmsDistance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  if (a.size() != b.size() || a.empty()) return 0;
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
+  return std::sqrt(sum / a.size());
 }
 
 double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices,

@@ -65,9 +65,15 @@ struct RefineReport {
   double time_ms = 0;
 };
 
-// The observation's point on a shape with the mesh's faces (`v`: one position per vertex).
+// The point (face, barycentric) of a shape with the mesh's faces (`v`: one position per
+// vertex), and an observation's.
+Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v, int face,
+                        const Eigen::Vector3d& barycentric);
 Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v,
                         const MeshObservation& o);
+
+// RMS distance between two shapes, vertex by vertex (0 when their sizes differ or are 0).
+double RmsDistance(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b);
 
 // Reprojection error RMS (pixels) of the observations for a shape (camera frame, K).
 // Each error capped at `cap_px` (the rolled start compares starting shapes so, that a few bad

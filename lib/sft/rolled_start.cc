@@ -3,7 +3,6 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -228,15 +227,8 @@ void FitRoll(const SftInput& input, const Hypothesis& h, const RollSearchOptions
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
   std::vector<Eigen::Vector3d> x = Roll(templ, centre, roll);
-  const Eigen::AngleAxisd R(Eigen::Vector3d(pose[0], pose[1], pose[2]).norm(),
-                            Eigen::Vector3d(pose[0], pose[1], pose[2]).normalized());
-  const Eigen::Matrix3d rotation = Eigen::Vector3d(pose[0], pose[1], pose[2]).norm() > 0
-                                       ? R.toRotationMatrix()
-                                       : Eigen::Matrix3d::Identity();
-  for (Eigen::Vector3d& v : x) {
-    v = rotation * v + Eigen::Vector3d(pose[3], pose[4], pose[5]);
-    if (!(v.z() > 0) || !v.allFinite()) return;
-  }
+  // Ceres' angle-axis is OpenCV's Rodrigues vector.
+  if (!ApplyPose(cv::Mat(3, 1, CV_64F, pose), cv::Mat(3, 1, CV_64F, pose + 3), x)) return;
   const double rms = ReprojectionRms(templ, x, all, input.K, input.inlier_threshold_px);
   if (!(rms < best.capped_rms_px)) return;
   const auto [new_low, new_high] = Extent(templ, centre, roll[0]);

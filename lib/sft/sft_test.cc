@@ -195,12 +195,6 @@ Scene CylinderScene(double noise_px, unsigned seed) {
   return sc;
 }
 
-double Rmse(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
-  double sum = 0;
-  for (size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]).squaredNorm();
-  return std::sqrt(sum / a.size());
-}
-
 TEST(Refinement, DoesNotWorsenAnExactSolution) {
   const Scene sc = CylinderScene(0.0, 1);
   RefineReport report;
@@ -208,7 +202,7 @@ TEST(Refinement, DoesNotWorsenAnExactSolution) {
       RefineShape(sc.mesh, sc.truth, sc.observations, sc.K, RefineOptions(), &report);
   EXPECT_LT(report.initial_reprojection_rms_px, 1e-9);
   // The bending prior pulls a rolled sheet slightly flat; that bias must stay negligible.
-  EXPECT_LT(Rmse(refined, sc.truth), 0.05);
+  EXPECT_LT(RmsDistance(refined, sc.truth), 0.05);
   EXPECT_LT(report.reprojection_rms_px, 0.05);
 }
 
@@ -238,7 +232,7 @@ TEST(Refinement, RecoversFromAPerturbedStart) {
         1.04 + 0.01 * std::sin(sc.mesh.uv[i].x() / 30.0) * std::cos(sc.mesh.uv[i].y() / 40.0);
   RefineReport report;
   const auto refined = RefineShape(sc.mesh, start, sc.observations, sc.K, RefineOptions(), &report);
-  const double before = Rmse(start, sc.truth), after = Rmse(refined, sc.truth);
+  const double before = RmsDistance(start, sc.truth), after = RmsDistance(refined, sc.truth);
   std::printf(
       "refinement: RMSE %.2f mm -> %.3f mm, reprojection %.2f -> %.2f px, %d iterations, "
       "%.1f ms\n",
@@ -314,10 +308,7 @@ TEST(PoseRolledTemplate, FindsTheCylinderOfAStronglyBentSheet) {
   const SftInput input{mesh, metric, nullptr, observations, K};
   const RolledPose rolled = PoseRolledTemplate(input);
   ASSERT_FALSE(rolled.vertices.empty());
-  double rmse = 0;
-  for (size_t i = 0; i < mesh.NumVertices(); ++i)
-    rmse += (rolled.vertices[i] - true_vertices[i]).squaredNorm() / mesh.NumVertices();
-  rmse = std::sqrt(rmse);
+  const double rmse = RmsDistance(rolled.vertices, true_vertices);
   const std::vector<Eigen::Vector3d> flat = PoseTemplate(input);
   std::printf(
       "rolled start of a 191-degree cylinder: direction %.0f deg, bend %.0f deg, reprojection "
@@ -385,11 +376,7 @@ TEST(PoseRolledTemplate, FitsACurvatureThatChangesAlongTheSheet) {
   }
   const std::vector<Eigen::Matrix2d> metric;
   const SftInput input{mesh, metric, nullptr, observations, K};
-  auto rmse = [&](const std::vector<Eigen::Vector3d>& x) {
-    double sum = 0;
-    for (size_t i = 0; i < x.size(); ++i) sum += (x[i] - true_vertices[i]).squaredNorm();
-    return std::sqrt(sum / x.size());
-  };
+  auto rmse = [&](const std::vector<Eigen::Vector3d>& x) { return RmsDistance(x, true_vertices); };
   const RolledPose fitted = PoseRolledTemplate(input);
   RollSearchOptions grid_only;
   grid_only.fit_iterations = 0;
