@@ -145,7 +145,8 @@ TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
   const Case c = MakeCase(false, kRolled, [](const Eigen::Vector2f&) { return true; });
   const ObjectReconstruction r = Reconstruct(c, {});
   ASSERT_TRUE(r.accepted) << r.reason;
-  EXPECT_EQ(r.initial_shape, "analytic");
+  // The fitted roll replaces the analytical start for an isometric sheet; never the template.
+  EXPECT_EQ(r.initial_shape, "rolled");
   EXPECT_GT(r.rigid_reprojection_rms_px, 3 * r.analytic_reprojection_rms_px);
   EXPECT_LT(Rmse(r.mesh, c.truth, [](const Eigen::Vector2f&) { return true; }), 1.0);
 }

@@ -8,7 +8,8 @@ namespace defrecon {
 // moved just in front of it, so the residual stays finite and its loss large) through K, fx
 // and fy times `scale` (1 for a calibrated camera, free when the focal length is refined for
 // a photo without calibration), minus the observed `pixel`. No skew beyond K(0, 1). Templated
-// for Ceres' automatic differentiation; shared by the deformable and the rigid refinements.
+// for Ceres' automatic differentiation; the rigid refinement and the rolled start use it, the
+// deformable refinement its hand-made derivatives (refinement.cc, tested against it).
 template <typename T>
 void ProjectionResidual(const Eigen::Matrix3d& K, const Eigen::Vector2d& pixel, const T* scale,
                         T p[3], T r[2]) {

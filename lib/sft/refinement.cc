@@ -9,27 +9,10 @@
 #include <cstdlib>
 #include <string>
 
-#include "sft/projection_residual.h"
 #include "util/option_check.h"
 
 namespace defrecon {
 namespace {
-
-// Reprojection of sum_k b_k X_k (ProjectionResidual).
-struct ReprojectionCost {
-  ReprojectionCost(const Eigen::Vector3d& b, const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K)
-      : b_(b), pixel_(pixel), K_(K) {}
-  template <typename T>
-  bool operator()(const T* x0, const T* x1, const T* x2, const T* scale, T* r) const {
-    T p[3];
-    for (int c = 0; c < 3; ++c) p[c] = T(b_[0]) * x0[c] + T(b_[1]) * x1[c] + T(b_[2]) * x2[c];
-    ProjectionResidual(K_, pixel_, scale, p, r);
-    return true;
-  }
-  Eigen::Vector3d b_;
-  Eigen::Vector2d pixel_;
-  Eigen::Matrix3d K_;
-};
 
 struct FocalPriorCost {
   explicit FocalPriorCost(double weight) : weight_(weight) {}
@@ -39,18 +22,6 @@ struct FocalPriorCost {
     return true;
   }
   double weight_;
-};
-
-struct EdgeLengthCost {
-  EdgeLengthCost(double length, double weight) : length_(length), weight_(weight) {}
-  template <typename T>
-  bool operator()(const T* a, const T* b, T* r) const {
-    const T dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-    const T d = ceres::sqrt(dx * dx + dy * dy + dz * dz + T(1e-12));
-    r[0] = T(weight_) * (d - T(length_)) / T(length_);
-    return true;
-  }
-  double length_, weight_;
 };
 
 // Laplacian of the shape against the template's: flat rest shapes (developable templates)
@@ -97,6 +68,78 @@ class LaplacianCost : public ceres::CostFunction {
 };
 
 }  // namespace
+
+namespace {
+
+// Reprojection of sum_k b_k X_k (ProjectionResidual's), differentiated by hand: these two
+// families are every refinement's Jacobian, and automatic differentiation over 10 and 6
+// unknowns took about a sixth of its time (bench_reconstruct).
+class ReprojectionCost : public ceres::SizedCostFunction<2, 3, 3, 3, 1> {
+ public:
+  ReprojectionCost(const Eigen::Vector3d& b, const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K)
+      : b_(b), pixel_(pixel), K_(K) {}
+  bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) p += b_[k] * Eigen::Map<const Eigen::Vector3d>(x[k]);
+    const bool clamped = p.z() <= 1e-9;  // ProjectionResidual's: in front, flat in depth
+    if (clamped) p.z() = 1e-9;
+    const double s = x[3][0], iz = 1 / p.z(), u = p.x() * iz, v = p.y() * iz;
+    const double fu = K_(0, 0) * u + K_(0, 1) * v, fv = K_(1, 1) * v;
+    r[0] = s * fu + K_(0, 2) - pixel_.x();
+    r[1] = s * fv + K_(1, 2) - pixel_.y();
+    if (!jac) return true;
+    // d r / d p, row-major 2 x 3.
+    Eigen::Matrix<double, 2, 3, Eigen::RowMajor> dp;
+    dp << K_(0, 0), K_(0, 1), clamped ? 0.0 : -fu, 0, K_(1, 1), clamped ? 0.0 : -fv;
+    dp *= s * iz;
+    for (int k = 0; k < 3; ++k) {
+      if (!jac[k]) continue;
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J(jac[k]);
+      J = b_[k] * dp;
+    }
+    if (jac[3]) jac[3][0] = fu, jac[3][1] = fv;
+    return true;
+  }
+
+ private:
+  Eigen::Vector3d b_;
+  Eigen::Vector2d pixel_;
+  Eigen::Matrix3d K_;
+};
+
+// weight (|a - b| - L) / L.
+class EdgeLengthCost : public ceres::SizedCostFunction<1, 3, 3> {
+ public:
+  EdgeLengthCost(double length, double weight) : length_(length), weight_(weight) {}
+  bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    const Eigen::Vector3d d =
+        Eigen::Map<const Eigen::Vector3d>(x[0]) - Eigen::Map<const Eigen::Vector3d>(x[1]);
+    const double norm = std::sqrt(d.squaredNorm() + 1e-12);
+    r[0] = weight_ * (norm - length_) / length_;
+    if (!jac) return true;
+    const Eigen::Vector3d g = weight_ / (length_ * norm) * d;
+    for (int k = 0; k < 2; ++k) {
+      if (!jac[k]) continue;
+      Eigen::Map<Eigen::Vector3d> J(jac[k]);
+      J = k == 0 ? g : Eigen::Vector3d(-g);
+    }
+    return true;
+  }
+
+ private:
+  double length_, weight_;
+};
+
+}  // namespace
+
+ceres::CostFunction* NewReprojectionCost(const Eigen::Vector3d& barycentric,
+                                         const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K) {
+  return new ReprojectionCost(barycentric, pixel, K);
+}
+
+ceres::CostFunction* NewEdgeLengthCost(double length, double weight) {
+  return new EdgeLengthCost(length, weight);
+}
 
 Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v, int face,
                         const Eigen::Vector3d& barycentric) {
@@ -155,9 +198,8 @@ void AddEdgeStrainEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x, d
   const double scale = std::sqrt(num_observations / std::max<size_t>(edges.size(), 1));
   for (const auto& [a, b] : edges) {
     const double rest = (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm();
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<EdgeLengthCost, 1, 3, 3>(
-                                 new EdgeLengthCost(rest, weight * scale)),
-                             nullptr, x[a].data(), x[b].data());
+    problem.AddResidualBlock(NewEdgeLengthCost(rest, weight * scale), nullptr, x[a].data(),
+                             x[b].data());
   }
 }
 
@@ -197,10 +239,9 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
 
   for (const MeshObservation& o : observations) {
     const auto& f = mesh.faces[o.face];
-    auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 3, 3, 3, 1>(
-        new ReprojectionCost(o.barycentric, o.pixel, K));
-    problem.AddResidualBlock(cost, new ceres::HuberLoss(options.huber_px), x[f[0]].data(),
-                             x[f[1]].data(), x[f[2]].data(), &focal_scale);
+    problem.AddResidualBlock(NewReprojectionCost(o.barycentric, o.pixel, K),
+                             new ceres::HuberLoss(options.huber_px), x[f[0]].data(), x[f[1]].data(),
+                             x[f[2]].data(), &focal_scale);
   }
   energy(x, n_obs, problem);
   if (options.extra_energy) options.extra_energy(x, n_obs, problem);

@@ -8,8 +8,9 @@
 #include "geometry/mesh.h"
 
 namespace ceres {
+class CostFunction;
 class Problem;
-}
+}  // namespace ceres
 
 namespace defrecon {
 
@@ -84,6 +85,14 @@ double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& 
 
 // RMS of (|Xi - Xj| - Lij) / Lij over the mesh edges, Lij from the template `mesh.vertices`.
 double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices);
+
+// The refinement's residuals, with their Jacobians by hand (tested against numerical
+// differentiation): the reprojection of an observation's point sum_k b_k X_k over the vertex
+// blocks X0, X1, X2 and the focal scale (ProjectionResidual), and weight (|Xa - Xb| - L) / L
+// over Xa, Xb.
+ceres::CostFunction* NewReprojectionCost(const Eigen::Vector3d& barycentric,
+                                         const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K);
+ceres::CostFunction* NewEdgeLengthCost(double length, double weight);
 
 // (|Xa - Xb| - Lab) / Lab on every edge, times `weight`, Lab from the template T.
 void AddEdgeStrainEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x, double weight,

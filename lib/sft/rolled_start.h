@@ -20,7 +20,8 @@ struct RollSearchOptions {
   // Total bends tried, each with both signs (towards and away from the template's normal).
   std::vector<double> bends_deg = {20, 40, 70, 100, 140, 180};
   // Each roll is posed by EPnP on this many observations (evenly spread over the list) and
-  // scored on them; the best `refined_hypotheses` then have their pose refined on all.
+  // scored on them; the best `refined_hypotheses` then have their pose refined on all (on the
+  // `fitted_observations` when fitted: the fit refines it again there).
   int sampled_observations = 60;
   int refined_hypotheses = 3;
   // The best then fitted continuously (direction, curvature and its slope, pose) on this many

@@ -1,11 +1,14 @@
+#include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <memory>
 #include <random>
 
 #include "option_checks.h"
 #include "sft/continuation.h"
 #include "sft/isometric_sft.h"
+#include "sft/projection_residual.h"
 #include "sft/refinement.h"
 #include "sft/rolled_start.h"
 
@@ -193,6 +196,83 @@ Scene CylinderScene(double noise_px, unsigned seed) {
     sc.observations.push_back(o);
   }
   return sc;
+}
+
+// The refinement's hand-made Jacobians against automatic differentiation of the same
+// residuals written independently (ProjectionResidual, the edge's relative strain), at random
+// points, one of them behind the camera (clamped to just in front: no depth derivative).
+struct AutoReprojection {
+  Eigen::Vector3d b;
+  Eigen::Vector2d pixel;
+  Eigen::Matrix3d K;
+  template <typename T>
+  bool operator()(const T* x0, const T* x1, const T* x2, const T* scale, T* r) const {
+    T p[3];
+    for (int c = 0; c < 3; ++c) p[c] = b[0] * x0[c] + b[1] * x1[c] + b[2] * x2[c];
+    ProjectionResidual(K, pixel, scale, p, r);
+    return true;
+  }
+};
+struct AutoEdgeStrain {
+  double length, weight;
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    T d2 = T(1e-12);
+    for (int c = 0; c < 3; ++c) d2 += (a[c] - b[c]) * (a[c] - b[c]);
+    r[0] = weight * (sqrt(d2) - length) / length;
+    return true;
+  }
+};
+
+// Residuals and Jacobians of `cost` and `reference` at `blocks` agree to `tolerance`.
+void ExpectSameDerivatives(const ceres::CostFunction& cost, const ceres::CostFunction& reference,
+                           std::vector<std::vector<double>> blocks, double tolerance) {
+  const int m = cost.num_residuals();
+  ASSERT_EQ(m, reference.num_residuals());
+  std::vector<const double*> x;
+  for (const auto& b : blocks) x.push_back(b.data());
+  std::vector<double> r(m), r_ref(m);
+  std::vector<std::vector<double>> j(blocks.size()), j_ref(blocks.size());
+  std::vector<double*> jp, jp_ref;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    j[k].assign(m * blocks[k].size(), 0);
+    j_ref[k].assign(m * blocks[k].size(), 1);
+    jp.push_back(j[k].data());
+    jp_ref.push_back(j_ref[k].data());
+  }
+  ASSERT_TRUE(cost.Evaluate(x.data(), r.data(), jp.data()));
+  ASSERT_TRUE(reference.Evaluate(x.data(), r_ref.data(), jp_ref.data()));
+  for (int i = 0; i < m; ++i) EXPECT_NEAR(r[i], r_ref[i], tolerance * (1 + std::abs(r_ref[i])));
+  for (size_t k = 0; k < blocks.size(); ++k)
+    for (size_t i = 0; i < j[k].size(); ++i)
+      EXPECT_NEAR(j[k][i], j_ref[k][i], tolerance * (1 + std::abs(j_ref[k][i])))
+          << "block " << k << " entry " << i;
+}
+
+TEST(Refinement, HandMadeJacobiansMatchAutomaticDifferentiation) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::Matrix3d K;
+  K << 1100, 3, 640, 0, 1050, 360, 0, 0, 1;
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<std::vector<double>> blocks;
+    for (int k = 0; k < 3; ++k)
+      blocks.push_back({100 * u(rng), 100 * u(rng), trial == 0 ? -50.0 : 600 + 200 * u(rng)});
+    blocks.push_back({1 + 0.3 * u(rng)});
+    Eigen::Vector3d b(0.2 + 0.1 * u(rng), 0.3 + 0.1 * u(rng), 0);
+    b[2] = 1 - b[0] - b[1];
+    const Eigen::Vector2d pixel(640 + 300 * u(rng), 360 + 200 * u(rng));
+    const std::unique_ptr<ceres::CostFunction> cost(NewReprojectionCost(b, pixel, K));
+    ceres::AutoDiffCostFunction<AutoReprojection, 2, 3, 3, 3, 1> reference(
+        new AutoReprojection{b, pixel, K});
+    ExpectSameDerivatives(*cost, reference, blocks, 1e-9);
+
+    const double length = 5 + 10 * (1 + u(rng)), weight = 1000 * (1 + u(rng));
+    const std::unique_ptr<ceres::CostFunction> edge(NewEdgeLengthCost(length, weight));
+    ceres::AutoDiffCostFunction<AutoEdgeStrain, 1, 3, 3> edge_reference(
+        new AutoEdgeStrain{length, weight});
+    ExpectSameDerivatives(*edge, edge_reference, {blocks[0], blocks[1]}, 1e-9);
+  }
 }
 
 TEST(Refinement, DoesNotWorsenAnExactSolution) {
