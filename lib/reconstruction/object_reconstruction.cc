@@ -30,6 +30,16 @@ std::vector<char> SupportedVertices(const TriMesh& templ, const std::vector<Warp
   return supported;
 }
 
+// The refinement's options for an object of `kind` in a photo taken with `camera`.
+RefineOptions RefineOptionsFor(const ReconstructionOptions& options, const Camera& camera,
+                               DeformationKind kind) {
+  RefineOptions refine = options.refine_options;
+  if (camera.IsDefault()) refine.isometry_weight = options.uncalibrated_isometry_weight;
+  if (camera.IsDefault() || kind == DeformationKind::kExtensible)
+    refine.function_tolerance = options.slow_function_tolerance;
+  return refine;
+}
+
 }  // namespace
 
 void ReconstructionOptions::Check() const {
@@ -39,6 +49,7 @@ void ReconstructionOptions::Check() const {
   photometric.Check();
   const char* where = "ReconstructionOptions";
   CheckAtLeast(where, "uncalibrated_isometry_weight", uncalibrated_isometry_weight, 0);
+  CheckPositive(where, "slow_function_tolerance", slow_function_tolerance);
   CheckFinite(where, "support_radius_mm", support_radius_mm);  // negative: no support test
   CheckAtLeast(where, "support_matches", support_matches, 1);
   CheckAtLeast(where, "rigid_max_rms_ratio", rigid_max_rms_ratio, 0);
@@ -209,8 +220,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
       }
       continue;
     }
-    RefineOptions refine = options.refine_options;
-    if (camera.IsDefault()) refine.isometry_weight = options.uncalibrated_isometry_weight;
+    const RefineOptions refine = RefineOptionsFor(options, camera, deformation.kind);
     RefineReport report;
     std::vector<Eigen::Vector3d> refined = model->Refine(input, start.vertices, refine, &report);
     if (report.final_cost < best) {
@@ -256,7 +266,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     out.photometric.samples = static_cast<int>(samples.size());
     out.photometric.visible = static_cast<int>(std::count(visible.begin(), visible.end(), 1));
     if (out.photometric.visible >= kMinPhotometricSamples) {
-      RefineOptions refine = options.refine_options;
+      RefineOptions refine = RefineOptionsFor(options, camera, deformation.kind);
       refine.max_iterations = options.photometric.max_iterations;
       std::vector<double> shading;
       refine.extra_energy = [&](std::vector<Eigen::Vector3d>& x, double num_observations,

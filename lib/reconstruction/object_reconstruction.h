@@ -22,6 +22,11 @@ struct ReconstructionOptions {
   // "default"): a guessed K cannot make a real photo exactly isometric, and with stiff edges
   // the error goes into the reprojection (graf3: 8 px at weight 1000, 2.8 px at 100).
   double uncalibrated_isometry_weight = 100;
+  // Replaces refine_options.function_tolerance where a weakly held unknown moves slowly, so
+  // that stopping early leaves it off: the focal length of a photo without calibration, the
+  // stretch of an extensible object (at 1e-3: make eval p14 0.094 against 0.058% scale-aligned;
+  // focal set 8001 0.524 against 0.571 of the objects under 2%).
+  double slow_function_tolerance = 1e-4;
   // A vertex is supported by the matches when at least `support_matches` inliers lie within
   // `support_radius_mm` of it in the template. Unsupported vertices start from a continuation
   // of the supported ones (ContinueUnsupported), not from the warp's extrapolation. A negative

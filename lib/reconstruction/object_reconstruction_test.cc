@@ -316,6 +316,7 @@ TEST(ReconstructionOptions, CheckRefusesValuesOutOfRange) {
   using O = ReconstructionOptions;
   ExpectRefused<O>("uncalibrated_isometry_weight",
                    [](O& o) { o.uncalibrated_isometry_weight = -1; });
+  ExpectRefused<O>("slow_function_tolerance", [](O& o) { o.slow_function_tolerance = 0; });
   ExpectRefused<O>("support_radius_mm", [](O& o) { o.support_radius_mm = std::nan(""); });
   ExpectRefused<O>("support_matches", [](O& o) { o.support_matches = 0; });
   ExpectRefused<O>("rigid_max_rms_ratio", [](O& o) { o.rigid_max_rms_ratio = -1; });

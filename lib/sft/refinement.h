@@ -40,10 +40,12 @@ struct RefineOptions {
   // (README, measured accuracy, gives both).
   double bending_weight = 0.0;
   // The solve ends at whichever comes first. Past them the solver crawls along the weakly
-  // observed depth, tiny cost changes for many iterations, without a better shape in make
-  // eval or bench_reconstruct.
+  // observed depth, small cost changes for many iterations, fitting the noise: stopping at
+  // 1e-4 instead of 1e-3 (before c2e56d6) left every hard set's median and mean error higher
+  // (9307: 0.120 against 0.110% median), make eval's sheets and cushions the same or worse,
+  // and bench_reconstruct's sheet at 0.461 against 0.403 mm, in 40 against 25 ms.
   int max_iterations = 30;
-  double function_tolerance = 1e-4;
+  double function_tolerance = 1e-3;
   // Photos without calibration (default camera): refine the focal length with the shape.
   // Isometry and perspective determine it; a weak log prior holds it in near-affine views.
   bool refine_focal = false;
