@@ -202,6 +202,31 @@ TEST_F(Reconstruct, ResultsDoNotDependOnChunkSizeOrThreads) {
   EXPECT_EQ(a.size(), b.size());
 }
 
+// --no-overlay (large batches): the same results, no overlay.png, an earlier one removed.
+TEST_F(Reconstruct, NoOverlayKeepsTheResultsAndLeavesNoOverlay) {
+  ASSERT_EQ(batch_.exit_code, 0) << batch_.err;
+  const fs::path out = tmp_ / "out";
+  ASSERT_EQ(testing::RunShell("cp -a " + Out().string() + " " + out.string()).exit_code, 0);
+  ASSERT_TRUE(fs::exists(out / "p00-poster" / "overlay.png"));
+  std::string folders;
+  for (const char* stem : {"p00-poster", "p02-poster-magazine", "p08-empty"})
+    folders += " " + (out / stem).string();
+  const CommandResult r =
+      testing::RunTool("reconstruct", "-q -f --no-overlay --db " + Db() + folders);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto without = BatchContents(out), with = BatchContents(Out());
+  for (const char* stem : {"p00-poster", "p02-poster-magazine", "p08-empty"}) {
+    EXPECT_FALSE(fs::exists(out / stem / "overlay.png")) << stem;
+    EXPECT_EQ(with.erase(std::string(stem) + "/overlay.png"), 1u) << stem;
+  }
+  ASSERT_GT(with.size(), 10u);
+  EXPECT_EQ(without.size(), with.size());
+  for (const auto& [file, bytes] : with) {
+    ASSERT_TRUE(without.count(file)) << file;
+    EXPECT_TRUE(without.at(file) == bytes) << file << " differs with --no-overlay";
+  }
+}
+
 TEST_F(Reconstruct, AFailingPhotoOnlyFailsItself) {
   ASSERT_EQ(ingest_.exit_code, 0) << ingest_.err;
   const fs::path images = tmp_ / "images-with-bad", out = tmp_ / "out-with-bad";

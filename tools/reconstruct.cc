@@ -21,7 +21,7 @@ struct Options {
   std::string summarize;
   std::vector<std::string> summary_photos;
   std::string db;
-  bool obj = false, force = false;
+  bool obj = false, force = false, overlay = true;
   std::string deformation;
   std::optional<double> stiffness;
   PhotoReconstructionOptions photo;
@@ -33,7 +33,7 @@ std::string ProcessPhoto(const fs::path& dir, const ObjectDatabase& db, const Op
   const PhotoInputs in = LoadPhotoInputs(dir);
   if (!o.force && ResultUpToDate(in, o.db)) return "up to date";
   const PhotoReconstruction r = ReconstructPhoto(in, db, o.photo);
-  WritePhotoReconstruction(dir, r, o.obj);
+  WritePhotoReconstruction(dir, r, o.obj, o.overlay);
   return std::to_string(r.result.objects.size()) + " object(s), " +
          std::to_string(r.result.rejected.size()) + " rejected, " +
          std::to_string(std::lround(clock.Ms())) + " ms";
@@ -66,6 +66,9 @@ int main(int argc, char** argv) {
                        "With --summarize: the photo stems of the batch (default: every folder)");
         app.add_option("--db", o.db, "Object database")->check(CLI::ExistingFile);
         app.add_flag("--obj", o.obj, "Also write a textured <name>.obj per object");
+        app.add_flag("!--no-overlay", o.overlay,
+                     "Do not draw overlay.png: for large batches (its PNG encoding costs about "
+                     "as much as reconstructing an object)");
         app.add_flag("!--fixed-focal", o.photo.refine_focal,
                      "Keep the default focal length of photos without calibration");
         app.add_option("--focal-samples", o.photo.focal_samples,

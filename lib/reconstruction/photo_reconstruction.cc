@@ -342,18 +342,24 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
   return out;
 }
 
-void WritePhotoReconstruction(const fs::path& dir, const PhotoReconstruction& r, bool obj) {
+void WritePhotoReconstruction(const fs::path& dir, const PhotoReconstruction& r, bool obj,
+                              bool overlay) {
   std::map<std::string, TriMesh> meshes;
-  std::vector<OverlayMesh> overlay;
+  std::vector<OverlayMesh> drawn;
   for (size_t i = 0; i < r.objects.size(); ++i) {
     const std::string& name = r.result.objects[i].name;
     meshes[name] = r.objects[i].reconstruction.mesh;
-    overlay.push_back({name, r.objects[i].reconstruction.mesh,
-                       r.objects[i].reconstruction.confidence.confidence});
+    drawn.push_back({name, r.objects[i].reconstruction.mesh,
+                     r.objects[i].reconstruction.confidence.confidence});
   }
-  const cv::Mat photo = ReadImage(r.image, false);
+  const cv::Mat photo = overlay ? ReadImage(r.image, false) : cv::Mat();
   WriteResultFolder(dir, r.result, meshes, [&](const fs::path& folder) {
-    WriteImage(folder / "overlay.png", DrawOverlay(photo, r.result.camera, overlay));
+    if (overlay) {
+      WriteImage(folder / "overlay.png", DrawOverlay(photo, r.result.camera, drawn));
+    } else {
+      std::error_code ignored;  // an earlier run's overlay would not show this result
+      fs::remove(folder / "overlay.png", ignored);
+    }
     if (!obj) return;
     for (size_t i = 0; i < r.objects.size(); ++i)
       WriteTexturedObj(folder, r.result.objects[i].name, r.objects[i].reconstruction.mesh,

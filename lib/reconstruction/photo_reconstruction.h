@@ -63,10 +63,11 @@ struct PhotoReconstruction {
 PhotoReconstruction ReconstructPhoto(const PhotoInputs& inputs, const ObjectDatabase& db,
                                      const PhotoReconstructionOptions& options);
 
-// OUT/<stem>/ through WriteResultFolder: result.json, <name>.ply per object, overlay.png on
-// the photo and, with `obj`, <name>.obj (textured when loaded) per object. The photo is read
-// first, so a photo that cannot be read leaves the previous result as it was.
+// OUT/<stem>/ through WriteResultFolder: result.json, <name>.ply per object, with `overlay`
+// overlay.png on the photo and, with `obj`, <name>.obj (textured when loaded) per object.
+// The photo is read first, so a photo that cannot be read leaves the previous result as it
+// was. Without `overlay` the photo is not read again and no overlay.png is left.
 void WritePhotoReconstruction(const std::filesystem::path& dir, const PhotoReconstruction& r,
-                              bool obj);
+                              bool obj, bool overlay = true);
 
 }  // namespace defrecon
