@@ -24,8 +24,8 @@ struct ReconstructionOptions {
   double uncalibrated_isometry_weight = 100;
   // Replaces refine_options.function_tolerance where a weakly held unknown moves slowly, so
   // that stopping early leaves it off: the focal length of a photo without calibration, the
-  // stretch of an extensible object (at 1e-3: make eval p14 0.094 against 0.058% scale-aligned;
-  // focal set 8001 0.524 against 0.571 of the objects under 2%).
+  // stretch of an extensible object (at 1e-3, measured at c2e56d6: make eval p14 0.094 against
+  // 0.058% scale-aligned; focal set 8001 0.524 against 0.571 of the objects under 2%).
   double slow_function_tolerance = 1e-4;
   // A vertex is supported by the matches when at least `support_matches` inliers lie within
   // `support_radius_mm` of it in the template. Unsupported vertices start from a continuation

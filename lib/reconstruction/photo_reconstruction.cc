@@ -349,8 +349,9 @@ void WritePhotoReconstruction(const fs::path& dir, const PhotoReconstruction& r,
   for (size_t i = 0; i < r.objects.size(); ++i) {
     const std::string& name = r.result.objects[i].name;
     meshes[name] = r.objects[i].reconstruction.mesh;
-    drawn.push_back({name, r.objects[i].reconstruction.mesh,
-                     r.objects[i].reconstruction.confidence.confidence});
+    if (overlay)
+      drawn.push_back({name, r.objects[i].reconstruction.mesh,
+                       r.objects[i].reconstruction.confidence.confidence});
   }
   const cv::Mat photo = overlay ? ReadImage(r.image, false) : cv::Mat();
   WriteResultFolder(dir, r.result, meshes, [&](const fs::path& folder) {

@@ -67,13 +67,10 @@ class LaplacianCost : public ceres::CostFunction {
   double rest_norm_, scale_;
 };
 
-}  // namespace
-
-namespace {
-
 // Reprojection of sum_k b_k X_k (ProjectionResidual's), differentiated by hand: these two
-// families are every refinement's Jacobian, and automatic differentiation over 10 and 6
-// unknowns took about a sixth of its time (bench_reconstruct).
+// families are nearly all of every refinement's Jacobian, whose evaluation was about a sixth
+// of its time with automatic differentiation (bench_reconstruct's Ceres report at 8c286ac);
+// by hand a refinement on the hard sets took 22.6 against 23.6 ms (at c2e56d6).
 class ReprojectionCost : public ceres::SizedCostFunction<2, 3, 3, 3, 1> {
  public:
   ReprojectionCost(const Eigen::Vector3d& b, const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K)

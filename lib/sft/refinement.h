@@ -41,9 +41,10 @@ struct RefineOptions {
   double bending_weight = 0.0;
   // The solve ends at whichever comes first. Past them the solver crawls along the weakly
   // observed depth, small cost changes for many iterations, fitting the noise: stopping at
-  // 1e-4 instead of 1e-3 (before c2e56d6) left every hard set's median and mean error higher
-  // (9307: 0.120 against 0.110% median), make eval's sheets and cushions the same or worse,
-  // and bench_reconstruct's sheet at 0.461 against 0.403 mm, in 40 against 25 ms.
+  // 1e-4 instead of 1e-3 (before 82279ff) left every hard set's median and mean error higher
+  // (9307: 0.120 against 0.110% median), make eval's sheets and cushions the same or worse as
+  // reconstructed, and bench_reconstruct's sheet at 0.461 against 0.403 mm, its refinement in
+  // 39 against 26 ms (at 82279ff).
   int max_iterations = 30;
   double function_tolerance = 1e-3;
   // Photos without calibration (default camera): refine the focal length with the shape.
@@ -88,7 +89,7 @@ double ReprojectionRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& 
 // RMS of (|Xi - Xj| - Lij) / Lij over the mesh edges, Lij from the template `mesh.vertices`.
 double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vertices);
 
-// The refinement's residuals, with their Jacobians by hand (tested against numerical
+// The refinement's residuals, with their Jacobians by hand (tested against automatic
 // differentiation): the reprojection of an observation's point sum_k b_k X_k over the vertex
 // blocks X0, X1, X2 and the focal scale (ProjectionResidual), and weight (|Xa - Xb| - L) / L
 // over Xa, Xb.

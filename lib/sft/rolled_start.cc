@@ -86,7 +86,7 @@ void RollPoint(const Eigen::Vector2d& p, const T& direction, const T& k0, const 
   if constexpr (std::is_same_v<T, double>) {
     // A cylinder (every roll of the grid) in closed form: the quadrature's 16 sines and
     // cosines a point, over every vertex of every roll, were most of the grid search
-    // (bench_reconstruct: 8.1 ms of grid, 5.1 ms in closed form).
+    // (bench_reconstruct, the grid timed apart at c2e56d6: 8.1 ms, 5.1 ms in closed form).
     if (k1 == 0) {
       const double phi = k0 * s, half = std::sin(0.5 * phi);
       along = std::abs(phi) > 1e-6 ? std::sin(phi) / k0 : s;
@@ -216,11 +216,10 @@ void RollSearchOptions::Check() const {
 namespace {
 
 // A roll of the grid fitted continuously: bending direction, curvature and its slope along
-// the direction, and pose, by Levenberg-Marquardt on the reprojection of (at most
-// options.fitted_observations of) the observations; it replaces `best` when it reprojects
-// them better.
-void FitRoll(const SftInput& input, const Hypothesis& h, const RollSearchOptions& options,
-             RolledPose& best) {
+// the direction, and pose, by Levenberg-Marquardt on the reprojection of `fitted` (some of
+// the observations); it replaces `best` when it reprojects all of them better.
+void FitRoll(const SftInput& input, const Hypothesis& h, const std::vector<MeshObservation>& fitted,
+             const RollSearchOptions& options, RolledPose& best) {
   const TriMesh& templ = input.templ;
   const Eigen::Vector2d centre = Centre(templ);
   const auto [low, high] = Extent(templ, centre, h.direction_rad);
@@ -233,7 +232,7 @@ void FitRoll(const SftInput& input, const Hypothesis& h, const RollSearchOptions
   }
   ceres::Problem problem;
   const std::vector<MeshObservation>& all = input.observations;
-  for (const MeshObservation& o : Spread(all, options.fitted_observations)) {
+  for (const MeshObservation& o : fitted) {
     const auto& f = templ.faces[o.face];
     Eigen::Vector2d uv = Eigen::Vector2d::Zero();
     for (int c = 0; c < 3; ++c) uv += o.barycentric[c] * templ.uv[f[c]].cast<double>();
@@ -304,8 +303,10 @@ RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& op
       std::min(hypotheses.size(), static_cast<size_t>(options.refined_hypotheses));
   best.capped_rms_px = std::numeric_limits<double>::infinity();
   // Fitted, the pose is refined with the roll on the fit's observations, those enough here.
-  const std::vector<MeshObservation> refine_sample =
-      options.fit_iterations > 0 ? Spread(all, options.fitted_observations) : all;
+  const bool fit = options.fit_iterations > 0;
+  const std::vector<MeshObservation> fitted =
+      fit ? Spread(all, options.fitted_observations) : std::vector<MeshObservation>();
+  const std::vector<MeshObservation>& refine_sample = fit ? fitted : all;
   for (size_t i = 0; i < refined; ++i) {
     Hypothesis& h = hypotheses[i];
     std::vector<Eigen::Vector3d> x = RollTemplate(input.templ, h.direction_rad, h.bend_rad);
@@ -319,7 +320,7 @@ RolledPose PoseRolledTemplate(const SftInput& input, const RollSearchOptions& op
       best.bend_deg = h.bend_rad * 180 / kPi;
       best.capped_rms_px = rms;
     }
-    if (options.fit_iterations > 0) FitRoll(input, h, options, best);
+    if (fit) FitRoll(input, h, fitted, options, best);
   }
   if (best.vertices.empty()) best.capped_rms_px = 0;
   return best;
