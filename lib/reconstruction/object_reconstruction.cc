@@ -180,10 +180,11 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
         // Each refinement is most of an object's time. Beside a fitted roll the analytical
         // start is not refined: it won there only by a hair of cost (9302 at 8c286ac: 7 of
         // 73 objects, all within 1.5%), and without it every hard-set mean error and make
-        // eval figure is the same or lower (9302 0.337 -> 0.332%, p05 poster 0.125 ->
-        // 0.056%). Beside the grid's roll (extensible sheets, uncalibrated photos) it is
-        // dropped only when it reprojects far worse: it never won from there (539c5ba), and
-        // an extensible sheet needs it (make eval p12: 0.19% scale-aligned, 1.9% without).
+        // eval figure is the same or lower (at c2e56d6: 9302 0.337 -> 0.332%, p05 poster
+        // 0.125 -> 0.056%). Beside the grid's roll (extensible sheets, uncalibrated photos)
+        // it is dropped only when it reprojects far worse: it never won from there
+        // (539c5ba), and an extensible sheet needs it (make eval p12 at c2e56d6: 0.19%
+        // scale-aligned, 1.9% without).
         if ((fitted && options.refine) || ReprojectionRms(templ, starts[0].vertices, observations,
                                                           camera.K, input.inlier_threshold_px) >
                                               options.analytic_max_rms_ratio * rolled.capped_rms_px)
