@@ -6,6 +6,8 @@
 # batch-reconstructed, evaluated, and the accepted objects' errors broken down by what makes
 # them hard (bench/hard_set_summary.py, also WORK/hard_set.json).
 #   bench/hard_set.sh WORK BIN SEED PHOTOS
+# NON_DEVELOPABLE=N makes N of the 7 database objects cushions (non-developable heightfields,
+# squashed or puffed in each photo; ingest takes ~30 s more each), 0 by default.
 # Development used seeds 7101, 7102 and the calibration seeds 7001-7003; measure on others.
 set -euo pipefail
 [ $# -eq 4 ] || { echo "usage: $0 WORK BIN SEED PHOTOS" >&2; exit 2; }

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The accepted objects of a hard synth-scene set (bench/hard_set.sh WORK) by what makes them
-hard: strong bends, low texture, partly hidden. Reads WORK/scene.json, WORK/gt and
+hard: strong bends, low texture, partly hidden, and by kind (developable or not). Reads WORK/scene.json, WORK/gt and
 WORK/evaluation.json; prints a table and writes WORK/hard_set.json. Pure Python."""
 import json
 import math
@@ -24,13 +24,14 @@ for stem in os.listdir(os.path.join(work, "gt")):
     for o in gt["objects"]:
         visible[(stem, o["name"])] = o.get("visible_fraction", 1.0)
 
-groups = {"all": [], "bent > 120 deg": [], "low texture": [], "under 70% visible": [],
-          "none of these": []}
+groups = {"all": [], "developable": [], "non-developable": [], "bent > 120 deg": [],
+          "low texture": [], "under 70% visible": [], "none of these": []}
 for o in evaluation["objects"]:
     key = (o["image"], o["name"])
     e = o["rmse_percent"]
     hard = False
     groups["all"].append(e)
+    groups[objects[o["name"]]["kind"]].append(e)
     if bend.get(key, 0) > 120:
         groups["bent > 120 deg"].append(e)
         hard = True

@@ -32,32 +32,26 @@ int main(int argc, char** argv) {
             "Instead of reading a spec, draw one from --texture and --seed, write it here, "
             "and render from it");
         random_opt->excludes(spec);
-        app.add_option("--seed", random.seed, "Seed of --random-spec")->capture_default_str();
-        app.add_option("--photos", random.photos, "Photos of --random-spec")
-            ->capture_default_str()
-            ->check(CLI::Range(0, 100000));
-        app.add_option("--texture", random.textures,
-                       "Textures of --random-spec: one developable object each");
-        app.add_option("--distractors", random.distractors,
-                       "The last N textures are distractors, not in the database")
-            ->capture_default_str();
+        const auto drawn = [&](const char* name, auto& value, const std::string& help) {
+          return app.add_option(name, value, help + " (--random-spec)")->capture_default_str();
+        };
+        drawn("--seed", random.seed, "Seed");
+        drawn("--photos", random.photos, "Photos")->check(CLI::Range(0, 100000));
+        app.add_option("--texture", random.textures, "Textures of --random-spec: one object each");
+        drawn("--distractors", random.distractors, "The last N textures are not in the database");
         app.add_option("--background", random.backgrounds, "Background photos of --random-spec");
-        app.add_option("--width", random.width, "Photo width of --random-spec")
-            ->capture_default_str();
-        app.add_option("--height", random.height, "Photo height of --random-spec")
-            ->capture_default_str();
-        app.add_option("--max-bend-deg", random.max_bend_deg,
-                       "Largest total bend of a sheet of --random-spec (degrees)")
-            ->capture_default_str();
-        app.add_option("--min-span", random.min_span,
-                       "Smallest share of the photo's width a sheet's long side spans "
-                       "(--random-spec)")
-            ->capture_default_str();
-        app.add_option("--max-span", random.max_span, "Largest such share (--random-spec)")
-            ->capture_default_str();
-        app.add_option("--low-texture", random.low_texture_share,
-                       "Share of --random-spec's objects with their contrast cut to 0.15-0.35")
-            ->capture_default_str();
+        drawn("--width", random.width, "Photo width");
+        drawn("--height", random.height, "Photo height");
+        drawn("--max-bend-deg", random.max_bend_deg, "Largest total bend of a sheet (degrees)");
+        drawn("--min-span", random.min_span,
+              "Smallest share of the photo's width an object's long side spans");
+        drawn("--max-span", random.max_span, "Largest such share");
+        drawn("--low-texture", random.low_texture_share,
+              "Share of the objects with their contrast cut to 0.15-0.35");
+        drawn("--non-developable", random.non_developable,
+              "The last N database textures are cushions (heightfields), not sheets");
+        drawn("--max-height-change", random.max_height_change,
+              "Largest relative change of a cushion's bump heights in a photo");
         app.add_option("--objects", objects_dir, "Write the database objects' folders here");
         CLI::Option* images =
             app.add_option("--images", images_dir, "Write the query photos and cameras here");

@@ -1,5 +1,6 @@
 #include "synthesis/random_scene.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -22,7 +23,51 @@ void RandomSceneOptions::Check() const {
   CheckInRange("RandomSceneOptions", "min_span", min_span, 0.01, 1);
   CheckInRange("RandomSceneOptions", "max_span", max_span, min_span, 1);
   CheckInRange("RandomSceneOptions", "low_texture_share", low_texture_share, 0, 1);
+  CheckOption(
+      non_developable >= 0 && non_developable <= static_cast<int>(textures.size()) - distractors,
+      "RandomSceneOptions", "non_developable", "0 to the number of textures in the database",
+      non_developable);
+  CheckInRange("RandomSceneOptions", "max_height_change", max_height_change, 0, 0.9);
 }
+
+namespace {
+
+Json BumpJson(const Eigen::Vector2d& center, double height, double sigma) {
+  const auto r = [](double x) { return std::round(10 * x) / 10; };
+  return {{"center_mm", {r(center.x()), r(center.y())}},
+          {"height_mm", r(height)},
+          {"sigma_mm", r(sigma)}};
+}
+
+// A cushion's rest heightfield: one large bump near the centre, a small one up and a small
+// one down somewhere else; sizes relative to the cushion's.
+Json CushionBumps(const Eigen::Vector2d& size, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0, 1);
+  const double w = size.x(), h = size.y();
+  Json bumps = Json::array();
+  bumps.push_back(BumpJson({w * (0.4 + 0.2 * unit(rng)), h * (0.4 + 0.2 * unit(rng))},
+                           w * (0.1 + 0.08 * unit(rng)), w * (0.2 + 0.07 * unit(rng))));
+  for (double sign : {1.0, -1.0})
+    bumps.push_back(BumpJson({w * (0.15 + 0.7 * unit(rng)), h * (0.15 + 0.7 * unit(rng))},
+                             sign * w * (0.02 + 0.04 * unit(rng)), w * (0.08 + 0.06 * unit(rng))));
+  return bumps;
+}
+
+// The cushion of this photo: each bump's height scaled, its centre moved (both by nothing at
+// max_change 0: the rest shape).
+Json DeformedBumps(const Json& rest, double size, double max_change, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(-1, 1);
+  Json bumps = Json::array();
+  for (const Json& b : rest) {
+    const Eigen::Vector2d c(b["center_mm"][0].get<double>(), b["center_mm"][1].get<double>());
+    bumps.push_back(BumpJson(c + 0.2 * max_change * size * Eigen::Vector2d(unit(rng), unit(rng)),
+                             b["height_mm"].get<double>() * (1 + max_change * unit(rng)),
+                             b["sigma_mm"].get<double>()));
+  }
+  return bumps;
+}
+
+}  // namespace
 
 Json RandomSceneSpec(const RandomSceneOptions& o) {
   o.Check();
@@ -34,6 +79,7 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
   const int in_db = static_cast<int>(o.textures.size()) - o.distractors;
   // Drawn apart, so that a seed's scene without low-texture objects is what it always was.
   std::mt19937_64 texture_rng(o.seed ^ 0x9e3779b97f4a7c15ull);
+  std::mt19937_64 cushion_rng(o.seed ^ 0xc2b2ae3d27d4eb4full);  // so are the cushions
   std::uniform_real_distribution<double> unit(0, 1);
   Json objects = Json::array();
   std::vector<double> long_side;
@@ -56,6 +102,21 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
           {"width", 1024},
           {"height", 768},
           {"rotation_deg", {uniform(-25, 25), uniform(-25, 25), uniform(-10, 10)}}};
+    if (!distractor && static_cast<int>(i) >= in_db - o.non_developable) {
+      const double cw = std::round(180 + 140 * unit(cushion_rng));
+      const Eigen::Vector2d size(cw, std::round(cw * (0.65 + 0.3 * unit(cushion_rng))));
+      std::snprintf(name, sizeof(name), "cushion%02zu", i);
+      obj.erase("sheet_photo");  // (texture_contrast kept)
+      obj["name"] = name;
+      obj["kind"] = "non-developable";
+      obj["material"] = "cloth";
+      obj["size_mm"] = {size.x(), size.y()};
+      obj["bumps"] = CushionBumps(size, cushion_rng);
+      obj["views"] = {{"count", 14}, {"elevation_deg", 40}};
+      objects.push_back(obj);
+      long_side.push_back(cw);
+      continue;
+    }
     objects.push_back(obj);
     long_side.push_back(std::round(w));
   }
@@ -81,7 +142,7 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
     if (o.distractors > 0 && uniform(0, 1) < 0.4) chosen.push_back(in_db + index(o.distractors));
     Json instances = Json::array();
     for (int k : chosen) {
-      // Depth such that the sheet's long side spans its share of the image width.
+      // Depth such that the object's long side spans its share of the image width.
       const double span = uniform(o.min_span, o.max_span) * o.width;
       const double depth = o.fx * long_side[k] / span;
       const double margin = 0.5 * span;
@@ -99,6 +160,13 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
                            {"bend",
                             {{"direction_deg", std::round(uniform(-90, 90))},
                              {"curvature_per_mm", {c0, uniform(-0.5, 0.5) * std::abs(c0)}}}}});
+      const Json& object = objects[k];
+      if (object["kind"] == "non-developable") {
+        Json& cushion = instances.back();
+        cushion.erase("bend");
+        cushion["bumps"] =
+            DeformedBumps(object["bumps"], long_side[k], o.max_height_change, cushion_rng);
+      }
     }
     photo["instances"] = instances;
     photos.push_back(photo);

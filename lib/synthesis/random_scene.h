@@ -24,13 +24,22 @@ struct RandomSceneOptions {
   double min_span = 0.25, max_span = 0.55;
   // This share of the objects is low-texture: their contrast scaled to 0.15-0.35.
   double low_texture_share = 0;
+  // The last this many database textures are cushions instead of sheets: non-developable
+  // heightfields (a large bump and two small ones, 180-320 mm) ingested from a ring of views,
+  // tilted to show their relief. In each photo every bump's height is scaled by a factor
+  // drawn in [1 - max_height_change, 1 + max_height_change] and its centre moved by up to
+  // 0.2 max_height_change of the size (squashed or puffed: the surface stretches a little, as
+  // cloth does; 0: the rest shape). The
+  // sheets, photos and poses otherwise stay what the seed gives without cushions.
+  int non_developable = 0;
+  double max_height_change = 0.15;
   // Fails (defrecon::Error) naming the first option out of its range.
   void Check() const;
 };
 
-// A scene specification (schemas/scene.schema.json) with random sheet sizes, poses, bends
-// and sensor settings; the same options and seed always give the same spec. Texture and
-// background paths are written as given.
+// A scene specification (schemas/scene.schema.json) with random sheet and cushion sizes,
+// poses, bends and sensor settings; the same options and seed always give the same spec. Texture
+// and background paths are written as given.
 Json RandomSceneSpec(const RandomSceneOptions& options);
 
 }  // namespace defrecon

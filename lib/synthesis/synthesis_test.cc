@@ -571,6 +571,61 @@ TEST(RandomScene, LowTextureObjectsAreDrawnApartFromTheRest) {
   EXPECT_EQ(low, plain);  // a seed's scene is otherwise what it was without them
 }
 
+TEST(RandomScene, CushionsReplaceTheLastSheetsAndChangeShapeInEachPhoto) {
+  testing::TempDir tmp;
+  RandomSceneOptions o;
+  o.seed = 31;
+  o.photos = 20;
+  for (const char* t : {"starry_night.jpg", "fruits.jpg", "building.jpg", "messi5.jpg"})
+    o.textures.push_back(testing::SampleData(std::string("textures/") + t).string());
+  o.distractors = 1;
+  const Json sheets = RandomSceneSpec(o);
+  o.non_developable = 2;
+  o.max_height_change = 0.2;
+  const Json cushions = RandomSceneSpec(o);
+  WriteJsonFile(tmp / "random.json", cushions);
+  const SceneSpec spec = ReadSceneSpec(tmp / "random.json");  // a valid spec
+  ASSERT_EQ(spec.objects.size(), 4u);
+  for (int i = 0; i < 4; ++i)
+    EXPECT_EQ(spec.objects[i].kind, i == 1 || i == 2 ? "non-developable" : "developable") << i;
+  EXPECT_EQ(spec.objects[1].bumps.size(), 3u);
+  EXPECT_EQ(cushions["objects"][0], sheets["objects"][0]);
+  EXPECT_EQ(cushions["objects"][3], sheets["objects"][3]);  // the distractor
+  int seen = 0;
+  for (size_t p = 0; p < spec.photos.size(); ++p) {
+    const ScenePhoto& photo = spec.photos[p];
+    ASSERT_EQ(photo.instances.size(), sheets["photos"][p]["instances"].size());
+    for (size_t k = 0; k < photo.instances.size(); ++k) {
+      const SceneInstance& s = photo.instances[k];
+      const Json& was = sheets["photos"][p]["instances"][k];
+      // The same place and pose in the photo as the sheet it replaces.
+      EXPECT_EQ(s.center_px.x(), was["center_px"][0].get<double>());
+      EXPECT_EQ(s.rotation_deg.x(), was["rotation_deg"][0].get<double>());
+      const SceneObject& object = *spec.Find(s.object);
+      if (object.kind == "developable") {
+        EXPECT_TRUE(s.bumps.empty());
+        continue;
+      }
+      ++seen;
+      EXPECT_TRUE(s.curvature_per_mm.empty());
+      ASSERT_EQ(s.bumps.size(), object.bumps.size());
+      double changed = 0;
+      for (size_t b = 0; b < s.bumps.size(); ++b) {
+        const double ratio = s.bumps[b].height_mm / object.bumps[b].height_mm;
+        EXPECT_GE(ratio, 0.8 - 0.01);
+        EXPECT_LE(ratio, 1.2 + 0.01);
+        EXPECT_LE((s.bumps[b].center_mm - object.bumps[b].center_mm).lpNorm<Eigen::Infinity>(),
+                  0.2 * 0.2 * object.size_mm.x() + 0.1);
+        changed += std::abs(ratio - 1);
+      }
+      EXPECT_GT(changed, 0.01);  // deformed, not the rest shape
+    }
+  }
+  EXPECT_GT(seen, 5);
+  o.non_developable = 4;  // more than the database's textures
+  EXPECT_THROW(RandomSceneSpec(o), Error);
+}
+
 TEST(Scene, ALowTextureObjectHasItsContrastScaled) {
   TempDir tmp;
   const auto spec = [&](const std::string& contrast) {
@@ -620,6 +675,8 @@ TEST(RandomSceneOptions, CheckRefusesValuesOutOfRange) {
   refused("fx", [](O& o) { o.fx = 0; });
   refused("max_objects", [](O& o) { o.max_objects = -1; });
   refused("textures", [](O& o) { o.textures.clear(); });
+  refused("non_developable", [](O& o) { o.non_developable = 2; });
+  refused("max_height_change", [](O& o) { o.max_height_change = -0.1; });
   EXPECT_THROW(RandomSceneSpec(O()), Error);  // no texture
 }
 
