@@ -65,14 +65,21 @@ std::optional<double> InlierWeightedMedianFocalScale(const std::vector<Job>& job
 
 // Sampling-based focal length self-calibration (after Bartoli and Collins, "Template-based
 // isometric deformable 3D reconstruction with sampling-based focal length self-calibration",
-// CVPR 2013): every isometric object reconstructed (analytical start, then a short
-// refinement with the focal length fixed) at sampled focal lengths, each sample scored by the
-// final cost per inlier, weighted by inliers; an isometric shape explains the photo only at
-// the right focal length. `samples` log-spaced over [0.4, 3] x the default (41: 5% apart),
+// CVPR 2013): every isometric object reconstructed (the analytical start and, for a sheet,
+// the template rolled into the cylinder that best explains its matches at that focal length;
+// then a short refinement with the focal length fixed) at sampled focal lengths, each sample
+// scored by the final cost per inlier, weighted by inliers; an isometric shape explains the
+// photo only at the right focal length. From the analytical start alone, a strongly bent
+// sheet's 15 iterations end far from its optimum at every focal length, and the costs' noise
+// decided: the rolled start (against e4401d4) took focal sets 8001 / 8002 from 18 / 21 to 22 / 23
+// photos within 3% (median error 0.65 / 0.57% -> 0.38 / 0.46%, worst 8.8 / 47% -> 10.1 /
+// 10.6%) and their objects under 2% from 0.571 / 0.585 to 0.762 / 0.683, for twice the time
+// (0.9 -> 1.8 s a photo). `samples` log-spaced over [0.4, 3] x the default (41: 5% apart),
 // and a parabola through the best and its neighbours (in log f). The spread is the half
 // width, as a factor, of the samples within 10% of the best cost. Dense rather than
-// coarse-to-fine: the 15-iteration costs are not smooth enough for a narrow window
-// (bench/focal_set.sh compares). Nothing when no object is isometric.
+// coarse-to-fine: 21 or 15 samples with 9 more between the best one's neighbours were no
+// better on 8001 / 8002 (20 / 23 and 22 / 23 within 3%) and the 15 missed one photo's
+// minimum (worst 35%). Nothing when no object is isometric.
 struct FocalSample {
   double scale = 1, spread = 1;
 };
@@ -83,7 +90,6 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
   fixed_focal.refine_options.refine_focal = false;
   fixed_focal.refine_options.max_iterations = 15;
   fixed_focal.rigid_hypothesis = false;
-  fixed_focal.rolled_start = false;
   std::vector<const Job*> isometric;
   for (const Job& j : jobs)
     if (j.deformation.kind == DeformationKind::kIsometric) isometric.push_back(&j);
