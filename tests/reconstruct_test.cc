@@ -431,6 +431,28 @@ TEST_F(Reconstruct, ThePhotometricStageAlignsTheTextureAndKeepsTheShape) {
     }
     EXPECT_TRUE(result.at("timings_ms").contains("reconstruct_photometric")) << stem;
   }
+  // The photo's objects reasoned about together: p02's magazine, nearer, covers 1% of the
+  // poster (its ground truth's visible fraction 0.990); those samples are hidden, counted, and
+  // nothing else. Seen alone (--photometric-alone) nothing is.
+  const auto occluded_share = [](const fs::path& dir, const std::string& name) {
+    const Json result = ReadJsonFile(dir / "result.json");
+    for (const Json& o : result.at("objects"))
+      if (o.at("name") == name)
+        return o.at("photometric").at("occluded_samples").get<double>() /
+               o.at("photometric").at("samples").get<double>();
+    return -1.0;
+  };
+  EXPECT_GT(occluded_share(out / "p02-poster-magazine", "poster"), 0.002);
+  EXPECT_LT(occluded_share(out / "p02-poster-magazine", "poster"), 0.03);
+  EXPECT_EQ(occluded_share(out / "p02-poster-magazine", "magazine"), 0);
+  EXPECT_EQ(occluded_share(out / "p00-poster", "poster"), 0);
+  const CommandResult alone =
+      testing::RunTool("reconstruct",
+                       "-q --force --photometric --photometric-max-inliers 100000 "
+                       "--photometric-alone --no-overlay --db " +
+                           Db() + " " + (out / "p02-poster-magazine").string());
+  ASSERT_EQ(alone.exit_code, 0) << alone.err;
+  EXPECT_EQ(occluded_share(out / "p02-poster-magazine", "poster"), 0);
   // Off by default: the shared batch has none.
   const Json plain = ReadJsonFile(Out() / "p00-poster" / "result.json");
   EXPECT_FALSE(plain.at("objects").at(0).contains("photometric"));

@@ -261,9 +261,9 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     const std::vector<TextureSample> samples =
         SampleTexture(templ, photometry->texture, photometry->px_per_mm,
                       ProjectedScale(templ, vertices, camera.K), options.photometric);
-    const std::vector<char> visible =
-        VisibleSamples(templ, vertices, samples, observations, camera.K, photometry->photo->width(),
-                       photometry->photo->height());
+    const std::vector<char> visible = VisibleSamples(
+        templ, vertices, samples, observations, camera.K, photometry->photo->width(),
+        photometry->photo->height(), photometry->occluders, &out.photometric.occluded);
     out.photometric.samples = static_cast<int>(samples.size());
     out.photometric.visible = static_cast<int>(std::count(visible.begin(), visible.end(), 1));
     if (out.photometric.visible >= kMinPhotometricSamples) {

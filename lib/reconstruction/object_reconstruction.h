@@ -86,6 +86,7 @@ struct ObjectReconstruction {
   struct Photometric {
     bool applied = false;
     int samples = 0, visible = 0, iterations = 0;
+    int occluded = 0;  // samples the photo's other objects hide (ObjectPhotometry::occluders)
     double ms = 0;
   } photometric;
   // Accepted objects: what the confidence is computed from, and the confidence (the vertex
@@ -101,6 +102,7 @@ struct ObjectPhotometry {
   const PhotometricImage* photo = nullptr;  // shared by the photo's objects
   cv::Mat texture;                          // the object's, grey
   double px_per_mm = 0;                     // texture pixels per unit of P
+  Occluders occluders;                      // the photo's other objects, reconstructed
 };
 
 // Shape-from-template for one accepted warp with the object's deformation model (lib/sft

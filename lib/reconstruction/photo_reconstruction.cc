@@ -45,6 +45,58 @@ void ReconstructAll(std::vector<Job>& jobs, const Camera& camera,
   });
 }
 
+// Pixel bounds (min x, min y, max x, max y) of a camera-frame mesh's projection.
+Eigen::Vector4d ProjectedBounds(const TriMesh& mesh, const Eigen::Matrix3d& K) {
+  Eigen::Vector4d b(
+      std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+      -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity());
+  for (const auto& v : mesh.vertices) {
+    if (!(v.z() > 0)) continue;
+    const Eigen::Vector3d q = K * v.cast<double>();
+    const Eigen::Vector2d p = q.head<2>() / q.z();
+    b.head<2>() = b.head<2>().cwiseMin(p);
+    b.tail<2>() = b.tail<2>().cwiseMax(p);
+  }
+  return b;
+}
+
+// The objects of a photo reasoned about together: an object the photometric stage applied to
+// is reconstructed again, its texture compared with the photo only where none of the photo's
+// other accepted objects (as first reconstructed, each alone) lies in front. Only those whose
+// projection meets another's; the first pass's time is added to theirs.
+void ReconstructWithOccluders(std::vector<Job>& jobs, const Camera& camera,
+                              const ReconstructionOptions& options) {
+  std::vector<TriMesh> first(jobs.size());
+  std::vector<Eigen::Vector4d> bounds(jobs.size());
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (!jobs[i].result.accepted) continue;
+    first[i] = jobs[i].result.mesh;
+    bounds[i] = ProjectedBounds(first[i], camera.K);
+  }
+  std::vector<size_t> again;
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    Job& j = jobs[i];
+    j.photometry.occluders.clear();
+    if (!j.photometry.photo || !j.result.accepted || j.result.photometric.samples == 0) continue;
+    for (size_t k = 0; k < jobs.size(); ++k) {
+      const bool overlap = (bounds[k].head<2>().array() <= bounds[i].tail<2>().array()).all() &&
+                           (bounds[i].head<2>().array() <= bounds[k].tail<2>().array()).all();
+      if (k != i && jobs[k].result.accepted && overlap) j.photometry.occluders.push_back(&first[k]);
+    }
+    if (!j.photometry.occluders.empty()) again.push_back(i);
+  }
+  tbb::parallel_for(size_t{0}, again.size(), [&](size_t n) {
+    Job& j = jobs[again[n]];
+    const ObjectReconstruction alone = std::move(j.result);
+    j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, options,
+                                 j.deformation, &j.photometry);
+    j.result.analytic_ms += alone.analytic_ms;
+    j.result.pose_ms += alone.pose_ms;
+    j.result.refine_ms += alone.refine_ms;
+    j.result.photometric.ms += alone.photometric.ms;
+  });
+}
+
 // The focal scale of the accepted objects' estimates at half their total inliers, or
 // nothing when none was accepted.
 std::optional<double> InlierWeightedMedianFocalScale(const std::vector<Job>& jobs) {
@@ -181,11 +233,10 @@ Json Figures(const Job& j, bool refined) {
                          {"bend_deg", r.rolled.bend_deg},
                          {"reprojection_rms_px", r.rolled.reprojection_rms_px}};
   if (r.photometric.samples > 0)
-    figures["photometric"] = {{"applied", r.photometric.applied},
-                              {"samples", r.photometric.samples},
-                              {"visible_samples", r.photometric.visible},
-                              {"iterations", r.photometric.iterations},
-                              {"ms", r.photometric.ms}};
+    figures["photometric"] = {
+        {"applied", r.photometric.applied},         {"samples", r.photometric.samples},
+        {"visible_samples", r.photometric.visible}, {"occluded_samples", r.photometric.occluded},
+        {"iterations", r.photometric.iterations},   {"ms", r.photometric.ms}};
   if (r.deformation == DeformationKind::kExtensible && r.refine.model_parameters.size() == 3)
     figures["stretch"] = r.refine.model_parameters;
   if (r.deformation == DeformationKind::kRigid && r.accepted) {
@@ -315,6 +366,8 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
   const double photometric_load_ms = photo ? photometric_load.Ms() : 0.0;
   const std::string focal_note = EstimateFocalLength(jobs, camera, o, &result.focal_estimate);
   ReconstructAll(jobs, camera, o.reconstruction);
+  if (o.reconstruction.photometric.other_objects_occlude && jobs.size() > 1)
+    ReconstructWithOccluders(jobs, camera, o.reconstruction);
   // The source changes only now: the second pass still reconstructs a photo without
   // calibration (IsDefault, so with uncalibrated_isometry_weight).
   if (!focal_note.empty()) camera.source = focal_note;

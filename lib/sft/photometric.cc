@@ -96,6 +96,50 @@ double TexturedSide(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& sha
   return votes >= 0 ? 1.0 : -1.0;
 }
 
+// The nearest depth of `faces` of `shape` over the photo at 1/kDepthStep resolution, into
+// `depth` (bw x bh, +inf where none).
+constexpr int kDepthStep = 2;
+template <typename Vertex>
+void RasterizeDepth(const std::vector<Eigen::Vector3i>& faces, const std::vector<Vertex>& shape,
+                    const Eigen::Matrix3d& K, int bw, int bh, std::vector<float>& depth) {
+  for (const auto& f : faces) {
+    Eigen::Vector3d p[3];
+    bool in_front = true;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d X = shape[f[k]].template cast<double>();
+      if (!(X.z() > 0)) in_front = false;
+      p[k] = Project(K, X) / kDepthStep;
+      p[k].z() = X.z();
+    }
+    if (!in_front) continue;
+    const double area = (p[1].x() - p[0].x()) * (p[2].y() - p[0].y()) -
+                        (p[2].x() - p[0].x()) * (p[1].y() - p[0].y());
+    if (std::abs(area) < 1e-12) continue;
+    const int x0 =
+        std::max(0, static_cast<int>(std::floor(std::min({p[0].x(), p[1].x(), p[2].x()}))));
+    const int x1 =
+        std::min(bw - 1, static_cast<int>(std::ceil(std::max({p[0].x(), p[1].x(), p[2].x()}))));
+    const int y0 =
+        std::max(0, static_cast<int>(std::floor(std::min({p[0].y(), p[1].y(), p[2].y()}))));
+    const int y1 =
+        std::min(bh - 1, static_cast<int>(std::ceil(std::max({p[0].y(), p[1].y(), p[2].y()}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const double w1 =
+            ((x - p[0].x()) * (p[2].y() - p[0].y()) - (p[2].x() - p[0].x()) * (y - p[0].y())) /
+            area;
+        const double w2 =
+            ((p[1].x() - p[0].x()) * (y - p[0].y()) - (x - p[0].x()) * (p[1].y() - p[0].y())) /
+            area;
+        const double w0 = 1 - w1 - w2;
+        if (w0 < -0.01 || w1 < -0.01 || w2 < -0.01) continue;
+        const float z = static_cast<float>(w0 * p[0].z() + w1 * p[1].z() + w2 * p[2].z());
+        float& d = depth[static_cast<size_t>(y) * bw + x];
+        d = std::min(d, z);
+      }
+  }
+}
+
 }  // namespace
 
 void PhotometricOptions::Check() const {
@@ -201,14 +245,22 @@ std::vector<TextureSample> SampleTexture(const TriMesh& mesh, const cv::Mat& tex
 std::vector<char> VisibleSamples(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& shape,
                                  const std::vector<TextureSample>& samples,
                                  const std::vector<MeshObservation>& observations,
-                                 const Eigen::Matrix3d& K, int width, int height) {
+                                 const Eigen::Matrix3d& K, int width, int height,
+                                 const Occluders& occluders, int* occluded) {
   std::vector<char> visible(samples.size(), 0);
+  if (occluded) *occluded = 0;
   if (shape.size() != mesh.NumVertices() || width <= 0 || height <= 0) return visible;
   const double side = TexturedSide(mesh, shape, observations);
-  // The nearest depth over the photo (half resolution), from every face.
-  constexpr int kStep = 2;
-  const int bw = (width + kStep - 1) / kStep, bh = (height + kStep - 1) / kStep;
+  // The nearest depth over the photo (half resolution): of the shape's own faces, and apart
+  // of the other surfaces'.
+  const int bw = (width + kDepthStep - 1) / kDepthStep, bh = (height + kDepthStep - 1) / kDepthStep;
   std::vector<float> depth(static_cast<size_t>(bw) * bh, std::numeric_limits<float>::infinity());
+  std::vector<float> others;
+  RasterizeDepth(mesh.faces, shape, K, bw, bh, depth);
+  if (!occluders.empty()) {
+    others.assign(depth.size(), std::numeric_limits<float>::infinity());
+    for (const TriMesh* o : occluders) RasterizeDepth(o->faces, o->vertices, K, bw, bh, others);
+  }
   std::vector<char> facing(mesh.NumFaces(), 0);
   for (size_t fi = 0; fi < mesh.NumFaces(); ++fi) {
     const auto& f = mesh.faces[fi];
@@ -217,39 +269,6 @@ std::vector<char> VisibleSamples(const TriMesh& mesh, const std::vector<Eigen::V
     const Eigen::Vector3d centre = (shape[f[0]] + shape[f[1]] + shape[f[2]]) / 3;
     // Turned to the camera, by more than ~10 degrees off grazing.
     facing[fi] = -n.dot(centre.normalized()) > 0.17;
-    Eigen::Vector3d p[3];
-    bool in_front = true;
-    for (int k = 0; k < 3; ++k) {
-      if (!(shape[f[k]].z() > 0)) in_front = false;
-      p[k] = Project(K, shape[f[k]]) / kStep;
-      p[k].z() = shape[f[k]].z();
-    }
-    if (!in_front) continue;
-    const double area = (p[1].x() - p[0].x()) * (p[2].y() - p[0].y()) -
-                        (p[2].x() - p[0].x()) * (p[1].y() - p[0].y());
-    if (std::abs(area) < 1e-12) continue;
-    const int x0 =
-        std::max(0, static_cast<int>(std::floor(std::min({p[0].x(), p[1].x(), p[2].x()}))));
-    const int x1 =
-        std::min(bw - 1, static_cast<int>(std::ceil(std::max({p[0].x(), p[1].x(), p[2].x()}))));
-    const int y0 =
-        std::max(0, static_cast<int>(std::floor(std::min({p[0].y(), p[1].y(), p[2].y()}))));
-    const int y1 =
-        std::min(bh - 1, static_cast<int>(std::ceil(std::max({p[0].y(), p[1].y(), p[2].y()}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const double w1 =
-            ((x - p[0].x()) * (p[2].y() - p[0].y()) - (p[2].x() - p[0].x()) * (y - p[0].y())) /
-            area;
-        const double w2 =
-            ((p[1].x() - p[0].x()) * (y - p[0].y()) - (x - p[0].x()) * (p[1].y() - p[0].y())) /
-            area;
-        const double w0 = 1 - w1 - w2;
-        if (w0 < -0.01 || w1 < -0.01 || w2 < -0.01) continue;
-        const float z = static_cast<float>(w0 * p[0].z() + w1 * p[1].z() + w2 * p[2].z());
-        float& d = depth[static_cast<size_t>(y) * bw + x];
-        d = std::min(d, z);
-      }
   }
   for (size_t i = 0; i < samples.size(); ++i) {
     const TextureSample& s = samples[i];
@@ -261,10 +280,17 @@ std::vector<char> VisibleSamples(const TriMesh& mesh, const std::vector<Eigen::V
     if (q.x() < kMargin || q.y() < kMargin || q.x() > width - 1 - kMargin ||
         q.y() > height - 1 - kMargin)
       continue;
-    const int bx = std::clamp(static_cast<int>(std::lround(q.x() / kStep)), 0, bw - 1);
-    const int by = std::clamp(static_cast<int>(std::lround(q.y() / kStep)), 0, bh - 1);
+    const int bx = std::clamp(static_cast<int>(std::lround(q.x() / kDepthStep)), 0, bw - 1);
+    const int by = std::clamp(static_cast<int>(std::lround(q.y() / kDepthStep)), 0, bh - 1);
+    const size_t cell = static_cast<size_t>(by) * bw + bx;
     // Hidden when another part lies in front by more than a few millimetres (1% of depth).
-    visible[i] = X.z() <= depth[static_cast<size_t>(by) * bw + bx] * 1.01 + 2.0;
+    const auto hidden_by = [&](float front) { return X.z() > front * 1.01 + 2.0; };
+    if (hidden_by(depth[cell])) continue;
+    if (!others.empty() && hidden_by(others[cell])) {
+      if (occluded) ++*occluded;
+      continue;
+    }
+    visible[i] = 1;
   }
   return visible;
 }

@@ -33,6 +33,9 @@ struct PhotometricOptions {
   bool extensible = true;
   bool enabled = false;
   int max_inliers = 200;
+  // The photo's other reconstructed objects hide what they cover of an object (its texture
+  // is not compared with theirs there); false: each object seen alone.
+  bool other_objects_occlude = true;
   // Whether an object of `kind` with `inliers` gets the stage.
   bool Applies(DeformationKind kind, int inliers) const;
   // The family's weight against the reprojection: each sample's residual is in units of
@@ -76,13 +79,19 @@ std::vector<TextureSample> SampleTexture(const TriMesh& mesh, const cv::Mat& tex
                                          double px_per_mm, double photo_px_per_mm,
                                          const PhotometricOptions& options);
 
+// Other surfaces of the photo, camera frame (its other objects, reconstructed): what they
+// cover of an object is hidden whichever side they turn to the camera.
+using Occluders = std::vector<const TriMesh*>;
+
 // Which samples `shape` shows to the camera: on a face turned to it as the matched faces are
-// (the textured side), not at a grazing angle, not behind another part of the shape, inside
-// the photo.
+// (the textured side), not at a grazing angle, not behind another part of the shape nor
+// behind one of `occluders`, inside the photo. `occluded` (optional) counts the samples that
+// only the occluders hide.
 std::vector<char> VisibleSamples(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& shape,
                                  const std::vector<TextureSample>& samples,
                                  const std::vector<MeshObservation>& observations,
-                                 const Eigen::Matrix3d& K, int width, int height);
+                                 const Eigen::Matrix3d& K, int width, int height,
+                                 const Occluders& occluders = {}, int* occluded = nullptr);
 
 // Fewer visible samples than this add no photometric energy (a shading fit needs more).
 constexpr int kMinPhotometricSamples = 10;

@@ -198,6 +198,49 @@ TEST(Photometric, ASheetRolledIntoATubeShowsOnlyItsNearSide) {
   EXPECT_LT(shown, samples.size() / 2);
 }
 
+TEST(Photometric, AnotherObjectInFrontHidesWhatItCoversAndNothingBehindIt) {
+  const PlanarScene s;
+  PhotometricOptions options;
+  const std::vector<TextureSample> samples =
+      SampleTexture(s.mesh, s.texture, s.px_per_mm, ProjectedScale(s.mesh, s.truth, s.K), options);
+  const std::vector<MeshObservation> matches = s.Matches(10);
+  // A board parallel to the image at depth z over the photo's left half (x < 640 px), in the
+  // camera frame.
+  const auto board = [](double z) {
+    TriMesh m = MakeGridMesh(1000, 1000, 50);
+    for (auto& v : m.vertices) v = Eigen::Vector3f(v.x() - 1000, v.y() - 500, 0) * (z / 400.0f);
+    for (auto& v : m.vertices) v.z() = static_cast<float>(z);
+    return m;
+  };
+  const std::vector<char> alone = VisibleSamples(s.mesh, s.truth, samples, matches, s.K, 1280, 720);
+  const TriMesh front = board(400), behind = board(900);
+  int occluded = -1;
+  const std::vector<char> covered =
+      VisibleSamples(s.mesh, s.truth, samples, matches, s.K, 1280, 720, {&front}, &occluded);
+  int left = 0, shown = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const Eigen::Vector3d q =
+        s.K * PointOn(s.mesh, s.truth, samples[i].face, samples[i].barycentric);
+    const double x = q.x() / q.z();
+    if (!alone[i]) continue;
+    ++shown;
+    // Samples well inside either half; a cell of the half-resolution depth map at the border.
+    if (x < 636) {
+      ++left;
+      EXPECT_FALSE(covered[i]) << "a sample under the board at x = " << x << " is shown";
+    } else if (x > 644) {
+      EXPECT_TRUE(covered[i]) << "a sample beside the board at x = " << x << " is hidden";
+    }
+  }
+  ASSERT_GT(left, 50);
+  ASSERT_GT(shown - left, 50);
+  EXPECT_NEAR(occluded, left, 10);
+  int none = -1;
+  EXPECT_EQ(VisibleSamples(s.mesh, s.truth, samples, matches, s.K, 1280, 720, {&behind}, &none),
+            alone);
+  EXPECT_EQ(none, 0);
+}
+
 TEST(PhotometricOptions, ExtensibleObjectsAlwaysOthersWithFewInliersOnRequest) {
   PhotometricOptions o;
   EXPECT_TRUE(o.Applies(DeformationKind::kExtensible, 5000));

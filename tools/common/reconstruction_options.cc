@@ -41,6 +41,9 @@ void AddReconstructionOptions(CLI::App& app, ReconstructionOptions& ro) {
          },
          "Never align the texture with the photo, extensible objects included")
       ->excludes(photometric);
+  app.add_flag("!--photometric-alone", ro.photometric.other_objects_occlude,
+               "The texture alignment sees each object alone (by default the photo's other "
+               "objects hide what they cover)");
   app.add_option("--photometric-max-inliers", ro.photometric.max_inliers,
                  "With --photometric: objects with more inliers skip it")
       ->check(CLI::Range(0, 1000000))
