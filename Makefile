@@ -141,12 +141,15 @@ eval-confidence: build
 	  $(HELDOUT_PHOTOS) | sed -n '/^detection/p;/^confidence/,$$p'
 
 # The hard cases of issue 17 (bends to 180 degrees, low-texture and hidden sheets) on a random
-# synth-scene set, broken down by what makes them hard (bench/hard_set.sh).
+# synth-scene set, broken down by what makes them hard (bench/hard_set.sh); HARD_CUSHIONS=N
+# makes N of its 7 database objects non-developable cushions.
 HARD_OUT ?= hard_out
 HARD_SEED ?= 9301
 HARD_PHOTOS ?= 100
+HARD_CUSHIONS ?= 0
 eval-hard: build
-	bench/hard_set.sh $(HARD_OUT)/seed-$(HARD_SEED) $(BIN) $(HARD_SEED) $(HARD_PHOTOS)
+	NON_DEVELOPABLE=$(HARD_CUSHIONS) bench/hard_set.sh $(HARD_OUT)/seed-$(HARD_SEED) $(BIN) \
+	  $(HARD_SEED) $(HARD_PHOTOS)
 
 bench: build
 	cmake --build $(BUILD_DIR) -j$(JOBS) --target benchmarks
