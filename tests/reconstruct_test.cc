@@ -10,6 +10,7 @@
 #include "geometry/mesh_io.h"
 #include "imageio/image_io.h"
 #include "reconstruction/batch_summary.h"
+#include "reconstruction/confidence.h"
 #include "results/evaluation.h"
 #include "results/result_file.h"
 #include "testing.h"
@@ -336,6 +337,32 @@ TEST_F(Reconstruct, RealGraffitiPhotoIsPlanar) {
   // Issue 17: planar to 0.5% with no calibration given (1.39% before the focal length was
   // sampled: refined from the default guess, it stopped at 1097 px).
   EXPECT_LT(rms_to_plane / size, 0.005);
+
+  // Its focal length is sampled within x/ 1.078 (three samples within 10% of the best cost):
+  // less certain than --max-focal-spread (1.06), so the wall is doubtful whatever the
+  // confidence model says, and says why; allowing 1.1, the model's verdict stands.
+  ASSERT_TRUE(result.focal_estimate.has_value());
+  const double spread = result.focal_estimate->spread_factor;
+  ASSERT_GT(spread, 1.06);
+  ASSERT_LT(spread, 1.1);
+  const auto verdict = [&](const Json& object) {
+    return object.at("verdict").get<std::string>() +
+           (object.contains("doubtful_because")
+                ? ": " + object.at("doubtful_because").get<std::string>()
+                : "");
+  };
+  const Json strict = ReadJsonFile(out / "graf3" / "result.json").at("objects").at(0);
+  EXPECT_EQ(verdict(strict).rfind("doubtful: the focal length is uncertain", 0), 0u)
+      << verdict(strict);
+  r = testing::RunTool(
+      "reconstruct", "-q -f --max-focal-spread 1.1 --db " + Db() + " " + (out / "graf3").string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json lenient = ReadJsonFile(out / "graf3" / "result.json").at("objects").at(0);
+  EXPECT_FALSE(lenient.contains("doubtful_because"));
+  EXPECT_EQ(lenient.at("verdict"),
+            strict.at("confidence").get<double>() >= ConfidenceModel::Calibrated().doubtful_below
+                ? "good"
+                : "doubtful");
 }
 
 TEST(ReconstructTool, AnUnknownContinuationIsAUsageError) {

@@ -75,6 +75,10 @@ int main(int argc, char** argv) {
                        "Photos without calibration: focal lengths sampled over 0.4-3x the default "
                        "before the refinement (0: refine from the default)")
             ->capture_default_str();
+        app.add_option("--max-focal-spread", o.photo.max_focal_spread,
+                       "Photos without calibration sampled less certainly (x/ factor) have "
+                       "every object doubtful (0: never)")
+            ->capture_default_str();
         app.add_flag("-f,--force", o.force, "Redo photos whose results are up to date");
         AddReconstructionOptions(app, o.photo.reconstruction);
         app.add_option("--deformation", o.deformation,

@@ -284,6 +284,8 @@ void PhotoReconstructionOptions::Check() const {
   if (deformation) deformation->Check("reconstruct --deformation");
   CheckOption(focal_samples == 0 || focal_samples >= 3, "PhotoReconstructionOptions",
               "focal_samples", "0 (no sampling) or at least 3", focal_samples);
+  CheckOption(max_focal_spread == 0 || max_focal_spread >= 1, "PhotoReconstructionOptions",
+              "max_focal_spread", "0 (no rule) or a factor of at least 1", max_focal_spread);
 }
 
 PhotoInputs LoadPhotoInputs(const fs::path& dir) {
@@ -374,6 +376,15 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
   result.camera = camera;
   result.timings_ms = Timings(in, jobs, photometric_load_ms);
 
+  // Focal sets 8001 / 8002 at 26e5412: the objects of photos sampled within x/ 1.06 were all
+  // under 2% (38 of 38), those of the others 22 of 45, whatever their confidence.
+  const bool uncertain_focal = o.max_focal_spread > 0 && result.focal_estimate &&
+                               result.focal_estimate->spread_factor > o.max_focal_spread;
+  char uncertain_focal_note[128] = "";
+  if (uncertain_focal)
+    std::snprintf(uncertain_focal_note, sizeof(uncertain_focal_note),
+                  "the focal length is uncertain: sampled within x/ %.3f, more than x/ %.3f",
+                  result.focal_estimate->spread_factor, o.max_focal_spread);
   for (Job& j : jobs) {
     const Json figures = Figures(j, o.reconstruction.refine);
     if (!j.result.accepted) {
@@ -390,6 +401,10 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
     obj.reprojection_rms_px = j.result.refine.reprojection_rms_px;
     obj.extra = figures;
     obj.extra["confidence"] = j.result.confidence.confidence;
+    if (uncertain_focal) {
+      j.result.confidence.doubtful = true;
+      obj.extra["doubtful_because"] = uncertain_focal_note;
+    }
     obj.extra["verdict"] = j.result.confidence.verdict();
     Json confidence_figures = Json::object();
     for (const auto& [name, value] : j.result.confidence_figures.values)

@@ -36,6 +36,11 @@ struct PhotoReconstructionOptions {
   // lengths (SampleFocalScale in photo_reconstruction.cc); 0: the refinement starts from the
   // default.
   int focal_samples = 41;
+  // A photo without calibration whose sampled focal length is less certain than this
+  // (FocalEstimate::spread_factor) has every object doubtful, whatever its own confidence:
+  // the objects' depth follows the focal length's error, which the confidence model, fitted
+  // on calibrated photos, does not see. 0: no such rule.
+  double max_focal_spread = 1.06;
   bool load_textures = false;  // keep each object's texture (WritePhotoReconstruction's OBJs)
   // Every object with this model instead of its database record's (to compare models).
   std::optional<Deformation> deformation;
