@@ -40,6 +40,124 @@ RefineOptions RefineOptionsFor(const ReconstructionOptions& options, const Camer
   return refine;
 }
 
+// What the stages of one object's reconstruction read: the warp's inlier matches seen
+// through the mesh, the template's metric and the warp in normalised image coordinates
+// (`input` refers to the others, hence no copies).
+struct ObjectData {
+  ObjectData(const TriMesh& templ, const std::vector<Eigen::Vector3f>& face_metric,
+             const ObjectFeatures& features, const WarpResult& warp, const Camera& camera,
+             const ReconstructionOptions& options, bool rigid)
+      : observations(InlierObservations(templ, features, warp)),
+        // A rigid pose needs no metric (the analytical starts do).
+        metric(rigid ? std::vector<Eigen::Matrix2d>() : VertexMetrics(templ, face_metric)),
+        Kinv(camera.K.inverse()),
+        // eta = K^-1 (W(p); 1) and d eta / dp = K^-1 (2x2 part) dW/dp: K is affine.
+        input{templ,
+              metric,
+              [this, &warp](const Eigen::Vector2d& p) {
+                const TpsWarp::Derivatives d = warp.warp.Evaluate(p);
+                WarpSample w;
+                w.eta = (Kinv * Eigen::Vector3d(d.value.x(), d.value.y(), 1.0)).head<2>();
+                w.jacobian = Kinv.topLeftCorner<2, 2>() * d.jacobian;
+                return w;
+              },
+              observations,
+              camera.K,
+              options.max_reprojection_rms_px} {}
+  ObjectData(const ObjectData&) = delete;
+  ObjectData& operator=(const ObjectData&) = delete;
+
+  static std::vector<MeshObservation> InlierObservations(const TriMesh& templ,
+                                                         const ObjectFeatures& features,
+                                                         const WarpResult& warp) {
+    std::vector<MeshObservation> observations;
+    for (const WarpMatch& m : warp.inliers) {
+      if (m.object_feature < 0 || m.object_feature >= static_cast<int>(features.size())) continue;
+      const SurfacePoint& s = features.locations[m.object_feature];
+      if (s.face < 0 || s.face >= static_cast<int>(templ.NumFaces())) continue;
+      observations.push_back({s.face, s.barycentric.cast<double>(), m.px_undistorted});
+    }
+    return observations;
+  }
+
+  const std::vector<MeshObservation> observations;
+  const std::vector<Eigen::Matrix2d> metric;
+  const Eigen::Matrix3d Kinv;
+  const SftInput input;
+};
+
+// The photometric stage when `photometry` allows it, then the mesh, the checks and the
+// confidence of the refined shape `vertices`.
+void FinishReconstruction(const TriMesh& templ, const WarpResult& warp, const Camera& camera,
+                          const ReconstructionOptions& options, const Deformation& deformation,
+                          const DeformationModel& model, const ObjectData& data,
+                          std::vector<Eigen::Vector3d> vertices, const ObjectPhotometry* photometry,
+                          ObjectReconstruction& out) {
+  const std::vector<MeshObservation>& observations = data.observations;
+  // Few matches leave parts of the shape to the continuation and the model, and an
+  // extensible object's stretch to its stiffness; the texture's edges still say where each
+  // part projects.
+  if (photometry && photometry->photo && !photometry->texture.empty() && options.refine &&
+      !camera.IsDefault() &&
+      options.photometric.Applies(deformation.kind, static_cast<int>(warp.inliers.size()))) {
+    Stopwatch photometric_clock;
+    const std::vector<TextureSample> samples =
+        SampleTexture(templ, photometry->texture, photometry->px_per_mm,
+                      ProjectedScale(templ, vertices, camera.K), options.photometric);
+    const std::vector<char> visible = VisibleSamples(
+        templ, vertices, samples, observations, camera.K, photometry->photo->width(),
+        photometry->photo->height(), photometry->occluders, &out.photometric.occluded);
+    out.photometric.samples = static_cast<int>(samples.size());
+    out.photometric.visible = static_cast<int>(std::count(visible.begin(), visible.end(), 1));
+    if (out.photometric.visible >= kMinPhotometricSamples) {
+      RefineOptions refine = RefineOptionsFor(options, camera, deformation.kind);
+      refine.max_iterations = options.photometric.max_iterations;
+      std::vector<double> shading;
+      refine.extra_energy = [&](std::vector<Eigen::Vector3d>& x, double num_observations,
+                                ceres::Problem& problem) {
+        AddPhotometricEnergy(templ, x, samples, visible, *photometry->photo, camera.K,
+                             options.photometric, num_observations, shading, problem);
+      };
+      RefineReport report;
+      vertices = model.Refine(data.input, vertices, refine, &report);
+      out.photometric.applied = true;
+      out.photometric.iterations = report.iterations;
+      out.refine.reprojection_rms_px = report.reprojection_rms_px;
+      out.refine.isometry_rms = report.isometry_rms;
+    }
+    out.photometric.ms = photometric_clock.Ms();
+  }
+  out.mesh.faces = templ.faces;
+  out.mesh.uv = templ.uv;
+  out.mesh.vertices.reserve(vertices.size());
+  for (const auto& v : vertices) {
+    if (!(v.z() > 0) || !v.allFinite()) {
+      out.reason = "degenerate reconstruction: part of the surface is behind the camera";
+      return;
+    }
+    out.mesh.vertices.push_back(v.cast<float>());
+  }
+  if (out.refine.reprojection_rms_px > options.max_reprojection_rms_px) {
+    char text[160];
+    std::snprintf(text, sizeof(text), "reprojection RMS %.1f px exceeds %.1f px",
+                  out.refine.reprojection_rms_px, options.max_reprojection_rms_px);
+    out.reason = text;
+    return;
+  }
+  out.accepted = true;
+  ConfidenceInputs confidence{&templ, &warp.inliers, &out.analytic, &vertices, camera.K};
+  confidence.supported_vertices = out.supported_vertices;
+  confidence.reprojection_rms_px = out.refine.reprojection_rms_px;
+  confidence.rigid_reprojection_rms_px = out.rigid_reprojection_rms_px;
+  confidence.isometry_rms = out.refine.isometry_rms;
+  confidence.refine_converged = !options.refine || out.refine.converged;
+  out.confidence_figures = ComputeConfidenceFigures(confidence);
+  out.confidence = AssessConfidence(out.confidence_figures, options.confidence_model
+                                                                ? *options.confidence_model
+                                                                : ConfidenceModel::Calibrated());
+  out.mesh.quality = out.confidence.vertex_quality;
+}
+
 }  // namespace
 
 void ReconstructionOptions::Check() const {
@@ -72,33 +190,11 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     return out;
   }
   const std::unique_ptr<DeformationModel> model = MakeDeformationModel(deformation);
-  const Eigen::Matrix3d Kinv = camera.K.inverse();
-  const Eigen::Matrix2d Kinv2 = Kinv.topLeftCorner<2, 2>();
   Stopwatch clock;
-  std::vector<MeshObservation> observations;
-  for (const WarpMatch& m : warp.inliers) {
-    if (m.object_feature < 0 || m.object_feature >= static_cast<int>(features.size())) continue;
-    const SurfacePoint& s = features.locations[m.object_feature];
-    if (s.face < 0 || s.face >= static_cast<int>(templ.NumFaces())) continue;
-    observations.push_back({s.face, s.barycentric.cast<double>(), m.px_undistorted});
-  }
   const bool rigid = deformation.kind == DeformationKind::kRigid;
-  // A rigid pose needs no metric (the analytical starts do).
-  const std::vector<Eigen::Matrix2d> metric =
-      rigid ? std::vector<Eigen::Matrix2d>() : VertexMetrics(templ, face_metric);
-  // eta = K^-1 (W(p); 1) and d eta / dp = K^-1 (2x2 part) dW/dp: K is affine.
-  const SftInput input{templ,
-                       metric,
-                       [&](const Eigen::Vector2d& p) {
-                         const TpsWarp::Derivatives d = warp.warp.Evaluate(p);
-                         WarpSample w;
-                         w.eta = (Kinv * Eigen::Vector3d(d.value.x(), d.value.y(), 1.0)).head<2>();
-                         w.jacobian = Kinv2 * d.jacobian;
-                         return w;
-                       },
-                       observations,
-                       camera.K,
-                       options.max_reprojection_rms_px};
+  const ObjectData data(templ, face_metric, features, warp, camera, options, rigid);
+  const std::vector<MeshObservation>& observations = data.observations;
+  const SftInput& input = data.input;
   // Carrying the bending on suits sheets whose edges keep their lengths (isometric,
   // extensible); a non-developable object's template is its rest shape, the better guess for
   // its hidden side, and a conformal map's scale is not in the template's edges (on make eval
@@ -251,68 +347,28 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
     out.refine.isometry_rms = IsometryRms(templ, vertices);
   }
   if (options.refine) out.refine_ms = refine_clock.Ms();
-  // Few matches leave parts of the shape to the continuation and the model, and an
-  // extensible object's stretch to its stiffness; the texture's edges still say where each
-  // part projects.
-  if (photometry && photometry->photo && !photometry->texture.empty() && options.refine &&
-      !camera.IsDefault() &&
-      options.photometric.Applies(deformation.kind, static_cast<int>(warp.inliers.size()))) {
-    Stopwatch photometric_clock;
-    const std::vector<TextureSample> samples =
-        SampleTexture(templ, photometry->texture, photometry->px_per_mm,
-                      ProjectedScale(templ, vertices, camera.K), options.photometric);
-    const std::vector<char> visible = VisibleSamples(
-        templ, vertices, samples, observations, camera.K, photometry->photo->width(),
-        photometry->photo->height(), photometry->occluders, &out.photometric.occluded);
-    out.photometric.samples = static_cast<int>(samples.size());
-    out.photometric.visible = static_cast<int>(std::count(visible.begin(), visible.end(), 1));
-    if (out.photometric.visible >= kMinPhotometricSamples) {
-      RefineOptions refine = RefineOptionsFor(options, camera, deformation.kind);
-      refine.max_iterations = options.photometric.max_iterations;
-      std::vector<double> shading;
-      refine.extra_energy = [&](std::vector<Eigen::Vector3d>& x, double num_observations,
-                                ceres::Problem& problem) {
-        AddPhotometricEnergy(templ, x, samples, visible, *photometry->photo, camera.K,
-                             options.photometric, num_observations, shading, problem);
-      };
-      RefineReport report;
-      vertices = model->Refine(input, vertices, refine, &report);
-      out.photometric.applied = true;
-      out.photometric.iterations = report.iterations;
-      out.refine.reprojection_rms_px = report.reprojection_rms_px;
-      out.refine.isometry_rms = report.isometry_rms;
-    }
-    out.photometric.ms = photometric_clock.Ms();
-  }
-  out.mesh.faces = templ.faces;
-  out.mesh.uv = templ.uv;
-  out.mesh.vertices.reserve(vertices.size());
-  for (const auto& v : vertices) {
-    if (!(v.z() > 0) || !v.allFinite()) {
-      out.reason = "degenerate reconstruction: part of the surface is behind the camera";
-      return out;
-    }
-    out.mesh.vertices.push_back(v.cast<float>());
-  }
-  if (out.refine.reprojection_rms_px > options.max_reprojection_rms_px) {
-    std::snprintf(text, sizeof(text), "reprojection RMS %.1f px exceeds %.1f px",
-                  out.refine.reprojection_rms_px, options.max_reprojection_rms_px);
-    out.reason = text;
-    return out;
-  }
-  out.accepted = true;
-  ConfidenceInputs confidence{&templ, &warp.inliers, &out.analytic, &vertices, camera.K};
-  confidence.supported_vertices = out.supported_vertices;
-  confidence.reprojection_rms_px = out.refine.reprojection_rms_px;
-  confidence.rigid_reprojection_rms_px = out.rigid_reprojection_rms_px;
-  confidence.isometry_rms = out.refine.isometry_rms;
-  confidence.refine_converged = !options.refine || out.refine.converged;
-  out.confidence_figures = ComputeConfidenceFigures(confidence);
-  out.confidence = AssessConfidence(out.confidence_figures, options.confidence_model
-                                                                ? *options.confidence_model
-                                                                : ConfidenceModel::Calibrated());
-  out.mesh.quality = out.confidence.vertex_quality;
+  out.shape_before_texture = vertices;
+  FinishReconstruction(templ, warp, camera, options, deformation, *model, data, std::move(vertices),
+                       photometry, out);
   return out;
+}
+
+void AlignObjectTexture(const TriMesh& templ, const std::vector<Eigen::Vector3f>& face_metric,
+                        const ObjectFeatures& features, const WarpResult& warp,
+                        const Camera& camera, const ReconstructionOptions& options,
+                        const Deformation& deformation, const ObjectPhotometry& photometry,
+                        ObjectReconstruction* r) {
+  if (r->shape_before_texture.empty()) return;
+  const std::unique_ptr<DeformationModel> model = MakeDeformationModel(deformation);
+  const ObjectData data(templ, face_metric, features, warp, camera, options,
+                        deformation.kind == DeformationKind::kRigid);
+  r->accepted = false;
+  r->reason.clear();
+  r->mesh = TriMesh();
+  r->confidence = ObjectConfidence();
+  r->confidence_figures = ConfidenceFigures();
+  FinishReconstruction(templ, warp, camera, options, deformation, *model, data,
+                       r->shape_before_texture, &photometry, *r);
 }
 
 }  // namespace defrecon

@@ -70,6 +70,9 @@ struct ObjectReconstruction {
   std::string reason;                     // why it was rejected
   TriMesh mesh;                           // vertices in the camera frame (mm), uv = P
   std::vector<Eigen::Vector3d> analytic;  // the analytical solution (continued where unmatched)
+  // The refined shape before the photometric stage (AlignObjectTexture starts from it); empty
+  // when the reconstruction stopped before.
+  std::vector<Eigen::Vector3d> shape_before_texture;
   int valid_vertices = 0;
   int supported_vertices = 0;  // supported by matches; the rest extended from the template
   double analytic_reprojection_rms_px = 0;
@@ -118,5 +121,15 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
                                        const Camera& camera, const ReconstructionOptions& options,
                                        const Deformation& deformation = {},
                                        const ObjectPhotometry* photometry = nullptr);
+
+// The photometric stage of an object ReconstructObject reconstructed without one (from its
+// shape_before_texture, the same arguments otherwise), then its checks and confidence again:
+// what ReconstructObject would have given with `photometry`. For when the stage must wait for
+// the photo's other objects (ObjectPhotometry::occluders). Nothing when it stopped before.
+void AlignObjectTexture(const TriMesh& templ, const std::vector<Eigen::Vector3f>& face_metric,
+                        const ObjectFeatures& features, const WarpResult& warp,
+                        const Camera& camera, const ReconstructionOptions& options,
+                        const Deformation& deformation, const ObjectPhotometry& photometry,
+                        ObjectReconstruction* r);
 
 }  // namespace defrecon

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <functional>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "option_checks.h"
@@ -244,6 +245,43 @@ ConfidenceModel HullModel() {
                                     {"doubtful_below", 0.5},
                                     {"vertex_distance_scale", 5.0}},
                                    "test model");
+}
+
+TEST(AlignObjectTexture, GivesWhatReconstructObjectGivesWithThePhotometricStage) {
+  // The photometric stage run later, from the shape ReconstructObject kept, must be the one
+  // ReconstructObject runs itself: same mesh, figures and confidence. (A texture of smoothed
+  // noise and a photo of it warped at random: the equivalence, not the alignment, is tested.)
+  const Case c = MakeCase(false, kRolled, kRightPart, 120);
+  cv::Mat texture(300, 400, CV_8U), photo(720, 1280, CV_8U);
+  cv::randu(texture, 0, 255);
+  cv::GaussianBlur(texture, texture, cv::Size(), 3);
+  cv::randu(photo, 0, 255);
+  cv::GaussianBlur(photo, photo, cv::Size(), 3);
+  const PhotometricImage image(photo, 1.5);
+  ObjectPhotometry photometry;
+  photometry.photo = &image;
+  photometry.texture = texture;
+  photometry.px_per_mm = 2;
+  ReconstructionOptions o;
+  o.photometric.enabled = true;
+  const ObjectReconstruction at_once =
+      ReconstructObject(c.templ, c.face_metric, c.features, c.warp, c.camera, o, {}, &photometry);
+  ObjectReconstruction later = Reconstruct(c, o);
+  ASSERT_TRUE(at_once.photometric.applied);
+  EXPECT_FALSE(later.photometric.applied);
+  ASSERT_EQ(later.shape_before_texture.size(), c.templ.NumVertices());
+  AlignObjectTexture(c.templ, c.face_metric, c.features, c.warp, c.camera, o, {}, photometry,
+                     &later);
+  EXPECT_EQ(later.accepted, at_once.accepted);
+  EXPECT_TRUE(later.photometric.applied);
+  EXPECT_EQ(later.photometric.visible, at_once.photometric.visible);
+  EXPECT_EQ(later.photometric.iterations, at_once.photometric.iterations);
+  ASSERT_EQ(later.mesh.vertices.size(), at_once.mesh.vertices.size());
+  for (size_t i = 0; i < later.mesh.vertices.size(); ++i)
+    ASSERT_EQ(later.mesh.vertices[i], at_once.mesh.vertices[i]) << i;
+  EXPECT_EQ(later.mesh.quality, at_once.mesh.quality);
+  EXPECT_EQ(later.refine.reprojection_rms_px, at_once.refine.reprojection_rms_px);
+  EXPECT_EQ(later.confidence.confidence, at_once.confidence.confidence);
 }
 
 TEST(Confidence, FiguresSayWhatTheMatchesCover) {

@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <utility>
 
 #include "geometry/rigid_pose.h"
 #include "imageio/image_io.h"
@@ -60,40 +61,40 @@ Eigen::Vector4d ProjectedBounds(const TriMesh& mesh, const Eigen::Matrix3d& K) {
   return b;
 }
 
-// The objects of a photo reasoned about together: an object the photometric stage applied to
-// is reconstructed again, its texture compared with the photo only where none of the photo's
-// other accepted objects (as first reconstructed, each alone) lies in front. Only those whose
-// projection meets another's; the first pass's time is added to theirs.
+// The objects of a photo reasoned about together: those the photometric stage applies to are
+// first reconstructed without it, then it runs with, in each one's z-buffer, the photo's other
+// accepted objects whose projection meets its own (as first reconstructed), so that its
+// texture is not compared with theirs where they lie in front.
 void ReconstructWithOccluders(std::vector<Job>& jobs, const Camera& camera,
                               const ReconstructionOptions& options) {
-  std::vector<TriMesh> first(jobs.size());
+  std::vector<const PhotometricImage*> photo(jobs.size());
+  for (size_t i = 0; i < jobs.size(); ++i)
+    photo[i] = std::exchange(jobs[i].photometry.photo, nullptr);
+  ReconstructAll(jobs, camera, options);
   std::vector<Eigen::Vector4d> bounds(jobs.size());
+  for (size_t i = 0; i < jobs.size(); ++i)
+    if (jobs[i].result.accepted) bounds[i] = ProjectedBounds(jobs[i].result.mesh, camera.K);
+  std::vector<size_t> deferred;
+  std::vector<TriMesh> first(jobs.size());  // the occluders, unchanged while the stage runs
   for (size_t i = 0; i < jobs.size(); ++i) {
-    if (!jobs[i].result.accepted) continue;
-    first[i] = jobs[i].result.mesh;
-    bounds[i] = ProjectedBounds(first[i], camera.K);
+    if (jobs[i].result.accepted) first[i] = jobs[i].result.mesh;
+    if (photo[i]) deferred.push_back(i);
   }
-  std::vector<size_t> again;
-  for (size_t i = 0; i < jobs.size(); ++i) {
+  for (size_t i : deferred) {
     Job& j = jobs[i];
+    j.photometry.photo = photo[i];
     j.photometry.occluders.clear();
-    if (!j.photometry.photo || !j.result.accepted || j.result.photometric.samples == 0) continue;
+    if (!j.result.accepted) continue;  // (its own bounds unknown: the stage sees it alone)
     for (size_t k = 0; k < jobs.size(); ++k) {
       const bool overlap = (bounds[k].head<2>().array() <= bounds[i].tail<2>().array()).all() &&
                            (bounds[i].head<2>().array() <= bounds[k].tail<2>().array()).all();
       if (k != i && jobs[k].result.accepted && overlap) j.photometry.occluders.push_back(&first[k]);
     }
-    if (!j.photometry.occluders.empty()) again.push_back(i);
   }
-  tbb::parallel_for(size_t{0}, again.size(), [&](size_t n) {
-    Job& j = jobs[again[n]];
-    const ObjectReconstruction alone = std::move(j.result);
-    j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, options,
-                                 j.deformation, &j.photometry);
-    j.result.analytic_ms += alone.analytic_ms;
-    j.result.pose_ms += alone.pose_ms;
-    j.result.refine_ms += alone.refine_ms;
-    j.result.photometric.ms += alone.photometric.ms;
+  tbb::parallel_for(size_t{0}, deferred.size(), [&](size_t n) {
+    Job& j = jobs[deferred[n]];
+    AlignObjectTexture(j.templ, j.face_metric, j.features, *j.warp, camera, options, j.deformation,
+                       j.photometry, &j.result);
   });
 }
 
@@ -367,9 +368,10 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
   }
   const double photometric_load_ms = photo ? photometric_load.Ms() : 0.0;
   const std::string focal_note = EstimateFocalLength(jobs, camera, o, &result.focal_estimate);
-  ReconstructAll(jobs, camera, o.reconstruction);
   if (o.reconstruction.photometric.other_objects_occlude && jobs.size() > 1)
     ReconstructWithOccluders(jobs, camera, o.reconstruction);
+  else
+    ReconstructAll(jobs, camera, o.reconstruction);
   // The source changes only now: the second pass still reconstructs a photo without
   // calibration (IsDefault, so with uncalibrated_isometry_weight).
   if (!focal_note.empty()) camera.source = focal_note;
