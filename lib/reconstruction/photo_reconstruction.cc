@@ -86,9 +86,10 @@ void ReconstructWithOccluders(std::vector<Job>& jobs, const Camera& camera,
     j.photometry.occluders.clear();
     if (!j.result.accepted) continue;  // (its own bounds unknown: the stage sees it alone)
     for (size_t k = 0; k < jobs.size(); ++k) {
-      const bool overlap = (bounds[k].head<2>().array() <= bounds[i].tail<2>().array()).all() &&
-                           (bounds[i].head<2>().array() <= bounds[k].tail<2>().array()).all();
-      if (k != i && jobs[k].result.accepted && overlap) j.photometry.occluders.push_back(&first[k]);
+      if (k == i || !jobs[k].result.accepted) continue;
+      if ((bounds[k].head<2>().array() <= bounds[i].tail<2>().array()).all() &&
+          (bounds[i].head<2>().array() <= bounds[k].tail<2>().array()).all())
+        j.photometry.occluders.push_back(&first[k]);
     }
   }
   tbb::parallel_for(size_t{0}, deferred.size(), [&](size_t n) {
