@@ -25,10 +25,10 @@ for side in a b; do
   done
   flags=$3
   [ $side = b ] && flags=$4
-  start=$(date +%s.%N)
+  start=$(date +%s%N)
   # shellcheck disable=SC2086  # the flags are words
   "$BIN/reconstruct" -q -f --no-overlay --db "$WORK/objects.db" $flags "$dir"/*/
-  echo "$side: reconstruct $flags: $(echo "$(date +%s.%N) - $start" | bc) s" >&2
+  echo "$side: reconstruct $flags: $((($(date +%s%N) - start) / 1000000)) ms" >&2
   "$BIN/evaluate" "$dir" "$WORK/gt" --write-json "$WORK/compare/$side.json" >/dev/null
 done
 python3 - "$WORK/compare" "$3" "$4" <<'EOF'
