@@ -5,7 +5,8 @@
 # photo), reconstructed with no camera file (the default camera), and each photo's estimate
 # (result.json camera K) compared with the truth.
 #   bench/focal_set.sh WORK BIN [SEED] [PHOTOS]
-# With MAX_MEDIAN_ERROR=P it fails (exit 1) when the median |error| exceeds P% (the CTest case
+# With MAX_MEDIAN_ERROR=P it fails (exit 1) when the median |error| exceeds P%, with
+# MIN_SHARE_WITHIN_3=S when fewer than that share of the photos are within 3% (the CTest case
 # FocalSelfCalibration.SyntheticPhotos).
 set -euo pipefail
 [ $# -ge 2 ] || { echo "usage: $0 WORK BIN [SEED] [PHOTOS]" >&2; exit 2; }
@@ -66,4 +67,7 @@ if errors:
 limit = os.environ.get("MAX_MEDIAN_ERROR")
 if limit and (not errors or errors[len(errors) // 2] > float(limit)):
     sys.exit(f"focal_set: FAILED: median |error| over {limit}% (or no photo with objects)")
+share = os.environ.get("MIN_SHARE_WITHIN_3")
+if share and (not errors or within < float(share) * len(errors)):
+    sys.exit(f"focal_set: FAILED: fewer than {share} of the photos within 3%")
 EOF
