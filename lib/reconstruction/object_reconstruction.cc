@@ -291,6 +291,16 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
       }
     }
   }
+  // A non-developable object's template is its rest shape in 3D, and a squashed or puffed
+  // one stays near it: the posed template is in the right basin. Its surface stretches, which
+  // the model does not allow, and from the analytical start the refinement found lower costs
+  // at wrong depths: where that start won, the result had 1.5-4.6x the error of the template
+  // posed rigidly (make eval p11 1.86% against 0.86%; cushions of hard sets 9401 / 9402).
+  // So when the pose is kept (it reprojects within rigid_max_rms_ratio of the analytical
+  // start), it is the only start refined: at 4333a60 the cushions' mean error 0.925 -> 0.818%
+  // over those two sets (median 0.656 -> 0.629%), p11 1.86 -> 0.90%, every other cushion of
+  // make eval and every cushion at rest the same, sheets untouched.
+  if (!posed.empty() && !face_metric.empty() && options.refine) starts.clear();
   if (!posed.empty()) starts.push_back({"rigid", std::move(posed), out.rigid_reprojection_rms_px});
   out.pose_ms = pose_clock.Ms();
   char text[160];

@@ -141,6 +141,29 @@ TEST(ReconstructObject, AnUndeformedObjectIsItsTemplateEvenWhereUnmatched) {
   EXPECT_LT(r.supported_vertices, static_cast<int>(c.templ.NumVertices()) * 3 / 4);
 }
 
+TEST(ReconstructObject, APuffedObjectIsRefinedFromItsPosedTemplate) {
+  // The bump 15% higher than the template's: the surface stretched, which the isometric model
+  // does not allow. The posed template is the only start refined (no analytical one beside
+  // it), and it is not worse than what the analytical start alone gives.
+  const auto puffed = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
+    return kRigid(Eigen::Vector3d(t.x(), t.y(), 1.15 * t.z()));
+  };
+  const Case c = MakeCase(true, puffed, [](const Eigen::Vector2f&) { return true; });
+  ReconstructionOptions o;
+  const ObjectReconstruction r = Reconstruct(c, o);
+  ASSERT_TRUE(r.accepted) << r.reason;
+  EXPECT_EQ(r.initial_shape, "rigid");
+  o.rigid_hypothesis = false;
+  const ObjectReconstruction a = Reconstruct(c, o);
+  ASSERT_TRUE(a.accepted) << a.reason;
+  const auto all = [](const Eigen::Vector2f&) { return true; };
+  const double from_rigid = Rmse(r.mesh, c.truth, all), from_analytic = Rmse(a.mesh, c.truth, all);
+  std::printf("puffed bump: %.3f mm from the posed template, %.3f mm from the analytical start\n",
+              from_rigid, from_analytic);
+  EXPECT_LT(from_rigid, from_analytic + 0.05);
+  EXPECT_LT(from_rigid, 2.0);
+}
+
 TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
   // A flat sheet rolled: the rigid template cannot explain it.
   const Case c = MakeCase(false, kRolled, [](const Eigen::Vector2f&) { return true; });
