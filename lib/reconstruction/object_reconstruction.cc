@@ -87,12 +87,18 @@ struct ObjectData {
 };
 
 // The photometric stage when `photometry` allows it, then the mesh, the checks and the
-// confidence of the refined shape `vertices`.
+// confidence of the refined shape `vertices`: every figure these set is set anew.
 void FinishReconstruction(const TriMesh& templ, const WarpResult& warp, const Camera& camera,
                           const ReconstructionOptions& options, const Deformation& deformation,
                           const DeformationModel& model, const ObjectData& data,
                           std::vector<Eigen::Vector3d> vertices, const ObjectPhotometry* photometry,
                           ObjectReconstruction& out) {
+  out.accepted = false;
+  out.reason.clear();
+  out.mesh = TriMesh();
+  out.photometric = {};
+  out.confidence = {};
+  out.confidence_figures = {};
   const std::vector<MeshObservation>& observations = data.observations;
   // Few matches leave parts of the shape to the continuation and the model, and an
   // extensible object's stretch to its stiffness; the texture's edges still say where each
@@ -297,7 +303,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   // at wrong depths: where that start won, the result had 1.5-4.6x the error of the template
   // posed rigidly (make eval p11 1.86% against 0.86%; cushions of hard sets 9401 / 9402).
   // So when the pose is kept (it reprojects within rigid_max_rms_ratio of the analytical
-  // start), it is the only start refined: at 4333a60 the cushions' mean error 0.925 -> 0.818%
+  // start), it is the only start refined: against 4333a60 the cushions' mean error 0.925 -> 0.818%
   // over those two sets (median 0.656 -> 0.629%), p11 1.86 -> 0.90%, every other cushion of
   // make eval and every cushion at rest the same, sheets untouched.
   if (!posed.empty() && !face_metric.empty() && options.refine) starts.clear();
@@ -372,11 +378,6 @@ void AlignObjectTexture(const TriMesh& templ, const std::vector<Eigen::Vector3f>
   const std::unique_ptr<DeformationModel> model = MakeDeformationModel(deformation);
   const ObjectData data(templ, face_metric, features, warp, camera, options,
                         deformation.kind == DeformationKind::kRigid);
-  r->accepted = false;
-  r->reason.clear();
-  r->mesh = TriMesh();
-  r->confidence = ObjectConfidence();
-  r->confidence_figures = ConfidenceFigures();
   FinishReconstruction(templ, warp, camera, options, deformation, *model, data,
                        r->shape_before_texture, &photometry, *r);
 }

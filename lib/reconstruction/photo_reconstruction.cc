@@ -67,19 +67,20 @@ Eigen::Vector4d ProjectedBounds(const TriMesh& mesh, const Eigen::Matrix3d& K) {
 // texture is not compared with theirs where they lie in front.
 void ReconstructWithOccluders(std::vector<Job>& jobs, const Camera& camera,
                               const ReconstructionOptions& options) {
+  std::vector<size_t> deferred;
   std::vector<const PhotometricImage*> photo(jobs.size());
   for (size_t i = 0; i < jobs.size(); ++i)
-    photo[i] = std::exchange(jobs[i].photometry.photo, nullptr);
+    if ((photo[i] = std::exchange(jobs[i].photometry.photo, nullptr))) deferred.push_back(i);
   ReconstructAll(jobs, camera, options);
+  if (deferred.empty()) return;
+  // The accepted shapes as first reconstructed (the deferred ones change while the stage runs).
+  std::vector<TriMesh> first(jobs.size());
   std::vector<Eigen::Vector4d> bounds(jobs.size());
   for (size_t i = 0; i < jobs.size(); ++i)
-    if (jobs[i].result.accepted) bounds[i] = ProjectedBounds(jobs[i].result.mesh, camera.K);
-  std::vector<size_t> deferred;
-  std::vector<TriMesh> first(jobs.size());  // the occluders, unchanged while the stage runs
-  for (size_t i = 0; i < jobs.size(); ++i) {
-    if (jobs[i].result.accepted) first[i] = jobs[i].result.mesh;
-    if (photo[i]) deferred.push_back(i);
-  }
+    if (jobs[i].result.accepted) {
+      first[i] = jobs[i].result.mesh;
+      bounds[i] = ProjectedBounds(first[i], camera.K);
+    }
   for (size_t i : deferred) {
     Job& j = jobs[i];
     j.photometry.photo = photo[i];

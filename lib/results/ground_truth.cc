@@ -29,12 +29,7 @@ Json SurfaceToJson(const SurfaceModel& s) {
                         {"k_per_mm", {m.k_per_mm.x(), m.k_per_mm.y()}}};
   } else {
     j["type"] = "heightfield";
-    Json bumps = Json::array();
-    for (const GaussianBump& b : s.bumps())
-      bumps.push_back({{"center_mm", {b.center_mm.x(), b.center_mm.y()}},
-                       {"height_mm", b.height_mm},
-                       {"sigma_mm", b.sigma_mm}});
-    j["bumps"] = bumps;
+    j["bumps"] = BumpsToJson(s.bumps());
   }
   return j;
 }
@@ -110,6 +105,15 @@ int VisibilityRows(const GtObject& o) {
 }
 
 }  // namespace
+
+Json BumpsToJson(const std::vector<GaussianBump>& bumps) {
+  Json j = Json::array();
+  for (const GaussianBump& b : bumps)
+    j.push_back({{"center_mm", {b.center_mm.x(), b.center_mm.y()}},
+                 {"height_mm", b.height_mm},
+                 {"sigma_mm", b.sigma_mm}});
+  return j;
+}
 
 std::vector<GaussianBump> BumpsFromJson(const Json& j, const std::string& where,
                                         const std::string& field) {

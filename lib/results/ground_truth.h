@@ -49,6 +49,7 @@ GroundTruth ReadGroundTruth(const std::filesystem::path& dir);
 // `where` and the field.
 std::vector<GaussianBump> BumpsFromJson(const Json& bumps, const std::string& where,
                                         const std::string& field);
+Json BumpsToJson(const std::vector<GaussianBump>& bumps);
 
 // True 3D point of template point uv, camera frame, mm. For a non-developable object, uv is
 // the heightfield's footprint coordinate (not the database's flattened parameterization).

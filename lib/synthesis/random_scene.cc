@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "results/ground_truth.h"
 #include "util/error.h"
 #include "util/option_check.h"
 
@@ -32,38 +33,41 @@ void RandomSceneOptions::Check() const {
 
 namespace {
 
-Json BumpJson(const Eigen::Vector2d& center, double height, double sigma) {
-  const auto r = [](double x) { return std::round(10 * x) / 10; };
-  return {{"center_mm", {r(center.x()), r(center.y())}},
-          {"height_mm", r(height)},
-          {"sigma_mm", r(sigma)}};
+// Drawn figures kept to 0.1 mm, as a person would write the spec.
+double Tenth(double mm) { return std::round(10 * mm) / 10; }
+
+GaussianBump Bump(const Eigen::Vector2d& center, double height, double sigma) {
+  GaussianBump b;
+  b.center_mm = {Tenth(center.x()), Tenth(center.y())};
+  b.height_mm = Tenth(height);
+  b.sigma_mm = Tenth(sigma);
+  return b;
 }
 
 // A cushion's rest heightfield: one large bump near the centre, a small one up and a small
 // one down somewhere else; sizes relative to the cushion's.
-Json CushionBumps(const Eigen::Vector2d& size, std::mt19937_64& rng) {
+std::vector<GaussianBump> CushionBumps(const Eigen::Vector2d& size, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(0, 1);
   const double w = size.x(), h = size.y();
-  Json bumps = Json::array();
-  bumps.push_back(BumpJson({w * (0.4 + 0.2 * unit(rng)), h * (0.4 + 0.2 * unit(rng))},
-                           w * (0.1 + 0.08 * unit(rng)), w * (0.2 + 0.07 * unit(rng))));
+  std::vector<GaussianBump> bumps;
+  bumps.push_back(Bump({w * (0.4 + 0.2 * unit(rng)), h * (0.4 + 0.2 * unit(rng))},
+                       w * (0.1 + 0.08 * unit(rng)), w * (0.2 + 0.07 * unit(rng))));
   for (double sign : {1.0, -1.0})
-    bumps.push_back(BumpJson({w * (0.15 + 0.7 * unit(rng)), h * (0.15 + 0.7 * unit(rng))},
-                             sign * w * (0.02 + 0.04 * unit(rng)), w * (0.08 + 0.06 * unit(rng))));
+    bumps.push_back(Bump({w * (0.15 + 0.7 * unit(rng)), h * (0.15 + 0.7 * unit(rng))},
+                         sign * w * (0.02 + 0.04 * unit(rng)), w * (0.08 + 0.06 * unit(rng))));
   return bumps;
 }
 
 // The cushion of this photo: each bump's height scaled, its centre moved (both by nothing at
 // max_change 0: the rest shape).
-Json DeformedBumps(const Json& rest, double size, double max_change, std::mt19937_64& rng) {
+std::vector<GaussianBump> DeformedBumps(const std::vector<GaussianBump>& rest, double size,
+                                        double max_change, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> unit(-1, 1);
-  Json bumps = Json::array();
-  for (const Json& b : rest) {
-    const Eigen::Vector2d c(b["center_mm"][0].get<double>(), b["center_mm"][1].get<double>());
-    bumps.push_back(BumpJson(c + 0.2 * max_change * size * Eigen::Vector2d(unit(rng), unit(rng)),
-                             b["height_mm"].get<double>() * (1 + max_change * unit(rng)),
-                             b["sigma_mm"].get<double>()));
-  }
+  std::vector<GaussianBump> bumps;
+  for (const GaussianBump& b : rest)
+    bumps.push_back(
+        Bump(b.center_mm + 0.2 * max_change * size * Eigen::Vector2d(unit(rng), unit(rng)),
+             b.height_mm * (1 + max_change * unit(rng)), b.sigma_mm));
   return bumps;
 }
 
@@ -83,6 +87,7 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
   std::uniform_real_distribution<double> unit(0, 1);
   Json objects = Json::array();
   std::vector<double> long_side;
+  std::vector<std::vector<GaussianBump>> rest_bumps(o.textures.size());  // cushions' only
   for (size_t i = 0; i < o.textures.size(); ++i) {
     const bool distractor = static_cast<int>(i) >= in_db;
     const double w = uniform(150, 400), aspect = uniform(0.6, 1.0);
@@ -102,23 +107,22 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
           {"width", 1024},
           {"height", 768},
           {"rotation_deg", {uniform(-25, 25), uniform(-25, 25), uniform(-10, 10)}}};
+    double longest = std::round(w);
     if (!distractor && static_cast<int>(i) >= in_db - o.non_developable) {
-      const double cw = std::round(180 + 140 * unit(cushion_rng));
-      const Eigen::Vector2d size(cw, std::round(cw * (0.65 + 0.3 * unit(cushion_rng))));
+      longest = std::round(180 + 140 * unit(cushion_rng));
+      const Eigen::Vector2d size(longest, std::round(longest * (0.65 + 0.3 * unit(cushion_rng))));
       std::snprintf(name, sizeof(name), "cushion%02zu", i);
+      rest_bumps[i] = CushionBumps(size, cushion_rng);
       obj.erase("sheet_photo");  // (texture_contrast kept)
       obj["name"] = name;
       obj["kind"] = "non-developable";
       obj["material"] = "cloth";
       obj["size_mm"] = {size.x(), size.y()};
-      obj["bumps"] = CushionBumps(size, cushion_rng);
+      obj["bumps"] = BumpsToJson(rest_bumps[i]);
       obj["views"] = {{"count", 14}, {"elevation_deg", 40}};
-      objects.push_back(obj);
-      long_side.push_back(cw);
-      continue;
     }
     objects.push_back(obj);
-    long_side.push_back(std::round(w));
+    long_side.push_back(longest);
   }
   Json photos = Json::array();
   for (int p = 0; p < o.photos; ++p) {
@@ -160,12 +164,11 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
                            {"bend",
                             {{"direction_deg", std::round(uniform(-90, 90))},
                              {"curvature_per_mm", {c0, uniform(-0.5, 0.5) * std::abs(c0)}}}}});
-      const Json& object = objects[k];
-      if (object["kind"] == "non-developable") {
+      if (!rest_bumps[k].empty()) {
         Json& cushion = instances.back();
         cushion.erase("bend");
-        cushion["bumps"] =
-            DeformedBumps(object["bumps"], long_side[k], o.max_height_change, cushion_rng);
+        cushion["bumps"] = BumpsToJson(
+            DeformedBumps(rest_bumps[k], long_side[k], o.max_height_change, cushion_rng));
       }
     }
     photo["instances"] = instances;

@@ -522,14 +522,20 @@ TEST(Scene, AnInstanceHeightfieldReplacesTheObjects) {
 namespace defrecon {
 namespace {
 
-TEST(RandomScene, IsAValidSpecFixedByTheSeed) {
-  testing::TempDir tmp;
+// Four sample textures, the last a distractor.
+RandomSceneOptions FourTextures(uint64_t seed, int photos) {
   RandomSceneOptions o;
-  o.seed = 11;
-  o.photos = 30;
+  o.seed = seed;
+  o.photos = photos;
   for (const char* t : {"starry_night.jpg", "fruits.jpg", "building.jpg", "messi5.jpg"})
     o.textures.push_back(testing::SampleData(std::string("textures/") + t).string());
   o.distractors = 1;
+  return o;
+}
+
+TEST(RandomScene, IsAValidSpecFixedByTheSeed) {
+  testing::TempDir tmp;
+  RandomSceneOptions o = FourTextures(11, 30);
   o.backgrounds = {testing::SampleData("textures/home.jpg").string()};
   const Json a = RandomSceneSpec(o);
   EXPECT_EQ(a, RandomSceneSpec(o));
@@ -573,12 +579,7 @@ TEST(RandomScene, LowTextureObjectsAreDrawnApartFromTheRest) {
 
 TEST(RandomScene, CushionsReplaceTheLastSheetsAndChangeShapeInEachPhoto) {
   testing::TempDir tmp;
-  RandomSceneOptions o;
-  o.seed = 31;
-  o.photos = 20;
-  for (const char* t : {"starry_night.jpg", "fruits.jpg", "building.jpg", "messi5.jpg"})
-    o.textures.push_back(testing::SampleData(std::string("textures/") + t).string());
-  o.distractors = 1;
+  RandomSceneOptions o = FourTextures(31, 20);
   const Json sheets = RandomSceneSpec(o);
   o.non_developable = 2;
   o.max_height_change = 0.2;
