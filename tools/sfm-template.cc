@@ -54,6 +54,12 @@ int main(int argc, char** argv) {
                        "quantile and its complement (over 1 - 2 trim), ignoring stray points")
             ->capture_default_str()
             ->check(CLI::Range(0.0, 0.25));
+        app.add_option("--extent-size-quantile", options.sfm.extent_size_quantile,
+                       "Non-developable: the extent is measured on the points no coarser than "
+                       "this quantile of their features' size (coarse blobs on the object's "
+                       "edge triangulate outside it)")
+            ->capture_default_str()
+            ->check(CLI::Range(0.5, 1.0));
         AddSiftOptions(app, sift);
       },
       [&]() {

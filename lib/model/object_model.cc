@@ -22,6 +22,7 @@ constexpr std::pair<DeformationKind, const char*> kDeformationNames[] = {
     {DeformationKind::kIsometric, "isometric"},
     {DeformationKind::kExtensible, "extensible"},
     {DeformationKind::kConformal, "conformal"},
+    {DeformationKind::kRelief, "relief"},
     {DeformationKind::kRigid, "rigid"}};
 }  // namespace
 

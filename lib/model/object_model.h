@@ -20,12 +20,12 @@ ObjectKind ParseObjectKind(const std::string& text, const std::string& where);
 
 // How an object's surface may deform, chosen by its material (schemas/object.schema.json):
 // the reconstruction's analytical start and deformation energy follow it (lib/sft).
-enum class DeformationKind { kIsometric, kExtensible, kConformal, kRigid };
+enum class DeformationKind { kIsometric, kExtensible, kConformal, kRelief, kRigid };
 std::string ToString(DeformationKind kind);
 // Fails naming `where` and `field` for a name that is not one of the models.
 DeformationKind ParseDeformationKind(const std::string& text, const std::string& where,
                                      const std::string& field = "deformation");
-// "isometric, extensible, conformal, rigid", for messages and --help.
+// "isometric, extensible, conformal, relief, rigid", for messages and --help.
 std::string DeformationKindNames();
 
 struct Deformation {

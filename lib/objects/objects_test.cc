@@ -123,7 +123,8 @@ TEST(Manifest, BadInputNamesFileFieldAndExpectation) {
        "corners_px: expected 4 points"},
       {R"({"name": "x", "kind": "developable", "material": "p", "images": ["a"],
            "size_mm": [1, 1], "deformation": "elastic"})",
-       "deformation: expected one of isometric, extensible, conformal, rigid, got \"elastic\""},
+       "deformation: expected one of isometric, extensible, conformal, relief, rigid, got "
+       "\"elastic\""},
       {R"({"name": "x", "kind": "developable", "material": "p", "images": ["a"],
            "size_mm": [1, 1], "deformation": "extensible"})",
        "stiffness: required for \"deformation\": \"extensible\" (pixels of reprojection error"},

@@ -204,10 +204,11 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   // Carrying the bending on suits sheets whose edges keep their lengths (isometric,
   // extensible); a non-developable object's template is its rest shape, the better guess for
   // its hidden side, and a conformal map's scale is not in the template's edges (on make eval
-  // both did better continued by the template).
+  // both did better continued by the template); nor is a relief's, which keeps its footprint.
   ContinuationOptions continuation = options.continuation;
-  if (!face_metric.empty() || deformation.kind == DeformationKind::kConformal)
-    continuation.mode = Continuation::kTemplate;
+  const bool keeps_lengths = deformation.kind != DeformationKind::kConformal &&
+                             deformation.kind != DeformationKind::kRelief;
+  if (!face_metric.empty() || !keeps_lengths) continuation.mode = Continuation::kTemplate;
   std::string start_failure;
   AnalyticShape shape = model->Start(input, &start_failure);
   std::vector<char> supported;
@@ -261,8 +262,8 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   // right basin (on hard sets the truth refines to a cost many times lower than either's):
   // the template rolled into the cylinder that best explains the matches replaces the flat
   // one when it reprojects them better (capped errors: a few bad matches must not decide).
-  const bool rollable = !rigid && face_metric.empty() &&
-                        deformation.kind != DeformationKind::kConformal && options.rolled_start;
+  // A roll moves the template's points across its base plane, which a relief does not.
+  const bool rollable = !rigid && face_metric.empty() && keeps_lengths && options.rolled_start;
   if (rollable && !starts.empty()) {
     // The roll is fitted for isometric sheets in calibrated photos only. Fitted at the sampled
     // focal length, it holds the refinement there (bench/focal_set.sh at d7a2389: median

@@ -164,6 +164,30 @@ TEST(ReconstructObject, APuffedObjectIsRefinedFromItsPosedTemplate) {
   EXPECT_LT(from_rigid, 2.0);
 }
 
+TEST(ReconstructObject, AReliefFollowsAPuffedBumpAtItsTrueDepth) {
+  // The same puffed bump, its footprint kept: the isometric model keeps the template's
+  // lengths, so it can only shrink the stretched surface towards the camera; the relief model
+  // keeps the footprint, which fixes the depth. Matched everywhere, then right of u = 70 mm
+  // only, where the smooth heights carry the bump on.
+  const auto puffed = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
+    return kRigid(Eigen::Vector3d(t.x(), t.y(), 1.15 * t.z()));
+  };
+  const auto all = [](const Eigen::Vector2f&) { return true; };
+  const Deformation relief{DeformationKind::kRelief, {}};
+  for (const bool partly : {false, true}) {
+    const Case c = MakeCase(true, puffed, partly ? kRightPart : all);
+    const ObjectReconstruction i = Reconstruct(c, {}), r = Reconstruct(c, {}, relief);
+    ASSERT_TRUE(i.accepted) << i.reason;
+    ASSERT_TRUE(r.accepted) << r.reason;
+    EXPECT_EQ(r.deformation, DeformationKind::kRelief);
+    const double e_iso = Rmse(i.mesh, c.truth, all), e_relief = Rmse(r.mesh, c.truth, all);
+    std::printf("puffed bump matched %s: isometric %.3f mm, relief %.3f mm (stretch %.4f)\n",
+                partly ? "on the right" : "everywhere", e_iso, e_relief, r.refine.isometry_rms);
+    EXPECT_LT(e_relief, (partly ? 0.5 : 0.25) * e_iso);
+    EXPECT_LT(e_relief, partly ? 1.0 : 0.5);
+  }
+}
+
 TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
   // A flat sheet rolled: the rigid template cannot explain it.
   const Case c = MakeCase(false, kRolled, [](const Eigen::Vector2f&) { return true; });

@@ -36,6 +36,7 @@ std::string TemplateRecipe(const ObjectRecord& record, const TemplateOptions& o)
     recipe += " min_registered_fraction=" + std::to_string(o.sfm.min_registered_fraction) +
               " min_points=" + std::to_string(o.sfm.min_points) +
               " extent_trim=" + std::to_string(o.sfm.extent_trim) +
+              " extent_size_quantile=" + std::to_string(o.sfm.extent_size_quantile) +
               " colmap_threads=" + std::to_string(o.sfm.threads);
   return Sha256Hex(recipe);
 }

@@ -33,6 +33,7 @@ void SfmOptions::Check() const {
   CheckAtLeast("SfmOptions", "min_points", min_points, 0);
   CheckPositive("SfmOptions", "max_point_error_px", max_point_error_px);
   CheckInRange("SfmOptions", "extent_trim", extent_trim, 0, 0.25);
+  CheckInRange("SfmOptions", "extent_size_quantile", extent_size_quantile, 0.5, 1);
   sift.Check();
 }
 namespace {
@@ -83,8 +84,35 @@ size_t NumRegisteredImages(const std::filesystem::path& model_dir) {
 
 }  // namespace
 
+namespace {
+
+// The range of `values` between the trim and 1 - trim quantiles, over 1 - 2 trim.
+double TrimmedRange(std::vector<double>& values, double trim) {
+  if (values.empty()) return 0.0;
+  const size_t last = values.size() - 1;
+  const size_t k = static_cast<size_t>(std::floor(trim * last));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  const double lo = values[k];
+  std::nth_element(values.begin(), values.begin() + (last - k), values.end());
+  return (values[last - k] - lo) / (1.0 - 2.0 * trim);
+}
+
+// The trimmed sides of the points (x, y) along the axes at `angle` from x.
+Eigen::Vector2d TrimmedSides(const std::vector<Eigen::Vector2d>& plane, double angle, double trim) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  std::vector<double> a(plane.size()), b(plane.size());
+  for (size_t i = 0; i < plane.size(); ++i) {
+    a[i] = c * plane[i].x() + s * plane[i].y();
+    b[i] = -s * plane[i].x() + c * plane[i].y();
+  }
+  return {TrimmedRange(a, trim), TrimmedRange(b, trim)};
+}
+
+}  // namespace
+
 double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix3d* rotation,
                        Eigen::Vector3d* centroid, double trim) {
+  trim = std::clamp(trim, 0.0, 0.25);
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& p : points) c += p;
   c /= static_cast<double>(std::max<size_t>(1, points.size()));
@@ -96,16 +124,34 @@ double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix
   r.row(1) = eig.eigenvectors().col(1).transpose();
   r.row(2) = r.row(0).cross(r.row(1));
   // The in-plane axes of the covariance follow where the features are dense, not the object's
-  // sides (a textured patch pulls them round), which would make the box too long. The smallest
-  // rectangle around the points in that plane gives the sides.
+  // sides (a textured patch pulls them round), which would make the box too long. The
+  // smallest rectangle around the points in that plane, measured between the same quantiles
+  // as the extent, gives the sides: around every point, a few stray ones turned it (a
+  // rectangle's side measured 0.4 degrees off is 0.3% too long on a 4:3 cushion, and its
+  // reconstructions that much too close: the cushions of hard sets 9401-9403 at 57967ea,
+  // against the ring of cameras they were photographed from).
   if (points.size() >= 3) {
-    std::vector<cv::Point2f> plane;
-    for (const auto& p : points)
-      plane.emplace_back(static_cast<float>(r.row(0).dot(p - c)),
-                         static_cast<float>(r.row(1).dot(p - c)));
-    const cv::RotatedRect box = cv::minAreaRect(plane);
-    double angle = box.angle * M_PI / 180;  // of the box's width side from the first axis
-    if (box.size.height > box.size.width) angle += M_PI / 2;  // the longer side first
+    std::vector<Eigen::Vector2d> plane;
+    for (const auto& p : points) plane.emplace_back(r.row(0).dot(p - c), r.row(1).dot(p - c));
+    const auto area = [&](double a) { return TrimmedSides(plane, a, trim).prod(); };
+    // Every degree of the quarter turn, then golden-section search around the best.
+    double angle = 0, smallest = area(0);
+    for (int d = 1; d < 90; ++d) {
+      const double a = area(d * M_PI / 180);
+      if (a < smallest) smallest = a, angle = d * M_PI / 180;
+    }
+    double lo = angle - M_PI / 180, hi = angle + M_PI / 180;
+    const double g = (std::sqrt(5.0) - 1) / 2;
+    while (hi - lo > 1e-5) {
+      const double a = hi - g * (hi - lo), b = lo + g * (hi - lo);
+      if (area(a) < area(b))
+        hi = b;
+      else
+        lo = a;
+    }
+    angle = 0.5 * (lo + hi);
+    const Eigen::Vector2d sides = TrimmedSides(plane, angle, trim);
+    if (sides.y() > sides.x()) angle += M_PI / 2;  // the longer side first
     const Eigen::RowVector3d a = std::cos(angle) * r.row(0) + std::sin(angle) * r.row(1);
     const Eigen::RowVector3d b = -std::sin(angle) * r.row(0) + std::cos(angle) * r.row(1);
     r.row(0) = a;
@@ -114,18 +160,11 @@ double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix
   if (rotation) *rotation = r;
   if (centroid) *centroid = c;
   if (points.empty()) return 0.0;
-  trim = std::clamp(trim, 0.0, 0.25);
   double longest = 0;
   std::vector<double> along(points.size());
   for (int axis = 0; axis < 3; ++axis) {
     for (size_t i = 0; i < points.size(); ++i) along[i] = r.row(axis).dot(points[i] - c);
-    const size_t last = points.size() - 1;
-    const size_t k = static_cast<size_t>(std::floor(trim * last));
-    std::nth_element(along.begin(), along.begin() + k, along.end());
-    const double lo = along[k];
-    std::nth_element(along.begin(), along.begin() + (last - k), along.end());
-    const double hi = along[last - k];
-    longest = std::max(longest, (hi - lo) / (1.0 - 2.0 * trim));
+    longest = std::max(longest, TrimmedRange(along, trim));
   }
   return longest;
 }
@@ -241,8 +280,34 @@ SfmTemplate BuildSfmTemplate(const ObjectManifest& m, const SfmOptions& o,
          "COLMAP triangulated " + std::to_string(kept.size()) + " usable points (at least " +
              std::to_string(o.min_points) + " needed for a surface)");
 
+  // Each point's feature size in model units (the median over its track: what the template's
+  // keypoint scale is, in mm) and orientation (that of the first view seeing it in front).
+  // Image id -> view index: WriteColmapDatabase gave view i the id i + 1.
+  std::vector<double> size(kept.size());
+  std::vector<float> orientation(kept.size(), 0.0f);
+  for (size_t i = 0; i < kept.size(); ++i) {
+    std::vector<double> sizes;
+    for (const TrackElement& t : kept[i]->track) {
+      const size_t view = static_cast<size_t>(t.image_id - 1);
+      if (view >= features.size() || t.point2d < 0 ||
+          static_cast<size_t>(t.point2d) >= features[view].size())
+        Fail(colmap_dir.string(), "points3D", "track refers to a feature that does not exist");
+      const SparseImage& image = model.images.at(t.image_id);
+      const double depth = image.ToCamera(kept[i]->position).z();
+      const double focal = model.cameras.at(image.camera_id).FocalLength();
+      const Keypoint& k = features[view].keypoints[static_cast<size_t>(t.point2d)];
+      if (sizes.empty()) orientation[i] = k.orientation;
+      if (depth > 0 && focal > 0) sizes.push_back(k.scale * depth / focal);
+    }
+    size[i] = Median(sizes);
+  }
+  std::vector<double> sorted = size;
+  const size_t cut = std::min(sorted.size() - 1,
+                              static_cast<size_t>(o.extent_size_quantile * (sorted.size() - 1)));
+  std::nth_element(sorted.begin(), sorted.begin() + cut, sorted.end());
   std::vector<Eigen::Vector3d> positions;
-  for (const SparsePoint* p : kept) positions.push_back(p->position);
+  for (size_t i = 0; i < kept.size(); ++i)
+    if (size[i] <= sorted[cut]) positions.push_back(kept[i]->position);
   const double extent = PrincipalExtent(positions, &out.rotation, &out.centroid, o.extent_trim);
   if (!(extent > 0)) Fail(where, "images", "the 3D points are degenerate (zero extent)");
   out.mm_per_model_unit = m.extent_mm / extent;
@@ -254,33 +319,18 @@ SfmTemplate BuildSfmTemplate(const ObjectManifest& m, const SfmOptions& o,
     out.rotation.row(1) *= -1;
   }
 
-  // Image id -> view index: WriteColmapDatabase gave view i the id i + 1.
   out.features.image_width = 0;
   out.features.image_height = 0;
   out.features.descriptors.resize(static_cast<Eigen::Index>(kept.size()), kDescriptorDim);
   for (size_t i = 0; i < kept.size(); ++i) {
     const SparsePoint& p = *kept[i];
     std::vector<Eigen::Matrix<uint8_t, 1, kDescriptorDim>> observed;
-    std::vector<double> scales_mm;
-    float orientation = 0;
-    for (const TrackElement& t : p.track) {
-      const size_t view = static_cast<size_t>(t.image_id - 1);
-      if (view >= features.size() || t.point2d < 0 ||
-          static_cast<size_t>(t.point2d) >= features[view].size())
-        Fail(colmap_dir.string(), "points3D", "track refers to a feature that does not exist");
-      observed.push_back(features[view].descriptors.row(t.point2d));
-      const SparseImage& image = model.images.at(t.image_id);
-      const double depth = image.ToCamera(p.position).z();
-      const double focal = model.cameras.at(image.camera_id).FocalLength();
-      const Keypoint& k = features[view].keypoints[static_cast<size_t>(t.point2d)];
-      if (scales_mm.empty()) orientation = k.orientation;
-      if (depth > 0 && focal > 0)
-        scales_mm.push_back(k.scale * depth / focal * out.mm_per_model_unit);
-    }
+    for (const TrackElement& t : p.track)
+      observed.push_back(features[static_cast<size_t>(t.image_id - 1)].descriptors.row(t.point2d));
     out.features.descriptors.row(static_cast<Eigen::Index>(i)) = AverageRootSift(observed);
     Keypoint k;
-    k.scale = static_cast<float>(Median(scales_mm));
-    k.orientation = orientation;
+    k.scale = static_cast<float>(size[i] * out.mm_per_model_unit);
+    k.orientation = orientation[i];
     out.features.keypoints.push_back(k);
     out.points.push_back(
         (out.mm_per_model_unit * out.rotation * (p.position - out.centroid)).cast<float>());

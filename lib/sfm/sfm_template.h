@@ -29,6 +29,13 @@ struct SfmOptions {
   // of a wide trim overshoots and makes the template small; a narrow one still ignores the
   // few stray points (sfm_test's extent checks, and make eval's cushion).
   double extent_trim = 0.003;
+  // The extent is measured on the points no coarser than this quantile of their features'
+  // size. A blob straddling the object's edge against the background triangulates outside the
+  // object by about its size, and low-texture objects have most of their coarse features
+  // there: with every point, such cushions' templates came out 0.5-2.0% small, 0.3-0.6%
+  // without the coarsest tenth (seeds 9405, 9501, 9504, 9505 at 57967ea, against the ring of
+  // cameras; textured ones within 0.1% of what they were).
+  double extent_size_quantile = 0.9;
   // Fails (defrecon::Error) naming the first option out of its range.
   void Check() const;
 };

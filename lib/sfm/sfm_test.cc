@@ -149,6 +149,25 @@ TEST(PrincipalExtent, LongestSideOfARotatedBox) {
   EXPECT_NEAR((centroid - Eigen::Vector3d(5, 6, 7)).norm(), 0, 1.0);
 }
 
+// A few stray points, as a sparse SfM model has past the object's edges, must not turn the
+// box: the smallest rectangle around every point leaned 6.0 degrees towards them here and
+// measured the side 4.4% long (at 57967ea); the quantile box stays on the sides.
+TEST(PrincipalExtent, StrayPointsDoNotTurnTheBox) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 6000; ++i) points.emplace_back(160 * u(rng), 120 * u(rng), 4 * u(rng));
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(95, 30), Eigen::Vector2d(-90, -35),
+                                   Eigen::Vector2d(20, 75), Eigen::Vector2d(-30, -70)})
+    points.emplace_back(p.x(), p.y(), 0);
+  Eigen::Matrix3d axes;
+  const double extent = PrincipalExtent(points, &axes, nullptr, 0.003);
+  const double turn_deg = std::acos(std::min(1.0, std::abs(axes(0, 0)))) * 180 / M_PI;
+  std::printf("stray points: extent %.2f mm of 160, turned %.2f degrees\n", extent, turn_deg);
+  EXPECT_NEAR(extent, 160, 0.003 * 160);
+  EXPECT_LT(turn_deg, 0.2);
+}
+
 TEST(AverageRootSift, MeanOfUnitVectorsRenormalised) {
   using Row = Eigen::Matrix<uint8_t, 1, kDescriptorDim>;
   Row a = Row::Zero(), b = Row::Zero();
@@ -196,6 +215,8 @@ TEST(SfmOptions, CheckRefusesValuesOutOfRange) {
   ExpectRefused<SfmOptions>("min_points", [](SfmOptions& o) { o.min_points = -1; });
   ExpectRefused<SfmOptions>("max_point_error_px", [](SfmOptions& o) { o.max_point_error_px = 0; });
   ExpectRefused<SfmOptions>("extent_trim", [](SfmOptions& o) { o.extent_trim = 0.5; });
+  ExpectRefused<SfmOptions>("extent_size_quantile",
+                            [](SfmOptions& o) { o.extent_size_quantile = 0.2; });
   ExpectRefused<TemplateOptions>("edge_threshold",
                                  [](TemplateOptions& o) { o.sift.edge_threshold = 0; });
   ExpectRefused<TemplateOptions>("min_features",

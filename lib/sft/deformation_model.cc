@@ -28,6 +28,8 @@ std::unique_ptr<DeformationModel> MakeDeformationModel(const Deformation& deform
       return MakeExtensibleModel(*deformation.stiffness);
     case DeformationKind::kConformal:
       return MakeConformalModel();
+    case DeformationKind::kRelief:
+      return MakeReliefModel();
     case DeformationKind::kRigid:
       return MakeRigidModel();
   }

@@ -53,6 +53,7 @@ std::unique_ptr<DeformationModel> MakeDeformationModel(const Deformation& deform
 std::unique_ptr<DeformationModel> MakeIsometricModel();
 std::unique_ptr<DeformationModel> MakeExtensibleModel(double stiffness);
 std::unique_ptr<DeformationModel> MakeConformalModel();
+std::unique_ptr<DeformationModel> MakeReliefModel();
 std::unique_ptr<DeformationModel> MakeRigidModel();
 
 // The template T posed rigidly by PnP on the observations (RANSAC on minimal sets, then

@@ -142,10 +142,11 @@ Error Reconstruct(const Case& c, const Deformation& d, RefineReport* report = nu
 const Deformation kIsometric{DeformationKind::kIsometric, std::nullopt};
 const Deformation kExtensible{DeformationKind::kExtensible, 20.0};
 const Deformation kConformal{DeformationKind::kConformal, std::nullopt};
+const Deformation kRelief{DeformationKind::kRelief, std::nullopt};
 const Deformation kRigid{DeformationKind::kRigid, std::nullopt};
 
 TEST(DeformationModel, EveryKindIsRegisteredAndParametersAreChecked) {
-  for (const Deformation& d : {kIsometric, kExtensible, kConformal, kRigid})
+  for (const Deformation& d : {kIsometric, kExtensible, kConformal, kRelief, kRigid})
     EXPECT_EQ(MakeDeformationModel(d)->kind(), d.kind);
   testing::ExpectError(
       [] {
@@ -155,6 +156,11 @@ TEST(DeformationModel, EveryKindIsRegisteredAndParametersAreChecked) {
   testing::ExpectError(
       [] {
         MakeDeformationModel({DeformationKind::kRigid, 3.0});
+      },
+      "stiffness: only for");
+  testing::ExpectError(
+      [] {
+        MakeDeformationModel({DeformationKind::kRelief, 3.0});
       },
       "stiffness: only for");
 }

@@ -117,6 +117,7 @@ Json RandomSceneSpec(const RandomSceneOptions& o) {
       obj["name"] = name;
       obj["kind"] = "non-developable";
       obj["material"] = "cloth";
+      obj["deformation"] = "relief";  // how DeformedBumps changes them: heights over a footprint
       obj["size_mm"] = {size.x(), size.y()};
       obj["bumps"] = BumpsToJson(rest_bumps[i]);
       obj["views"] = {{"count", 14}, {"elevation_deg", 40}};

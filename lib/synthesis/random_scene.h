@@ -28,9 +28,10 @@ struct RandomSceneOptions {
   // heightfields (a large bump and two small ones, 180-320 mm) ingested from a ring of views,
   // tilted to show their relief. In each photo every bump's height is scaled by a factor
   // drawn in [1 - max_height_change, 1 + max_height_change] and its centre moved by up to
-  // 0.2 max_height_change of the size (squashed or puffed: the surface stretches a little, as
-  // cloth does; 0: the rest shape). The
-  // sheets, photos and poses otherwise stay what the seed gives without cushions.
+  // 0.2 max_height_change of the size (squashed or puffed over a footprint that stays: the
+  // surface stretches a little; 0: the rest shape). Their manifests say so: "deformation":
+  // "relief". The sheets, photos and poses otherwise stay what the seed gives without
+  // cushions.
   int non_developable = 0;
   double max_height_change = 0.15;
   // Fails (defrecon::Error) naming the first option out of its range.

@@ -8,6 +8,7 @@
 
 #include "geometry/mesh.h"
 #include "imageio/image_io.h"
+#include "model/object_model.h"
 #include "results/camera_json.h"
 #include "results/evaluation.h"
 #include "results/ground_truth.h"
@@ -74,10 +75,7 @@ SceneObject ParseObject(const Json& j, const std::string& where, const std::stri
     Fail(where, f + ".kind", "expected \"developable\" or \"non-developable\"");
   o.material = StringOr(j, "material", o.kind == "developable" ? "paper" : "cloth", where, f);
   o.deformation = StringOr(j, "deformation", "", where, f);
-  if (!o.deformation.empty() && o.deformation != "isometric" && o.deformation != "extensible" &&
-      o.deformation != "conformal" && o.deformation != "rigid")
-    Fail(where, f + ".deformation",
-         "expected \"isometric\", \"extensible\", \"conformal\" or \"rigid\"");
+  if (!o.deformation.empty()) ParseDeformationKind(o.deformation, where, f + ".deformation");
   if (j.contains("stiffness")) {
     o.stiffness = RequireNumber(j["stiffness"], where, f + ".stiffness");
     if (!(*o.stiffness >= 0)) Fail(where, f + ".stiffness", "expected >= 0");
@@ -225,7 +223,7 @@ cv::Mat LoadTexture(const fs::path& path, const std::string& where, const std::s
 }
 
 // An object's texture, its contrast scaled about its mean colour (a low-texture object).
-cv::Mat ObjectTexture(const SceneSpec& spec, const SceneObject& object) {
+cv::Mat SceneObjectTexture(const SceneSpec& spec, const SceneObject& object) {
   cv::Mat texture = LoadTexture(spec.Resolve(object.texture.string()), spec.file.string(),
                                 "objects." + object.name + ".texture");
   if (object.texture_contrast < 1) {
@@ -378,6 +376,21 @@ SurfaceModel InstanceSurface(const SceneObject& object, const SceneInstance& ins
                                 instance.curvature_per_mm, map);
 }
 
+std::vector<Eigen::Vector3d> ViewRingCentres(const ViewRingSpec& v, double extent_mm) {
+  const double distance =
+      v.distance_mm > 0 ? v.distance_mm : v.fx * extent_mm / (0.8 * std::min(v.width, v.height));
+  std::vector<Eigen::Vector3d> centres;
+  for (int i = 0; i < v.count; ++i) {
+    const double azimuth = 2 * kPi * i / v.count;
+    const double elevation = (v.elevation_deg + (i % 2 ? 15.0 : 0.0)) * kPi / 180.0;
+    // Above the object is its front side, local -z.
+    centres.push_back(distance * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
+                                                 std::cos(elevation) * std::sin(azimuth),
+                                                 -std::sin(elevation)));
+  }
+  return centres;
+}
+
 double PrincipalExtentMm(const SurfaceModel& surface) {
   constexpr int kGrid = 100;
   std::vector<Eigen::Vector3d> points;
@@ -407,7 +420,7 @@ double PrincipalExtentMm(const SurfaceModel& surface) {
 void WriteObjectFolder(const SceneSpec& spec, const SceneObject& object,
                        const fs::path& objects_dir) {
   const std::string where = spec.file.string();
-  const cv::Mat texture = ObjectTexture(spec, object);
+  const cv::Mat texture = SceneObjectTexture(spec, object);
   const uint64_t seed = spec.seed * 1000003ull + Fnv1a(object.name);
   Json manifest = {{"name", object.name}, {"kind", object.kind}, {"material", object.material}};
   if (!object.deformation.empty()) manifest["deformation"] = object.deformation;
@@ -466,20 +479,12 @@ void WriteObjectFolder(const SceneSpec& spec, const SceneObject& object,
       const double extent = PrincipalExtentMm(surface);
       const Camera camera =
           MakeCamera(v.width, v.height, v.fx, v.fx, 0.5 * v.width, 0.5 * v.height, "synth-scene");
-      const double distance =
-          v.distance_mm > 0 ? v.distance_mm : v.fx * extent / (0.8 * std::min(v.width, v.height));
       const cv::Mat background(v.height, v.width, CV_32FC3, cv::Scalar::all(v.background_grey));
       Json images = Json::array();
       ro.ambient = 0.6;
+      const std::vector<Eigen::Vector3d> centres = ViewRingCentres(v, extent);
       for (int i = 0; i < v.count; ++i) {
-        const double azimuth = 2 * kPi * i / v.count;
-        const double elevation = (v.elevation_deg + (i % 2 ? 15.0 : 0.0)) * kPi / 180.0;
-        // Above the object is its front side, local -z.
-        const Eigen::Vector3d center =
-            distance * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
-                                       std::cos(elevation) * std::sin(azimuth),
-                                       -std::sin(elevation));
-        RenderItem item{&surface, LookAt(center), texture, {}, 1};
+        RenderItem item{&surface, LookAt(centres[i]), texture, {}, 1};
         // A light fixed to the object, so its shading is the same in every view.
         ro.light_direction = item.pose.R * Eigen::Vector3d(0.3, 0.2, 1.0);
         const Rendering r = Render(camera, {item}, background, ro);
@@ -515,7 +520,7 @@ GroundTruth WritePhoto(const SceneSpec& spec, size_t photo_index, const fs::path
   for (const SceneInstance& inst : p.instances) {
     const SceneObject& object = *spec.Find(inst.object);
     surfaces.push_back(InstanceSurface(object, inst));
-    textures.push_back(ObjectTexture(spec, object));
+    textures.push_back(SceneObjectTexture(spec, object));
   }
   std::vector<RenderItem> items;
   for (size_t k = 0; k < p.instances.size(); ++k) {

@@ -121,4 +121,9 @@ SurfaceModel InstanceSurface(const SceneObject& object, const SceneInstance& ins
 // schemas/object.schema.json).
 double PrincipalExtentMm(const SurfaceModel& surface);
 
+// The camera centres of a non-developable object's views in its local frame (mm), view i at
+// index i: where synth-scene renders them from, and the truth a template's metric scale is
+// checked against (the distances between the cameras COLMAP registered).
+std::vector<Eigen::Vector3d> ViewRingCentres(const ViewRingSpec& views, double extent_mm);
+
 }  // namespace defrecon

@@ -587,8 +587,11 @@ TEST(RandomScene, CushionsReplaceTheLastSheetsAndChangeShapeInEachPhoto) {
   WriteJsonFile(tmp / "random.json", cushions);
   const SceneSpec spec = ReadSceneSpec(tmp / "random.json");  // a valid spec
   ASSERT_EQ(spec.objects.size(), 4u);
-  for (int i = 0; i < 4; ++i)
-    EXPECT_EQ(spec.objects[i].kind, i == 1 || i == 2 ? "non-developable" : "developable") << i;
+  for (int i = 0; i < 4; ++i) {
+    const bool cushion = i == 1 || i == 2;
+    EXPECT_EQ(spec.objects[i].kind, cushion ? "non-developable" : "developable") << i;
+    EXPECT_EQ(spec.objects[i].deformation, cushion ? "relief" : "") << i;
+  }
   EXPECT_EQ(spec.objects[1].bumps.size(), 3u);
   EXPECT_EQ(cushions["objects"][0], sheets["objects"][0]);
   EXPECT_EQ(cushions["objects"][3], sheets["objects"][3]);  // the distractor
