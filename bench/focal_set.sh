@@ -7,7 +7,8 @@
 #   bench/focal_set.sh WORK BIN [SEED] [PHOTOS]
 # With MAX_MEDIAN_ERROR=P it fails (exit 1) when the median |error| exceeds P%, with
 # MIN_SHARE_WITHIN_3=S when fewer than that share of the photos are within 3% (the CTest case
-# FocalSelfCalibration.SyntheticPhotos).
+# FocalSelfCalibration.SyntheticPhotos). NON_DEVELOPABLE=N makes the last N of the 6 database
+# objects relief cushions (synth-scene --non-developable), 0 by default.
 set -euo pipefail
 [ $# -ge 2 ] || { echo "usage: $0 WORK BIN [SEED] [PHOTOS]" >&2; exit 2; }
 WORK=$1
@@ -24,7 +25,8 @@ WORK=$(cd "$WORK" && pwd)
 "$BIN/synth-scene" -q --random-spec "$WORK/drawn.json" --seed "$SEED" --photos "$PHOTOS" \
   --texture "$tex/starry_night.jpg" "$tex/fruits.jpg" "$tex/building.jpg" "$tex/messi5.jpg" \
   "$tex/baboon.jpg" "$tex/aero1.jpg" --background "$tex/home.jpg" --max-bend-deg 90 \
-  --min-span 0.3 --max-span 0.55 --objects "$WORK/drawn-objects"
+  --min-span 0.3 --max-span 0.55 --non-developable "${NON_DEVELOPABLE:-0}" \
+  --objects "$WORK/drawn-objects"
 python3 - "$WORK/drawn.json" "$WORK/scene.json" "$SEED" <<'EOF'
 import json, math, random, sys
 spec = json.load(open(sys.argv[1]))

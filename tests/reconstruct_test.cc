@@ -365,6 +365,35 @@ TEST_F(Reconstruct, RealGraffitiPhotoIsPlanar) {
                 : "doubtful");
 }
 
+// A photo of a relief object alone without calibration (make eval's p04 cushion, taken at
+// 1300 px): its footprint fixes its metric, so its focal length is sampled as a sheet's is.
+// Before, only isometric objects were sampled, and this one was refined from the default
+// guess with no estimate and no spread.
+TEST(ReconstructTool, AReliefObjectAloneSelfCalibratesTheFocalLength) {
+  testing::TempDir tmp;
+  const fs::path eval = testing::SampleData("eval");
+  fs::create_directories(tmp / "objects");
+  fs::copy(eval / "objects" / "cushion", tmp / "objects" / "cushion", fs::copy_options::recursive);
+  fs::create_directories(tmp / "images");  // no camera.yml: the default camera
+  fs::copy_file(eval / "images" / "p04-cushion.jpg", tmp / "images" / "p04-cushion.jpg");
+  const std::string db = (tmp / "objects.db").string(), out = (tmp / "out").string();
+  CommandResult r =
+      testing::RunShell(Make("ingest.mk") + " OBJECTS=" + (tmp / "objects").string() + " DB=" + db);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = testing::RunShell(Make("reconstruct.mk") + " IMAGES=" + (tmp / "images").string() +
+                        " DB=" + db + " OUT=" + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ImageResult result = ReadResultFolder(tmp / "out" / "p04-cushion");
+  ASSERT_NE(result.Find("cushion"), nullptr);
+  EXPECT_EQ(result.camera.source.rfind("default, focal length sampled", 0), 0u)
+      << result.camera.source;
+  ASSERT_TRUE(result.focal_estimate.has_value());
+  const double error = result.camera.K(0, 0) / 1300 - 1;
+  std::printf("reconstruct: p04's cushion without calibration: %s, %+.2f%% of the truth\n",
+              result.camera.source.c_str(), 100 * error);
+  EXPECT_LT(std::abs(error), 0.03);
+}
+
 TEST(ReconstructTool, AnUnknownContinuationIsAUsageError) {
   const testing::CommandResult r =
       testing::RunTool("reconstruct", "--continuation flat some/photo");

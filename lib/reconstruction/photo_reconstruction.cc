@@ -120,9 +120,10 @@ std::optional<double> InlierWeightedMedianFocalScale(const std::vector<Job>& job
 
 // Sampling-based focal length self-calibration (after Bartoli and Collins, "Template-based
 // isometric deformable 3D reconstruction with sampling-based focal length self-calibration",
-// CVPR 2013): every isometric object reconstructed (the analytical start and, for a sheet,
-// the template rolled into the cylinder that best explains its matches at that focal length;
-// then a short refinement with the focal length fixed) at sampled focal lengths, each sample
+// CVPR 2013): every isometric or relief object reconstructed (the analytical start and, for a
+// sheet, the template rolled into the cylinder that best explains its matches at that focal
+// length, for a relief its posed template; then a short refinement with the focal length
+// fixed) at sampled focal lengths, each sample
 // scored by the final cost per inlier, weighted by inliers; an isometric shape explains the
 // photo only at the right focal length. From the analytical start alone, a strongly bent
 // sheet's 15 iterations end far from its optimum at every focal length, and the costs' noise
@@ -134,7 +135,7 @@ std::optional<double> InlierWeightedMedianFocalScale(const std::vector<Job>& job
 // width, as a factor, of the samples within 10% of the best cost. Dense rather than
 // coarse-to-fine: 21 or 15 samples with 9 more between the best one's neighbours were no
 // better on 8001 / 8002 (20 / 23 and 22 / 23 within 3%) and the 15 missed one photo's
-// minimum (worst 35%). Nothing when no object is isometric.
+// minimum (worst 35%). Nothing when no object is isometric or relief.
 struct FocalSample {
   double scale = 1, spread = 1;
 };
@@ -145,10 +146,16 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
   fixed_focal.refine_options.refine_focal = false;
   fixed_focal.refine_options.max_iterations = 15;
   fixed_focal.rigid_hypothesis = false;
-  std::vector<const Job*> isometric;
+  // A relief object's footprint fixes its metric as an isometric sheet's lengths do. Its
+  // posed template is its start (the analytical one finds lower costs at wrong depths).
+  ReconstructionOptions fixed_focal_relief = fixed_focal;
+  fixed_focal_relief.rigid_hypothesis = true;
+  std::vector<const Job*> metric;  // the objects whose model fixes their metric
   for (const Job& j : jobs)
-    if (j.deformation.kind == DeformationKind::kIsometric) isometric.push_back(&j);
-  if (isometric.empty() || samples < 3) return std::nullopt;
+    if (j.deformation.kind == DeformationKind::kIsometric ||
+        j.deformation.kind == DeformationKind::kRelief)
+      metric.push_back(&j);
+  if (metric.empty() || samples < 3) return std::nullopt;
   // The cost at each log-scale (+inf where no object has a shape).
   std::vector<double> x_samples(static_cast<size_t>(samples)), cost(x_samples.size(), 0);
   const double lo = std::log(0.4), hi = std::log(3.0);
@@ -157,9 +164,11 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
     Camera c = camera;
     c.K.topRows<2>().leftCols<2>() *= std::exp(x_samples[k]);
     double weight = 0;
-    for (const Job* j : isometric) {
-      const ObjectReconstruction r = ReconstructObject(j->templ, j->face_metric, j->features,
-                                                       *j->warp, c, fixed_focal, j->deformation);
+    for (const Job* j : metric) {
+      const bool relief = j->deformation.kind == DeformationKind::kRelief;
+      const ObjectReconstruction r =
+          ReconstructObject(j->templ, j->face_metric, j->features, *j->warp, c,
+                            relief ? fixed_focal_relief : fixed_focal, j->deformation);
       if (r.analytic.empty() || r.refine.iterations == 0) continue;
       cost[k] += r.refine.final_cost;  // per inlier below: the inlier-weighted mean
       weight += static_cast<double>(j->warp->inliers.size());
