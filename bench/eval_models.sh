@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The deformation models on the evaluation photos made for them (after `make eval`): each
 # group of photos reconstructed with its objects' own model and with the isometric one (and
-# the puffed cushion p11 as extensible), evaluated against the truth as reconstructed and
+# the deformed cushions p10, p11 as extensible too), evaluated against the truth as reconstructed and
 # scale-aligned (the best scaling about the camera centre), with the medians per group.
 # Usage: bench/eval_models.sh [EVAL_OUT (default eval_out, as make eval)] [BIN (default build/bin)]
 set -euo pipefail
@@ -37,7 +37,8 @@ cushion="p10-cushion-squashed p11-cushion-puffed"
   run "isometric" "$balloon" --deformation isometric
   run "rigid (own)" "$board"
   run "isometric" "$board" --deformation isometric
-  run "isometric (own)" "$cushion"
+  run "relief (own)" "$cushion"
+  run "isometric" "$cushion" --deformation isometric
   run "extensible k=20" "$cushion" --deformation extensible --stiffness 20
   run "extensible k=50" "$cushion" --deformation extensible --stiffness 50
 } > "$WORK/table"
@@ -59,4 +60,6 @@ conformal (own)	balloon
 isometric	balloon
 rigid (own)	board
 isometric	board
+relief (own)	cushion
+isometric	cushion
 LIST
