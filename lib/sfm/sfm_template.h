@@ -77,9 +77,9 @@ std::string BuildSfmTemplateFolder(const ObjectManifest& manifest, const SfmOpti
 // are the axes, longest first, right-handed; the third is the least-variance (normal)
 // direction, the first two the sides of the smallest rectangle around the points in that plane.
 // With `trim` > 0 the side is the range between the trim and 1 - trim quantiles along each axis
-// over 1 - 2 trim: exact for a uniformly covered box, and blind to the few stray points of a sparse
-// SfM model (whose max-min range overshoots the object, and reconstructions come out that much
-// too close).
+// over 1 - 2 trim, and the rectangle is the smallest so measured: exact for a uniformly covered
+// box, and blind to the few stray points of a sparse SfM model (whose max-min range overshoots
+// the object, and reconstructions come out that much too close).
 double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix3d* rotation,
                        Eigen::Vector3d* centroid, double trim = 0.0);
 
