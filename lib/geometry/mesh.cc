@@ -154,6 +154,30 @@ std::vector<std::pair<int, int>> MeshEdges(const TriMesh& mesh) {
   return {edges.begin(), edges.end()};
 }
 
+std::vector<std::vector<int>> VertexNeighbours(size_t num_vertices,
+                                               const std::vector<std::pair<int, int>>& edges) {
+  std::vector<std::vector<int>> neighbours(num_vertices);
+  for (const auto& [a, b] : edges) {
+    neighbours[a].push_back(b);
+    neighbours[b].push_back(a);
+  }
+  return neighbours;
+}
+
+double MeanEdgeLength(const TriMesh& mesh, const std::vector<std::pair<int, int>>& edges) {
+  double mean = 0;
+  for (const auto& [a, b] : edges)
+    mean += (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm() / edges.size();
+  return mean;
+}
+
+std::vector<Eigen::Vector3d> VertexPositions(const TriMesh& mesh) {
+  std::vector<Eigen::Vector3d> positions;
+  positions.reserve(mesh.vertices.size());
+  for (const Eigen::Vector3f& v : mesh.vertices) positions.push_back(v.cast<double>());
+  return positions;
+}
+
 double SurfaceArea(const TriMesh& mesh) {
   double area = 0;
   for (const Eigen::Vector3i& f : mesh.faces)

@@ -64,5 +64,12 @@ double UvArea(const TriMesh& mesh);       // of P, signed faces summed as absolu
 
 // Undirected edges, each once (i < j).
 std::vector<std::pair<int, int>> MeshEdges(const TriMesh& mesh);
+// Each vertex's neighbours along `edges` (MeshEdges), in their order.
+std::vector<std::vector<int>> VertexNeighbours(size_t num_vertices,
+                                               const std::vector<std::pair<int, int>>& edges);
+// The mean length of `edges` (MeshEdges) on the mesh's vertices; 0 without edges.
+double MeanEdgeLength(const TriMesh& mesh, const std::vector<std::pair<int, int>>& edges);
+// The vertices in double precision.
+std::vector<Eigen::Vector3d> VertexPositions(const TriMesh& mesh);
 
 }  // namespace defrecon

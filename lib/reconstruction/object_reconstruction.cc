@@ -206,9 +206,11 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   // its hidden side, and a conformal map's scale is not in the template's edges (on make eval
   // both did better continued by the template); nor is a relief's, which keeps its footprint.
   ContinuationOptions continuation = options.continuation;
-  const bool keeps_lengths = deformation.kind != DeformationKind::kConformal &&
-                             deformation.kind != DeformationKind::kRelief;
-  if (!face_metric.empty() || !keeps_lengths) continuation.mode = Continuation::kTemplate;
+  // The models whose shapes are the template bent (isometric, extensible): a carried-on bend
+  // and a roll are such shapes.
+  const bool bends_template = deformation.kind != DeformationKind::kConformal &&
+                              deformation.kind != DeformationKind::kRelief;
+  if (!face_metric.empty() || !bends_template) continuation.mode = Continuation::kTemplate;
   std::string start_failure;
   AnalyticShape shape = model->Start(input, &start_failure);
   std::vector<char> supported;
@@ -262,8 +264,7 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   // right basin (on hard sets the truth refines to a cost many times lower than either's):
   // the template rolled into the cylinder that best explains the matches replaces the flat
   // one when it reprojects them better (capped errors: a few bad matches must not decide).
-  // A roll moves the template's points across its base plane, which a relief does not.
-  const bool rollable = !rigid && face_metric.empty() && keeps_lengths && options.rolled_start;
+  const bool rollable = !rigid && face_metric.empty() && bends_template && options.rolled_start;
   if (rollable && !starts.empty()) {
     // The roll is fitted for isometric sheets in calibrated photos only. Fitted at the sampled
     // focal length, it holds the refinement there (bench/focal_set.sh at d7a2389: median
@@ -300,9 +301,9 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   }
   // A non-developable object's template is its rest shape in 3D, and a squashed or puffed
   // one stays near it: the posed template is in the right basin. Its surface stretches, which
-  // the model does not allow, and from the analytical start the refinement found lower costs
-  // at wrong depths: where that start won, the result had 1.5-4.6x the error of the template
-  // posed rigidly (make eval p11 1.86% against 0.86%; cushions of hard sets 9401 / 9402).
+  // the isometric model does not allow, and from the analytical start the refinement found
+  // lower costs at wrong depths: where that start won, the result had 1.5-4.6x the error of the
+  // template posed rigidly (make eval p11 1.86% against 0.86%; cushions of hard sets 9401 / 9402).
   // So when the pose is kept (it reprojects within rigid_max_rms_ratio of the analytical
   // start), it is the only start refined: against 4333a60 the cushions' mean error 0.925 -> 0.818%
   // over those two sets (median 0.656 -> 0.629%), p11 1.86 -> 0.90%, every other cushion of

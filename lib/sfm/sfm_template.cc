@@ -82,10 +82,6 @@ size_t NumRegisteredImages(const std::filesystem::path& model_dir) {
   return in ? static_cast<size_t>(n) : 0;
 }
 
-}  // namespace
-
-namespace {
-
 // The range of `values` between the trim and 1 - trim quantiles, over 1 - 2 trim.
 double TrimmedRange(std::vector<double>& values, double trim) {
   if (values.empty()) return 0.0;
@@ -126,10 +122,10 @@ double PrincipalExtent(const std::vector<Eigen::Vector3d>& points, Eigen::Matrix
   // The in-plane axes of the covariance follow where the features are dense, not the object's
   // sides (a textured patch pulls them round), which would make the box too long. The
   // smallest rectangle around the points in that plane, measured between the same quantiles
-  // as the extent, gives the sides: around every point, a few stray ones turned it (a
-  // rectangle's side measured 0.4 degrees off is 0.3% too long on a 4:3 cushion, and its
-  // reconstructions that much too close: the cushions of hard sets 9401-9403 at 57967ea,
-  // against the ring of cameras they were photographed from).
+  // as the extent, gives the sides. Around every point, a few stray ones turned it
+  // (sfm_test's StrayPointsDoNotTurnTheBox: 6 degrees, the side 4.4% long), and the cushion
+  // of hard set 9403 came out 0.31% small against the ring of cameras it was photographed
+  // from (at 57967ea; 0.01% with this box alone).
   if (points.size() >= 3) {
     std::vector<Eigen::Vector2d> plane;
     for (const auto& p : points) plane.emplace_back(r.row(0).dot(p - c), r.row(1).dot(p - c));
@@ -301,13 +297,10 @@ SfmTemplate BuildSfmTemplate(const ObjectManifest& m, const SfmOptions& o,
     }
     size[i] = Median(sizes);
   }
-  std::vector<double> sorted = size;
-  const size_t cut = std::min(sorted.size() - 1,
-                              static_cast<size_t>(o.extent_size_quantile * (sorted.size() - 1)));
-  std::nth_element(sorted.begin(), sorted.begin() + cut, sorted.end());
+  const double coarsest = Quantile(size, o.extent_size_quantile);
   std::vector<Eigen::Vector3d> positions;
   for (size_t i = 0; i < kept.size(); ++i)
-    if (size[i] <= sorted[cut]) positions.push_back(kept[i]->position);
+    if (size[i] <= coarsest) positions.push_back(kept[i]->position);
   const double extent = PrincipalExtent(positions, &out.rotation, &out.centroid, o.extent_trim);
   if (!(extent > 0)) Fail(where, "images", "the 3D points are degenerate (zero extent)");
   out.mm_per_model_unit = m.extent_mm / extent;

@@ -32,9 +32,9 @@ struct SfmOptions {
   // The extent is measured on the points no coarser than this quantile of their features'
   // size. A blob straddling the object's edge against the background triangulates outside the
   // object by about its size, and low-texture objects have most of their coarse features
-  // there: with every point, such cushions' templates came out 0.5-2.0% small, 0.3-0.6%
-  // without the coarsest tenth (seeds 9405, 9501, 9504, 9505 at 57967ea, against the ring of
-  // cameras; textured ones within 0.1% of what they were).
+  // there. Against the ring of cameras, the low-texture cushions of seeds 9405 / 9501 came out
+  // 0.56 / 1.81% small with every point, 0.26 / 0.55% without the coarsest tenth; the
+  // textured ones of 9401-9404 moved by at most 0.09% (6acd148).
   double extent_size_quantile = 0.9;
   // Fails (defrecon::Error) naming the first option out of its range.
   void Check() const;

@@ -27,16 +27,10 @@ double Area(const TriMesh& m, const std::vector<Eigen::Vector3d>& x) {
   return a;
 }
 
-std::vector<Eigen::Vector3d> Template(const TriMesh& m) {
-  std::vector<Eigen::Vector3d> t;
-  for (const Eigen::Vector3f& v : m.vertices) t.push_back(v.cast<double>());
-  return t;
-}
-
 // The shape scaled about the camera centre to the template's area (the reprojection is
 // unchanged).
 void ScaleToTemplateArea(const TriMesh& m, std::vector<Eigen::Vector3d>& x) {
-  const double area = Area(m, x), rest = Area(m, Template(m));
+  const double area = Area(m, x), rest = Area(m, VertexPositions(m));
   if (!(area > 0) || !(rest > 0)) return;
   const double s = std::sqrt(rest / area);
   for (Eigen::Vector3d& v : x) v *= s;
@@ -98,7 +92,7 @@ class ConformalModel : public DeformationModel {
                  ceres::Problem& problem) const override {
     constexpr double kAreaWeight = 0.1;
     const TriMesh& m = input.templ;
-    const std::vector<Eigen::Vector3d> t = Template(m);
+    const std::vector<Eigen::Vector3d> t = VertexPositions(m);
     const double scale = std::sqrt(num_observations / std::max<size_t>(m.faces.size(), 1));
     for (size_t f = 0; f < m.faces.size(); ++f) {
       const Eigen::Vector3d a = Corner(t, m, f, 1) - Corner(t, m, f, 0);

@@ -145,9 +145,8 @@ std::vector<Eigen::Vector3d> ContinueUnsupported(const TriMesh& mesh,
     Fail("ContinueUnsupported", "shape", "expected one position and one flag per vertex");
   if (reference_in && reference_in->size() != n)
     Fail("ContinueUnsupported", "reference", "expected one position per vertex");
-  std::vector<Eigen::Vector3d> template_shape;
-  if (!reference_in)
-    for (const Eigen::Vector3f& v : mesh.vertices) template_shape.push_back(v.cast<double>());
+  const std::vector<Eigen::Vector3d> template_shape =
+      reference_in ? std::vector<Eigen::Vector3d>() : VertexPositions(mesh);
   const std::vector<Eigen::Vector3d>& reference = reference_in ? *reference_in : template_shape;
   std::vector<int> anchors;
   for (size_t i = 0; i < n; ++i)

@@ -4,6 +4,10 @@
 
 namespace defrecon {
 
+AnalyticShape DeformationModel::Start(const SftInput& input, std::string*) const {
+  return SolveIsometricShape(input.templ, input.metric, input.warp);
+}
+
 std::vector<Eigen::Vector3d> DeformationModel::Refine(const SftInput& input,
                                                       const std::vector<Eigen::Vector3d>& start,
                                                       const RefineOptions& options,

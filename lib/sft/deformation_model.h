@@ -32,7 +32,9 @@ class DeformationModel {
   virtual ~DeformationModel() = default;
   virtual DeformationKind kind() const = 0;
   // Every vertex in the camera frame; empty vertices, with `reason`, when the data give none.
-  virtual AnalyticShape Start(const SftInput& input, std::string* reason) const = 0;
+  // By default the isometric solution (SolveIsometricShape), the start of every model whose
+  // deformation is small against a bend.
+  virtual AnalyticShape Start(const SftInput& input, std::string* reason) const;
   // The model's energy over the vertex blocks (RefineVertices' DeformationEnergy) and the
   // model's own unknowns, which it sizes in `parameters` before adding blocks on them (they
   // end in RefineReport::model_parameters).

@@ -54,9 +54,6 @@ class ExtensibleModel : public DeformationModel {
  public:
   explicit ExtensibleModel(double stiffness) : stiffness_(stiffness) {}
   DeformationKind kind() const override { return DeformationKind::kExtensible; }
-  AnalyticShape Start(const SftInput& input, std::string*) const override {
-    return SolveIsometricShape(input.templ, input.metric, input.warp);
-  }
   void AddEnergy(const SftInput& input, const RefineOptions& options,
                  std::vector<Eigen::Vector3d>& x, std::vector<double>& parameters,
                  double num_observations, ceres::Problem& problem) const override {

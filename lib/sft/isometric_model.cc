@@ -12,9 +12,6 @@ namespace {
 class IsometricModel : public DeformationModel {
  public:
   DeformationKind kind() const override { return DeformationKind::kIsometric; }
-  AnalyticShape Start(const SftInput& input, std::string*) const override {
-    return SolveIsometricShape(input.templ, input.metric, input.warp);
-  }
   void AddEnergy(const SftInput& input, const RefineOptions& options,
                  std::vector<Eigen::Vector3d>& x, std::vector<double>&, double num_observations,
                  ceres::Problem& problem) const override {

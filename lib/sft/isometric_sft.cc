@@ -244,12 +244,8 @@ AnalyticShape SolveIsometricShape(const TriMesh& mesh, const std::vector<Eigen::
   shape.vertices.assign(n, Eigen::Vector3d::Zero());
   if (shape.num_valid == 0) return shape;
 
-  Neighbours neighbours(n);
   const auto edges = MeshEdges(mesh);
-  for (const auto& [a, b] : edges) {
-    neighbours[a].push_back(b);
-    neighbours[b].push_back(a);
-  }
+  const Neighbours neighbours = VertexNeighbours(static_cast<size_t>(n), edges);
   DropOutlyingDepths(neighbours, log_depth, shape);
   FillFromNeighbours(neighbours, shape.valid, log_depth);
   if (!integrate_gradients) {

@@ -242,14 +242,8 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
   }
   energy(x, n_obs, problem);
   if (options.extra_energy) options.extra_energy(x, n_obs, problem);
-  double mean_edge = 0;
-  for (const auto& [a, b] : edges)
-    mean_edge += (mesh.vertices[a] - mesh.vertices[b]).cast<double>().norm() / edges.size();
-  std::vector<std::vector<int>> neighbours(mesh.vertices.size());
-  for (const auto& [a, b] : edges) {
-    neighbours[a].push_back(b);
-    neighbours[b].push_back(a);
-  }
+  const double mean_edge = MeanEdgeLength(mesh, edges);
+  const std::vector<std::vector<int>> neighbours = VertexNeighbours(mesh.vertices.size(), edges);
   if (options.bending_weight > 0 && mean_edge > 0) {
     for (size_t i = 0; i < mesh.vertices.size(); ++i) {
       if (neighbours[i].size() < 3) continue;

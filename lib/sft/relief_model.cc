@@ -15,7 +15,8 @@
 // bending of the height change (kHeightSmoothness), and a weak pull of each height towards
 // the template's (kHeightPull). The base plane's pose is an unknown of
 // the refinement, started where it best fits the start. The analytical start is the
-// isometric one: the height change is small against the template's relief.
+// isometric one (DeformationModel's): the height change is small against the template's
+// relief.
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
@@ -29,14 +30,14 @@ namespace defrecon {
 namespace {
 
 // Pixels a height Laplacian one mean edge length off the template's costs, against the
-// footprint's isometry_weight. On the cushions of hard sets 9401 / 9402 (development seeds,
-// at 57967ea), 30 against 3 and 0.3: median error 0.39 / 0.49% against 0.46 / 0.53% and
-// 0.63 / 0.69% with the isometric model.
+// footprint's isometry_weight. On the cushions of hard sets 9401 / 9402 / 9403 (development
+// seeds, fresh ingests at 6acd148), 30 against 3: median error 0.32 / 0.24 / 0.23% against
+// 0.40 / 0.27 / 0.26%, mean 0.40 / 0.33 / 0.34% against 0.43 / 0.37 / 0.40%.
 constexpr double kHeightSmoothness = 30;
 // The same for a height one mean edge length off the template's: a weak pull towards the
 // rest shape, the guess where nothing is matched (as the other non-developable models'
-// continuation is). On the cushions of 9402 / 9403, 1 against 0: mean error 0.58 / 0.70%
-// against 0.65 / 0.73%, every one under 2% against 21 of 22 / 20 of 21; 10 was worse.
+// continuation is). On the same cushions, 1 against 0 and 10: mean error 0.40 / 0.33 /
+// 0.34% against 0.47 / 0.38 / 0.40% and 0.62 / 0.46 / 0.63%.
 constexpr double kHeightPull = 1;
 
 // The base frame's pose: angle-axis (3) then translation (3), base -> camera.
@@ -90,16 +91,12 @@ struct HeightLaplacianCost {
 class ReliefModel : public DeformationModel {
  public:
   DeformationKind kind() const override { return DeformationKind::kRelief; }
-  AnalyticShape Start(const SftInput& input, std::string*) const override {
-    return SolveIsometricShape(input.templ, input.metric, input.warp);
-  }
   void AddEnergy(const SftInput& input, const RefineOptions& options,
                  std::vector<Eigen::Vector3d>& x, std::vector<double>& parameters,
                  double num_observations, ceres::Problem& problem) const override {
     const TriMesh& m = input.templ;
     const size_t n = m.vertices.size();
-    std::vector<Eigen::Vector3d> rest(n);
-    for (size_t i = 0; i < n; ++i) rest[i] = m.vertices[i].cast<double>();
+    const std::vector<Eigen::Vector3d> rest = VertexPositions(m);
     const RigidPose base = FitRigidPose(rest, x);
     parameters.assign(kPoseSize, 0.0);
     const Eigen::Matrix<double, 3, 3, Eigen::ColMajor> R = base.R;
@@ -108,9 +105,7 @@ class ReliefModel : public DeformationModel {
     double* pose = parameters.data();
 
     const auto edges = MeshEdges(m);
-    double mean_edge = 0;
-    for (const auto& [a, b] : edges) mean_edge += (rest[a] - rest[b]).norm();
-    mean_edge /= std::max<size_t>(edges.size(), 1);
+    const double mean_edge = MeanEdgeLength(m, edges);
     if (!(mean_edge > 0)) return;
     // Per-vertex families, normalised by their count as RefineVertices' are.
     const double scale = std::sqrt(num_observations / std::max<size_t>(n, 1)) / mean_edge;
@@ -119,11 +114,7 @@ class ReliefModel : public DeformationModel {
           new ceres::AutoDiffCostFunction<BaseFrameCost, 3, kPoseSize, 3>(
               new BaseFrameCost(rest[i], options.isometry_weight * scale, kHeightPull * scale)),
           nullptr, pose, x[i].data());
-    std::vector<std::vector<int>> neighbours(n);
-    for (const auto& [a, b] : edges) {
-      neighbours[a].push_back(b);
-      neighbours[b].push_back(a);
-    }
+    const std::vector<std::vector<int>> neighbours = VertexNeighbours(n, edges);
     for (size_t i = 0; i < n; ++i) {
       const std::vector<int>& around = neighbours[i];
       if (around.size() < 2) continue;

@@ -67,8 +67,7 @@ std::vector<Eigen::Vector3d> RigidModel::Refine(const SftInput& input,
   options.Check();
   const auto begin = std::chrono::steady_clock::now();
   const TriMesh& m = input.templ;
-  std::vector<Eigen::Vector3d> rest;
-  for (const Eigen::Vector3f& v : m.vertices) rest.push_back(v.cast<double>());
+  const std::vector<Eigen::Vector3d> rest = VertexPositions(m);
   // The start need not be rigid (another model's shape): its closest pose.
   const RigidPose pose = FitRigidPose(rest, start);
   double rotation[3], translation[3] = {pose.t.x(), pose.t.y(), pose.t.z()}, scale = 1.0;

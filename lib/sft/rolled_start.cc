@@ -141,8 +141,7 @@ struct Hypothesis {
 std::vector<Eigen::Vector3d> PoseTemplate(const SftInput& input, bool refine) {
   constexpr int kMinPoints = 6;
   if (static_cast<int>(input.observations.size()) < kMinPoints) return {};
-  std::vector<Eigen::Vector3d> T;
-  for (const Eigen::Vector3f& v : input.templ.vertices) T.push_back(v.cast<double>());
+  std::vector<Eigen::Vector3d> T = VertexPositions(input.templ);
   std::vector<cv::Point3d> object;
   std::vector<cv::Point2d> image;
   Correspondences(input.templ, T, input.observations, object, image);

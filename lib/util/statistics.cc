@@ -13,6 +13,15 @@ double Median(std::vector<double> values) {
   return *mid;
 }
 
+double Quantile(std::vector<double> values, double q) {
+  if (values.empty()) return 0;
+  const auto k = values.begin() +
+                 static_cast<std::ptrdiff_t>(
+                     std::floor(std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), k, values.end());
+  return *k;
+}
+
 namespace {
 
 std::vector<double> Ranks(const std::vector<double>& v) {

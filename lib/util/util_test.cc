@@ -218,6 +218,16 @@ TEST(Json, ObjectNamesAreLowercaseWordsOnly) {
 
 // Against values worked by hand: a monotone map gives 1, a reversed one -1, and ties take
 // their mean rank (a = 1 2 2 3 -> ranks 0 1.5 1.5 3; b = 1 3 2 4 -> 0 2 1 3: rho = 0.9487).
+TEST(Statistics, QuantileIsTheElementAtItsRankRoundedDown) {
+  const std::vector<double> v = {5, 1, 4, 2, 3, 10, 9, 8, 7, 6};
+  EXPECT_EQ(Quantile(v, 0), 1);
+  EXPECT_EQ(Quantile(v, 1), 10);
+  EXPECT_EQ(Quantile(v, 0.9), 9);   // floor(0.9 x 9) = 8: the ninth smallest
+  EXPECT_EQ(Quantile(v, 0.5), 5);   // floor(4.5) = 4
+  EXPECT_EQ(Quantile(v, 2.0), 10);  // clamped
+  EXPECT_EQ(Quantile({}, 0.5), 0);
+}
+
 TEST(Statistics, SpearmanCorrelation) {
   EXPECT_DOUBLE_EQ(SpearmanCorrelation({1, 2, 3, 4}, {10, 100, 1000, 1e4}), 1.0);
   EXPECT_DOUBLE_EQ(SpearmanCorrelation({1, 2, 3, 4}, {4, 3, 2, 1}), -1.0);
