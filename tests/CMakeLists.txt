@@ -58,6 +58,15 @@ add_test(NAME FocalSelfCalibration.SyntheticPhotos
                  ${CMAKE_BINARY_DIR}/bin 8101 8)
 set_tests_properties(FocalSelfCalibration.SyntheticPhotos PROPERTIES PROCESSORS 2 TIMEOUT 600)
 
+# A near-affine view: focal set 8002's fourth photo, a near-flat sheet (bent 1 degree) at 1.87x the
+# image width, whose best sample is 7.9% long; the walk down the focal length's profile brings it
+# within 3% (2.4%), with its three neighbours (RECONSTRUCT_FLAGS=--focal-profile-steps=0 fails).
+add_test(NAME FocalSelfCalibration.NearAffineView
+         COMMAND ${CMAKE_COMMAND} -E env MIN_SHARE_WITHIN_3=1
+                 ${PROJECT_SOURCE_DIR}/bench/focal_set.sh ${CMAKE_BINARY_DIR}/tests/focal_affine
+                 ${CMAKE_BINARY_DIR}/bin 8002 4)
+set_tests_properties(FocalSelfCalibration.NearAffineView PROPERTIES PROCESSORS 2 TIMEOUT 600)
+
 # Module order, <sqlite3.h> only in objectdb, thin tools (tests/architecture_check.py).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME Architecture.ModuleOrderSqliteAndThinTools

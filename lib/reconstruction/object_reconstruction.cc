@@ -8,6 +8,7 @@
 
 #include "sft/deformation_model.h"
 #include "sft/rolled_start.h"
+#include "util/error.h"
 #include "util/option_check.h"
 #include "util/progress.h"
 
@@ -253,7 +254,13 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   Stopwatch pose_clock;
   std::vector<Eigen::Vector3d> posed;
   std::vector<Eigen::Vector3d> roll_reference;  // the fitted roll, when it is a start
-  if (!rigid && options.rigid_hypothesis && !starts.empty()) {
+  const bool given = options.start_shape != nullptr;
+  if (given && options.start_shape->size() != templ.NumVertices())
+    Fail("ReconstructionOptions", "start_shape", "one position per template vertex");
+  if (given && !starts.empty())
+    starts = {{"given", *options.start_shape,
+               ReprojectionRms(templ, *options.start_shape, observations, camera.K)}};
+  if (!rigid && options.rigid_hypothesis && !starts.empty() && !given) {
     posed = PoseTemplate(input);
     if (!posed.empty())
       out.rigid_reprojection_rms_px = ReprojectionRms(templ, posed, observations, camera.K);
@@ -264,7 +271,8 @@ ObjectReconstruction ReconstructObject(const TriMesh& templ,
   // right basin (on hard sets the truth refines to a cost many times lower than either's):
   // the template rolled into the cylinder that best explains the matches replaces the flat
   // one when it reprojects them better (capped errors: a few bad matches must not decide).
-  const bool rollable = !rigid && face_metric.empty() && bends_template && options.rolled_start;
+  const bool rollable =
+      !rigid && !given && face_metric.empty() && bends_template && options.rolled_start;
   if (rollable && !starts.empty()) {
     // The roll is fitted for isometric sheets in calibrated photos only. Fitted at the sampled
     // focal length, it holds the refinement there (bench/focal_set.sh at d7a2389: median

@@ -10,6 +10,7 @@
 
 #include "option_checks.h"
 #include "reconstruction/photo_reconstruction.h"
+#include "util/error.h"
 #include "warp/tps_warp.h"
 
 namespace defrecon {
@@ -199,17 +200,19 @@ TEST(ReconstructObject, ADeformedSheetIsNotTakenForItsRigidTemplate) {
   EXPECT_LT(Rmse(r.mesh, c.truth, [](const Eigen::Vector2f&) { return true; }), 1.0);
 }
 
+// R = 55 mm: 208 degrees over the 200 mm side, 0.9 m away; matched where u < 150 mm only.
+const auto kRolledFar = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
+  const double a = (t.x() - 100) / 55;
+  const Eigen::Vector3d local(55 * std::sin(a), t.y() - 75, 55 * (1 - std::cos(a)));
+  return kRotation * local + Eigen::Vector3d(-60, 30, 900);
+};
+const auto kMatched = [](const Eigen::Vector2f& uv) { return uv.x() < 150; };
+
 TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
-  // R = 55 mm: 208 degrees over the 200 mm side, 0.9 m away, 100 matches (1 px of noise)
-  // where u < 150 mm only: the analytical solution is far off and the flat template further.
-  const auto rolled_far = [](const Eigen::Vector3d& t) -> Eigen::Vector3d {
-    const double a = (t.x() - 100) / 55;
-    const Eigen::Vector3d local(55 * std::sin(a), t.y() - 75, 55 * (1 - std::cos(a)));
-    return kRotation * local + Eigen::Vector3d(-60, 30, 900);
-  };
-  const auto matched = [](const Eigen::Vector2f& uv) { return uv.x() < 150; };
+  // 100 matches (1 px of noise) on kRolledFar: the analytical solution is far off and the
+  // flat template further.
   const auto all = [](const Eigen::Vector2f&) { return true; };
-  const Case c = MakeCase(false, rolled_far, matched, 100, 1.0);
+  const Case c = MakeCase(false, kRolledFar, kMatched, 100, 1.0);
   ReconstructionOptions o;
   const ObjectReconstruction r = Reconstruct(c, o);
   ASSERT_TRUE(r.accepted) << r.reason;
@@ -221,12 +224,12 @@ TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
       "%.2f mm (matched part %.2f); without the rolled start, from the %s start, %.2f mm "
       "(%.2f)\n",
       r.initial_shape.c_str(), r.rolled.bend_deg, Rmse(r.mesh, c.truth, all),
-      Rmse(r.mesh, c.truth, matched), without.initial_shape.c_str(),
-      Rmse(without.mesh, c.truth, all), Rmse(without.mesh, c.truth, matched));
+      Rmse(r.mesh, c.truth, kMatched), without.initial_shape.c_str(),
+      Rmse(without.mesh, c.truth, all), Rmse(without.mesh, c.truth, kMatched));
   EXPECT_EQ(r.initial_shape, "rolled");
   EXPECT_GE(r.rolled.reprojection_rms_px, 0);
   EXPECT_LT(Rmse(r.mesh, c.truth, all), 0.7 * Rmse(without.mesh, c.truth, all));
-  EXPECT_LT(Rmse(r.mesh, c.truth, matched), 0.8 * Rmse(without.mesh, c.truth, matched));
+  EXPECT_LT(Rmse(r.mesh, c.truth, kMatched), 0.8 * Rmse(without.mesh, c.truth, kMatched));
   // The roll is fitted (the true 208 degrees, not the grid's 180) for an isometric sheet in a
   // calibrated photo; an extensible one keeps the grid's roll.
   EXPECT_GT(std::abs(r.rolled.bend_deg), 190) << r.rolled.bend_deg;
@@ -238,6 +241,41 @@ TEST(ReconstructObject, ASheetRolledPastHalfATurnStartsFromARolledTemplate) {
   EXPECT_NE(std::find(grid.begin(), grid.end(), std::abs(std::round(extensible.rolled.bend_deg))),
             grid.end())
       << extensible.rolled.bend_deg;
+}
+
+// A given start (the focal length profile's continuation) is the only one refined: from the
+// truth, the sheet rolled past half a turn stays there; from the flat template, posed where
+// the truth is, it stays far from explaining the matches (the roll would have been found).
+TEST(ReconstructObject, AGivenStartIsTheOnlyOneRefined) {
+  const Case c = MakeCase(false, kRolledFar, kMatched, 100, 1.0);
+  ReconstructionOptions o;
+  const ObjectReconstruction defaults = Reconstruct(c, o);
+  o.start_shape = &c.truth;
+  const ObjectReconstruction from_truth = Reconstruct(c, o);
+  std::vector<Eigen::Vector3d> flat;
+  for (const Eigen::Vector3f& v : c.templ.vertices)
+    flat.push_back(kRigid(v.cast<double>()) + Eigen::Vector3d(-60, 30, 900) - kTranslation);
+  o.start_shape = &flat;
+  const ObjectReconstruction from_flat = Reconstruct(c, o);
+  ASSERT_TRUE(defaults.accepted && from_truth.accepted) << defaults.reason << from_truth.reason;
+  std::printf(
+      "given starts: from the truth RMSE %.2f mm on the matched part (%.2f px), from the flat "
+      "template %.2f px (%s); default starts (%s) %.2f mm\n",
+      Rmse(from_truth.mesh, c.truth, kMatched), from_truth.refine.reprojection_rms_px,
+      from_flat.refine.reprojection_rms_px, from_flat.accepted ? "accepted" : "rejected",
+      defaults.initial_shape.c_str(), Rmse(defaults.mesh, c.truth, kMatched));
+  EXPECT_EQ(from_truth.initial_shape, "given");
+  EXPECT_EQ(from_flat.initial_shape, "given");
+  EXPECT_LT(Rmse(from_truth.mesh, c.truth, kMatched), 1.0);
+  EXPECT_LT(from_truth.refine.reprojection_rms_px, 1.5);  // 1 px of noise
+  EXPECT_GT(from_flat.refine.reprojection_rms_px, 5 * from_truth.refine.reprojection_rms_px);
+  flat.pop_back();
+  try {
+    Reconstruct(c, o);
+    ADD_FAILURE() << "a start with a vertex missing was taken";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("start_shape"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ReconstructObject, AConicalSheetIsNotSpoiledByFollowingItsRoll) {
@@ -394,6 +432,16 @@ TEST(Confidence, ModelFilesAreValidated) {
   // The embedded one parses and names only figures reconstruct computes.
   EXPECT_NO_THROW(ConfidenceModel::Calibrated());
   EXPECT_FALSE(ConfidenceModel::Calibrated().features.empty());
+}
+
+TEST(PhotoReconstructionOptions, CheckRefusesValuesOutOfRange) {
+  using testing::ExpectRefused;
+  using O = PhotoReconstructionOptions;
+  ExpectRefused<O>("focal_samples", [](O& o) { o.focal_samples = 2; });
+  ExpectRefused<O>("focal_profile_steps", [](O& o) { o.focal_profile_steps = -1; });
+  ExpectRefused<O>("max_focal_spread", [](O& o) { o.max_focal_spread = 0.5; });
+  ExpectRefused<O>("max_iterations",
+                   [](O& o) { o.reconstruction.refine_options.max_iterations = 0; });
 }
 
 TEST(ReconstructionOptions, CheckRefusesValuesOutOfRange) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <memory>
@@ -138,7 +139,30 @@ std::optional<double> InlierWeightedMedianFocalScale(const std::vector<Job>& job
 // minimum (worst 35%). Nothing when no object is isometric or relief.
 struct FocalSample {
   double scale = 1, spread = 1;
+  // The shape of each object SampleFocalScale reconstructed (MetricObjects, in order) at the
+  // best sample, at log-scale shapes_x (scale is the parabola's), empty where it found none.
+  std::vector<std::vector<Eigen::Vector3d>> shapes;
+  double shapes_x = 0;
 };
+
+// The objects whose model fixes their metric (isometric sheets; a relief object's footprint
+// fixes its metric as a sheet's lengths do).
+std::vector<const Job*> MetricObjects(const std::vector<Job>& jobs) {
+  std::vector<const Job*> metric;
+  for (const Job& j : jobs)
+    if (j.deformation.kind == DeformationKind::kIsometric ||
+        j.deformation.kind == DeformationKind::kRelief)
+      metric.push_back(&j);
+  return metric;
+}
+
+// `camera` with its focal length times e^x.
+Camera ScaledFocal(const Camera& camera, double x) {
+  Camera c = camera;
+  c.K.topRows<2>().leftCols<2>() *= std::exp(x);
+  return c;
+}
+
 std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const Camera& camera,
                                             const ReconstructionOptions& o, int samples) {
   ReconstructionOptions fixed_focal = o;
@@ -146,32 +170,31 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
   fixed_focal.refine_options.refine_focal = false;
   fixed_focal.refine_options.max_iterations = 15;
   fixed_focal.rigid_hypothesis = false;
-  // A relief object's footprint fixes its metric as an isometric sheet's lengths do. Its
-  // posed template is its start (the analytical one finds lower costs at wrong depths).
+  // A relief object's posed template is its start (the analytical one finds lower costs at
+  // wrong depths).
   ReconstructionOptions fixed_focal_relief = fixed_focal;
   fixed_focal_relief.rigid_hypothesis = true;
-  std::vector<const Job*> metric;  // the objects whose model fixes their metric
-  for (const Job& j : jobs)
-    if (j.deformation.kind == DeformationKind::kIsometric ||
-        j.deformation.kind == DeformationKind::kRelief)
-      metric.push_back(&j);
+  const std::vector<const Job*> metric = MetricObjects(jobs);
   if (metric.empty() || samples < 3) return std::nullopt;
-  // The cost at each log-scale (+inf where no object has a shape).
+  // The cost at each log-scale (+inf where no object has a shape), and the shapes.
   std::vector<double> x_samples(static_cast<size_t>(samples)), cost(x_samples.size(), 0);
+  std::vector<std::vector<std::vector<Eigen::Vector3d>>> shapes(x_samples.size());
   const double lo = std::log(0.4), hi = std::log(3.0);
   tbb::parallel_for(size_t{0}, x_samples.size(), [&](size_t k) {
     x_samples[k] = lo + (hi - lo) * static_cast<double>(k) / (samples - 1);
-    Camera c = camera;
-    c.K.topRows<2>().leftCols<2>() *= std::exp(x_samples[k]);
+    const Camera c = ScaledFocal(camera, x_samples[k]);
     double weight = 0;
-    for (const Job* j : metric) {
+    shapes[k].resize(metric.size());
+    for (size_t m = 0; m < metric.size(); ++m) {
+      const Job* j = metric[m];
       const bool relief = j->deformation.kind == DeformationKind::kRelief;
-      const ObjectReconstruction r =
+      ObjectReconstruction r =
           ReconstructObject(j->templ, j->face_metric, j->features, *j->warp, c,
                             relief ? fixed_focal_relief : fixed_focal, j->deformation);
       if (r.analytic.empty() || r.refine.iterations == 0) continue;
       cost[k] += r.refine.final_cost;  // per inlier below: the inlier-weighted mean
       weight += static_cast<double>(j->warp->inliers.size());
+      shapes[k][m] = std::move(r.shape_before_texture);
     }
     cost[k] = weight > 0 ? cost[k] / weight : std::numeric_limits<double>::infinity();
   });
@@ -191,7 +214,108 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
     if (cost[k] <= 1.1 * cost[best])
       low = std::min(low, x_samples[k]), high = std::max(high, x_samples[k]);
   out.spread = std::exp(0.5 * (high - low));
+  out.shapes_x = x_samples[best];
+  out.shapes = std::move(shapes[best]);
   return out;
+}
+
+// The profile of the focal length: at each focal length, the photo's metric objects refined
+// from where the profile's last point left them (moved in depth with the focal length, which
+// keeps their image under weak perspective), its value their inlier-weighted final cost.
+// Started from SampleFocalScale's best sample, walked downhill in log-steps of kProfileStep
+// until the cost rises, at most `max_steps` steps, and a parabola through the lowest point and
+// its neighbours. Why: the samples' costs are those of separate starts, whose local minima
+// differ by more than the focal length changes the cost in a near-affine view (a sheet at 1.9x
+// the width: the samples' costs rose and fell by 20% between neighbours 2% apart, while the
+// profile is smooth with its minimum within 1% of the truth, 8002 r015). The bending energy
+// (kProfileBending) holds the vertices the matches and the isometry leave free (a flat part
+// moves out of its plane at no first-order cost), which otherwise wander for hundreds of
+// iterations and keep the profile from converging.
+constexpr double kProfileStep = 0.02;
+constexpr double kProfileBending = 10;
+constexpr int kProfileIterations = 30;
+struct ProfileMinimum {
+  bool found = false;  // false: still falling after the steps allowed, x is the sample's
+  double x = 0;        // log focal scale
+  int steps = 0;       // walked beyond the best sample's neighbours
+};
+ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& camera,
+                                   const ReconstructionOptions& o, const FocalSample& sampled,
+                                   int max_steps) {
+  const std::vector<const Job*> metric = MetricObjects(jobs);
+  if (sampled.shapes.size() != metric.size()) return {false, std::log(sampled.scale), 0};
+  ReconstructionOptions profile = o;
+  profile.refine = true;
+  profile.refine_options.refine_focal = false;
+  profile.refine_options.max_iterations = kProfileIterations;
+  profile.refine_options.bending_weight = kProfileBending;
+  profile.slow_function_tolerance = 1e-6;
+  const bool report = std::getenv("DEFRECON_FOCAL_REPORT") != nullptr;
+  struct Point {
+    double x = 0, cost = std::numeric_limits<double>::infinity();
+    std::vector<std::vector<Eigen::Vector3d>> shapes;
+  };
+  // The point at log-scale x, each object from `from`'s shape moved to x.
+  const auto evaluate = [&](const Point& from, double x) {
+    Point p;
+    p.x = x;
+    p.shapes.resize(metric.size());
+    const Camera c = ScaledFocal(camera, x);
+    std::vector<double> costs(metric.size(), 0), weights(metric.size(), 0);
+    tbb::parallel_for(size_t{0}, metric.size(), [&](size_t m) {
+      if (from.shapes[m].empty()) return;
+      std::vector<Eigen::Vector3d> start = from.shapes[m];
+      double mean_z = 0;
+      for (const auto& v : start) mean_z += v.z();
+      mean_z /= static_cast<double>(start.size());
+      for (auto& v : start) v.z() += mean_z * std::expm1(x - from.x);
+      ReconstructionOptions object = profile;
+      object.start_shape = &start;
+      ObjectReconstruction r =
+          ReconstructObject(metric[m]->templ, metric[m]->face_metric, metric[m]->features,
+                            *metric[m]->warp, c, object, metric[m]->deformation);
+      if (r.refine.iterations == 0 || r.shape_before_texture.empty()) return;
+      costs[m] = r.refine.final_cost;
+      weights[m] = static_cast<double>(metric[m]->warp->inliers.size());
+      p.shapes[m] = std::move(r.shape_before_texture);
+    });
+    double cost = 0, weight = 0;
+    for (size_t m = 0; m < metric.size(); ++m) cost += costs[m], weight += weights[m];
+    if (weight > 0) p.cost = cost / weight;
+    if (report) std::fprintf(stderr, "focal profile: %.1f px, cost %.6f\n", c.fx(), p.cost);
+    return p;
+  };
+  Point start;
+  start.x = sampled.shapes_x;
+  start.shapes = sampled.shapes;
+  // Each point is refined from the last one's shape (the first from the best sample's), so
+  // the walk follows one basin. The refinement converges slowly, and a point is lower partly
+  // for its predecessors' iterations: comparing the points alike, each and its neighbours
+  // refined from one state, stopped the walks short where the basin is shallow (focal set
+  // 8002: 24 of 28 within 3% against 27, the sheets at 1.9x the width left 4-11% long).
+  Point at = evaluate(start, start.x);
+  if (!std::isfinite(at.cost)) return {false, std::log(sampled.scale), 0};
+  Point before = evaluate(at, at.x - kProfileStep);
+  Point next = evaluate(at, at.x + kProfileStep);
+  const bool up = next.cost < before.cost;  // towards the lower neighbour
+  if (!up) std::swap(before, next);
+  const double step = up ? kProfileStep : -kProfileStep;
+  int steps = 0;
+  for (; next.cost < at.cost && steps + 1 < max_steps; ++steps) {
+    Point further = evaluate(next, next.x + step);
+    before = std::move(at);
+    at = std::move(next);
+    next = std::move(further);
+  }
+  // Still falling after max_steps: a profile that flat (a near-flat sheet seen nearly
+  // square, 8002 r019: walked 24% away and still falling) does not place its minimum better
+  // than the samples did.
+  if (next.cost < at.cost) return {false, std::log(sampled.scale), steps + 1};
+  if (!std::isfinite(before.cost) || !std::isfinite(next.cost)) return {true, at.x, steps};
+  // A parabola through the three, equally spaced with `at` lowest.
+  const double a = up ? before.cost : next.cost, d = up ? next.cost : before.cost;
+  const double denominator = a - 2 * at.cost + d;
+  return {true, denominator > 0 ? at.x + 0.5 * (a - d) / denominator * kProfileStep : at.x, steps};
 }
 
 // A photo without calibration: the focal length sampled (SampleFocalScale), then each object
@@ -203,19 +327,38 @@ std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
                                 std::optional<FocalEstimate>* estimate) {
   if (!camera.IsDefault() || !o.reconstruction.refine || !o.refine_focal) return "";
   const double default_fx = camera.fx();
-  const std::optional<FocalSample> sampled =
+  std::optional<FocalSample> sampled =
       SampleFocalScale(jobs, camera, o.reconstruction, o.focal_samples);
-  if (sampled) camera.K.topRows<2>().leftCols<2>() *= sampled->scale;
+  std::optional<ProfileMinimum> profile;
+  if (sampled && o.focal_profile_steps > 0)
+    profile = FocalProfileMinimum(jobs, camera, o.reconstruction, *sampled, o.focal_profile_steps);
+  const double sampled_fx = sampled ? default_fx * sampled->scale : default_fx;
+  const double start_fx =
+      profile && profile->found ? default_fx * std::exp(profile->x) : sampled_fx;
+  camera.K.topRows<2>().leftCols<2>() *= start_fx / default_fx;
   ReconstructionOptions free_focal = o.reconstruction;
   free_focal.refine_options.refine_focal = true;
   ReconstructAll(jobs, camera, free_focal);
-  const double sampled_fx = camera.fx();
   const std::optional<double> scale = InlierWeightedMedianFocalScale(jobs);
   if (!scale && !sampled) return "";
   if (scale) camera.K.topRows<2>().leftCols<2>() *= *scale;
-  if (sampled) *estimate = FocalEstimate{default_fx, sampled_fx, sampled->spread, camera.fx()};
-  char note[160];
-  if (sampled)
+  if (sampled) {
+    *estimate = FocalEstimate{default_fx, sampled_fx, sampled->spread, camera.fx()};
+    if (profile && profile->found)
+      (*estimate)->profile_px = start_fx, (*estimate)->profile_steps = profile->steps;
+  }
+  char note[200];
+  if (sampled && profile && !profile->found)
+    std::snprintf(note, sizeof(note),
+                  "default, focal length sampled to %.1f px (x/ %.3f), its profile still falling "
+                  "after %d steps, refined to %.1f px",
+                  sampled_fx, sampled->spread, profile->steps, camera.fx());
+  else if (sampled && profile)
+    std::snprintf(note, sizeof(note),
+                  "default, focal length sampled to %.1f px (x/ %.3f), profile minimum %.1f px "
+                  "(%d steps), refined to %.1f px",
+                  sampled_fx, sampled->spread, start_fx, profile->steps, camera.fx());
+  else if (sampled)
     std::snprintf(note, sizeof(note),
                   "default, focal length sampled to %.1f px (x/ %.3f), refined to %.1f px",
                   sampled_fx, sampled->spread, camera.fx());
@@ -296,6 +439,8 @@ void PhotoReconstructionOptions::Check() const {
   if (deformation) deformation->Check("reconstruct --deformation");
   CheckOption(focal_samples == 0 || focal_samples >= 3, "PhotoReconstructionOptions",
               "focal_samples", "0 (no sampling) or at least 3", focal_samples);
+  CheckOption(focal_profile_steps >= 0, "PhotoReconstructionOptions", "focal_profile_steps",
+              "0 (no profile) or more", focal_profile_steps);
   CheckOption(max_focal_spread == 0 || max_focal_spread >= 1, "PhotoReconstructionOptions",
               "max_focal_spread", "0 (no rule) or a factor of at least 1", max_focal_spread);
 }

@@ -36,6 +36,10 @@ struct PhotoReconstructionOptions {
   // lengths (SampleFocalScale in photo_reconstruction.cc); 0: the refinement starts from the
   // default.
   int focal_samples = 41;
+  // Then the focal length's profile (the cost minimised over the shapes at each focal length)
+  // walked downhill from the best sample in steps of 2%, each shape started from the last
+  // one's, at most this many steps (FocalProfileMinimum); 0: the best sample is the estimate.
+  int focal_profile_steps = 12;
   // A photo without calibration whose sampled focal length is less certain than this
   // (FocalEstimate::spread_factor) has every object doubtful, whatever its own confidence:
   // the objects' depth follows the focal length's error, which the confidence model, fitted

@@ -71,6 +71,9 @@ Json ResultToJson(const ImageResult& r) {
                              {"sampled_px", r.focal_estimate->sampled_px},
                              {"spread_factor", r.focal_estimate->spread_factor},
                              {"refined_px", r.focal_estimate->refined_px}};
+  if (r.focal_estimate && r.focal_estimate->profile_px > 0)
+    out["focal_estimate"].update({{"profile_px", r.focal_estimate->profile_px},
+                                  {"profile_steps", r.focal_estimate->profile_steps}});
   return out;
 }
 
@@ -129,6 +132,12 @@ ImageResult ResultFromJson(const Json& j, const std::string& where) {
     };
     r.focal_estimate =
         FocalEstimate{px("default_px"), px("sampled_px"), px("spread_factor"), px("refined_px")};
+    if (f.contains("profile_px")) {
+      r.focal_estimate->profile_px = px("profile_px");
+      r.focal_estimate->profile_steps =
+          RequireCount(RequireField(f, "profile_steps", where + ": focal_estimate"), where,
+                       "focal_estimate.profile_steps");
+    }
   }
   const Json& timings = RequireField(j, "timings_ms", where);
   if (!timings.is_object()) Fail(where, "timings_ms", "expected an object {stage: ms}");

@@ -40,6 +40,10 @@ struct RejectedHypothesis {
 // best) and refined with the shapes.
 struct FocalEstimate {
   double default_px = 0, sampled_px = 0, spread_factor = 1, refined_px = 0;
+  // Where the walk down the focal length's profile from the sampled value ended, and its
+  // steps; 0 / 0 when it was not walked.
+  double profile_px = 0;
+  int profile_steps = 0;
 };
 
 struct ImageResult {

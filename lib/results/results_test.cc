@@ -399,6 +399,17 @@ TEST(ResultFile, RoundTripKeepsExtraFieldsAndRejectsBadOnes) {
   ASSERT_TRUE(focal.focal_estimate.has_value());
   EXPECT_EQ(focal.focal_estimate->sampled_px, 2461.3);
   EXPECT_EQ(focal.focal_estimate->spread_factor, 1.052);
+  EXPECT_EQ(focal.focal_estimate->profile_px, 0);  // no profile walked: none written
+  EXPECT_FALSE(ResultToJson(r)["focal_estimate"].contains("profile_px"));
+  r.focal_estimate->profile_px = 2475.5;
+  r.focal_estimate->profile_steps = 3;
+  const ImageResult walked = ResultFromJson(ResultToJson(r), "a/result.json");
+  EXPECT_EQ(walked.focal_estimate->profile_px, 2475.5);
+  EXPECT_EQ(walked.focal_estimate->profile_steps, 3);
+  j = ResultToJson(r);
+  j["focal_estimate"]["profile_steps"] = -1;
+  testing::ExpectError([&] { ResultFromJson(j, "a/result.json"); },
+                       "a/result.json: focal_estimate.profile_steps: expected a count");
   j = ResultToJson(r);
   j["focal_estimate"]["refined_px"] = -3;
   testing::ExpectError([&] { ResultFromJson(j, "a/result.json"); },
