@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <functional>
 #include <map>
 
@@ -334,6 +335,12 @@ TEST_F(Reconstruct, RealGraffitiPhotoIsPlanar) {
       "distance to the best plane %.2f mm = %.2f%% of the size %.0f mm (%s)\n",
       points.size(), mesh.NumVertices(), rms_to_plane, 100 * rms_to_plane / size, size,
       result.camera.source.c_str());
+  // The self-calibration's time is its own stage (the sampling is most of the photo's).
+  const auto focal_ms =
+      std::find_if(result.timings_ms.begin(), result.timings_ms.end(),
+                   [](const auto& stage) { return stage.first == "reconstruct_focal"; });
+  ASSERT_NE(focal_ms, result.timings_ms.end());
+  EXPECT_GT(focal_ms->second, 0);
   // Issue 17: planar to 0.5% with no calibration given (1.39% before the focal length was
   // sampled: refined from the default guess, it stopped at 1097 px).
   EXPECT_LT(rms_to_plane / size, 0.005);

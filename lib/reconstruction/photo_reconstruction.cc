@@ -411,10 +411,11 @@ Json Figures(const Job& j, bool refined) {
 }
 
 // recognize's stages and detect-warp's totals (each the sum of its stages and what lies
-// between them), then this step's.
+// between them), then this step's: the objects' stages summed, and the focal length's
+// self-calibration (sampling, profile and first refinement; wall time, 0 with a calibration).
 std::vector<std::pair<std::string, double>> Timings(const PhotoInputs& in,
                                                     const std::vector<Job>& jobs,
-                                                    double photometric_load_ms) {
+                                                    double photometric_load_ms, double focal_ms) {
   double recognize_ms = 0, warp_ms = 0, analytic_ms = 0, pose_ms = 0, refine_ms = 0;
   double photometric_ms = photometric_load_ms;
   for (const auto& [stage, ms] : in.hypotheses.timings_ms) recognize_ms += ms;
@@ -429,7 +430,8 @@ std::vector<std::pair<std::string, double>> Timings(const PhotoInputs& in,
   }
   return {{"recognize", recognize_ms},           {"detect_warp", warp_ms},
           {"reconstruct_analytic", analytic_ms}, {"reconstruct_pose", pose_ms},
-          {"reconstruct_refine", refine_ms},     {"reconstruct_photometric", photometric_ms}};
+          {"reconstruct_refine", refine_ms},     {"reconstruct_photometric", photometric_ms},
+          {"reconstruct_focal", focal_ms}};
 }
 
 }  // namespace
@@ -523,7 +525,9 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
     if (!o.load_textures) j.texture.reset();
   }
   const double photometric_load_ms = photo ? photometric_load.Ms() : 0.0;
+  Stopwatch focal_clock;
   const std::string focal_note = EstimateFocalLength(jobs, camera, o, &result.focal_estimate);
+  const double focal_ms = focal_clock.Ms();
   if (o.reconstruction.photometric.other_objects_occlude && jobs.size() > 1)
     ReconstructWithOccluders(jobs, camera, o.reconstruction);
   else
@@ -532,7 +536,7 @@ PhotoReconstruction ReconstructPhoto(const PhotoInputs& in, const ObjectDatabase
   // calibration (IsDefault, so with uncalibrated_isometry_weight).
   if (!focal_note.empty()) camera.source = focal_note;
   result.camera = camera;
-  result.timings_ms = Timings(in, jobs, photometric_load_ms);
+  result.timings_ms = Timings(in, jobs, photometric_load_ms, focal_ms);
 
   // Focal sets 8001 / 8002 at 26e5412: the objects of photos sampled within x/ 1.06 were all
   // under 2% (38 of 38), those of the others 22 of 45, whatever their confidence.
