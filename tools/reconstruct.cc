@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
                        "focal length's profile from the best sample, each shape started from "
                        "the last (0: the best sample)")
             ->capture_default_str()
-            ->check(CLI::NonNegativeNumber);
+            ->check(CLI::Range(0, 100));
         app.add_option("--max-focal-spread", o.photo.max_focal_spread,
                        "Photos without calibration sampled less certainly (x/ factor) have "
                        "every object doubtful (0: never)")
