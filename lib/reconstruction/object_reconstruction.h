@@ -40,8 +40,9 @@ struct ReconstructionOptions {
   bool rigid_hypothesis = true;
   double rigid_max_rms_ratio = 5;  // rigid start tried when its RMS <= this x the analytic's
   // When set (one position per template vertex, camera frame), the only start refined: no
-  // rigid pose, no roll. For continuation along a path of nearby problems (the focal length
-  // profile of SampleFocalScale), where each solution starts the next.
+  // rigid pose, no roll. For continuation along a path of nearby problems (the focal length's
+  // profile, FocalProfileMinimum in photo_reconstruction.cc), where each solution starts the
+  // next.
   const std::vector<Eigen::Vector3d>* start_shape = nullptr;
   // Sheets (isometric or extensible, G = I): also the template rolled into the cylinder that
   // best explains the matches (PoseRolledTemplate), instead of the flat one when it

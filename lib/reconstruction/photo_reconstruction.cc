@@ -156,6 +156,13 @@ std::vector<const Job*> MetricObjects(const std::vector<Job>& jobs) {
   return metric;
 }
 
+// The vertex of the parabola through (-1, a), (0, b), (1, d), in units of their spacing; 0
+// when it is not convex.
+double ParabolaVertex(double a, double b, double d) {
+  const double denominator = a - 2 * b + d;
+  return denominator > 0 ? 0.5 * (a - d) / denominator : 0.0;
+}
+
 // `camera` with its focal length times e^x.
 Camera ScaledFocal(const Camera& camera, double x) {
   Camera c = camera;
@@ -202,11 +209,8 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
       static_cast<size_t>(std::min_element(cost.begin(), cost.end()) - cost.begin());
   if (!std::isfinite(cost[best])) return std::nullopt;
   double x = x_samples[best];
-  if (best > 0 && best + 1 < x_samples.size()) {
-    const double a = cost[best - 1], b = cost[best], d = cost[best + 1];
-    const double denominator = a - 2 * b + d;
-    if (denominator > 0) x += 0.5 * (a - d) / denominator * (x_samples[1] - x_samples[0]);
-  }
+  if (best > 0 && best + 1 < x_samples.size())
+    x += ParabolaVertex(cost[best - 1], cost[best], cost[best + 1]) * (x_samples[1] - x_samples[0]);
   FocalSample out;
   out.scale = std::exp(x);
   double low = x_samples[best], high = x_samples[best];
@@ -225,9 +229,9 @@ std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const 
 // Started from SampleFocalScale's best sample, walked downhill in log-steps of kProfileStep
 // until the cost rises, at most `max_steps` steps, and a parabola through the lowest point and
 // its neighbours. Why: the samples' costs are those of separate starts, whose local minima
-// differ by more than the focal length changes the cost in a near-affine view (a sheet at 1.9x
-// the width: the samples' costs rose and fell by 20% between neighbours 2% apart, while the
-// profile is smooth with its minimum within 1% of the truth, 8002 r015). The bending energy
+// differ by more than the focal length changes the cost in a near-affine view (8002 r015, a
+// sheet at 1.9x the width: samples 2% apart rose and fell by up to 20%, the best one 10.4%
+// long; this walk ends at 2422.7 px against the true 2422.1, e40d037). The bending energy
 // (kProfileBending) holds the vertices the matches and the isometry leave free (a flat part
 // moves out of its plane at no first-order cost), which otherwise wander for hundreds of
 // iterations and keep the profile from converging.
@@ -235,15 +239,14 @@ constexpr double kProfileStep = 0.02;
 constexpr double kProfileBending = 10;
 constexpr int kProfileIterations = 30;
 struct ProfileMinimum {
-  bool found = false;  // false: still falling after the steps allowed, x is the sample's
-  double x = 0;        // log focal scale
+  bool found = false;  // false: no minimum (still falling after the steps allowed): keep the sample
+  double x = 0;        // log focal scale of the minimum
   int steps = 0;       // walked beyond the best sample's neighbours
 };
 ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& camera,
                                    const ReconstructionOptions& o, const FocalSample& sampled,
                                    int max_steps) {
-  const std::vector<const Job*> metric = MetricObjects(jobs);
-  if (sampled.shapes.size() != metric.size()) return {false, std::log(sampled.scale), 0};
+  const std::vector<const Job*> metric = MetricObjects(jobs);  // sampled.shapes' order
   ReconstructionOptions profile = o;
   profile.refine = true;
   profile.refine_options.refine_focal = false;
@@ -294,7 +297,7 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   // refined from one state, stopped the walks short where the basin is shallow (focal set
   // 8002: 24 of 28 within 3% against 27, the sheets at 1.9x the width left 4-11% long).
   Point at = evaluate(start, start.x);
-  if (!std::isfinite(at.cost)) return {false, std::log(sampled.scale), 0};
+  if (!std::isfinite(at.cost)) return {false, 0, 0};
   Point before = evaluate(at, at.x - kProfileStep);
   Point next = evaluate(at, at.x + kProfileStep);
   const bool up = next.cost < before.cost;  // towards the lower neighbour
@@ -310,12 +313,11 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   // Still falling after max_steps: a profile that flat (a near-flat sheet seen nearly
   // square, 8002 r019: walked 24% away and still falling) does not place its minimum better
   // than the samples did.
-  if (next.cost < at.cost) return {false, std::log(sampled.scale), steps + 1};
+  if (next.cost < at.cost) return {false, 0, steps + 1};
   if (!std::isfinite(before.cost) || !std::isfinite(next.cost)) return {true, at.x, steps};
   // A parabola through the three, equally spaced with `at` lowest.
-  const double a = up ? before.cost : next.cost, d = up ? next.cost : before.cost;
-  const double denominator = a - 2 * at.cost + d;
-  return {true, denominator > 0 ? at.x + 0.5 * (a - d) / denominator * kProfileStep : at.x, steps};
+  const double below = up ? before.cost : next.cost, above = up ? next.cost : before.cost;
+  return {true, at.x + ParabolaVertex(below, at.cost, above) * kProfileStep, steps};
 }
 
 // A photo without calibration: the focal length sampled (SampleFocalScale), then each object
@@ -327,7 +329,7 @@ std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
                                 std::optional<FocalEstimate>* estimate) {
   if (!camera.IsDefault() || !o.reconstruction.refine || !o.refine_focal) return "";
   const double default_fx = camera.fx();
-  std::optional<FocalSample> sampled =
+  const std::optional<FocalSample> sampled =
       SampleFocalScale(jobs, camera, o.reconstruction, o.focal_samples);
   std::optional<ProfileMinimum> profile;
   if (sampled && o.focal_profile_steps > 0)
