@@ -59,8 +59,10 @@ add_test(NAME FocalSelfCalibration.SyntheticPhotos
 set_tests_properties(FocalSelfCalibration.SyntheticPhotos PROPERTIES PROCESSORS 2 TIMEOUT 600)
 
 # A near-affine view: focal set 8002's fourth photo, a near-flat sheet (bent 1 degree) at 1.87x the
-# image width, whose best sample is 7.9% long; the walk down the focal length's profile brings it
-# within 3% (2.4%), with its three neighbours (RECONSTRUCT_FLAGS=--focal-profile-steps=0 fails).
+# image width, whose best sample is 7.9% long, must come within 3% with its three neighbours. The
+# walk down the focal length's profile brings it to 2.3%, and so does the refinement with the
+# focal length free in depth-scaled coordinates alone (RECONSTRUCT_FLAGS=--focal-profile-steps=0);
+# before those coordinates, that stayed at +7.96% and failed.
 add_test(NAME FocalSelfCalibration.NearAffineView
          COMMAND ${CMAKE_COMMAND} -E env MIN_SHARE_WITHIN_3=1
                  ${PROJECT_SOURCE_DIR}/bench/focal_set.sh ${CMAKE_BINARY_DIR}/tests/focal_affine

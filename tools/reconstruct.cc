@@ -75,10 +75,12 @@ int main(int argc, char** argv) {
                        "Photos without calibration: focal lengths sampled over 0.4-3x the default "
                        "before the refinement (0: refine from the default)")
             ->capture_default_str();
-        app.add_option("--focal-profile-steps", o.photo.focal_profile_steps,
-                       "Photos without calibration: at most this many 2% steps walked down the "
-                       "focal length's profile from the best sample, each shape started from "
-                       "the last (0: the best sample)")
+        app.add_option(
+               "--focal-profile-steps", o.photo.focal_profile_steps,
+               "Photos without calibration: at most this many 2% steps walked down the "
+               "focal length's profile from the best sample, each shape started from "
+               "the last, the refinement continuing from its minimum (0: refine afresh from "
+               "the best sample)")
             ->capture_default_str()
             ->check(CLI::Range(0, 100));
         app.add_option("--max-focal-spread", o.photo.max_focal_spread,

@@ -37,12 +37,16 @@ struct Job {
   ObjectReconstruction result;
 };
 
-// Objects of a photo are independent.
+// Objects of a photo are independent. `starts`, when given, holds per job the only shape to
+// refine from (ReconstructionOptions::start_shape), or nothing.
+using StartShapes = std::vector<const std::vector<Eigen::Vector3d>*>;
 void ReconstructAll(std::vector<Job>& jobs, const Camera& camera,
-                    const ReconstructionOptions& options) {
+                    const ReconstructionOptions& options, const StartShapes* starts = nullptr) {
   tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t i) {
     Job& j = jobs[i];
-    j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, options,
+    ReconstructionOptions object = options;
+    if (starts) object.start_shape = (*starts)[i];
+    j.result = ReconstructObject(j.templ, j.face_metric, j.features, *j.warp, camera, object,
                                  j.deformation, &j.photometry);
   });
 }
@@ -170,6 +174,17 @@ Camera ScaledFocal(const Camera& camera, double x) {
   return c;
 }
 
+// A camera-frame shape found at log focal scale `from`, moved to log-scale `to`: in depth by
+// its mean depth times (e^(to - from) - 1), which keeps its image under weak perspective.
+std::vector<Eigen::Vector3d> MovedWithFocal(std::vector<Eigen::Vector3d> shape, double from,
+                                            double to) {
+  double mean_z = 0;
+  for (const auto& v : shape) mean_z += v.z();
+  mean_z /= static_cast<double>(std::max<size_t>(shape.size(), 1));
+  for (auto& v : shape) v.z() += mean_z * std::expm1(to - from);
+  return shape;
+}
+
 std::optional<FocalSample> SampleFocalScale(const std::vector<Job>& jobs, const Camera& camera,
                                             const ReconstructionOptions& o, int samples) {
   ReconstructionOptions fixed_focal = o;
@@ -242,6 +257,9 @@ struct ProfileMinimum {
   bool found = false;  // false: no minimum (still falling after the steps allowed): keep the sample
   double x = 0;        // log focal scale of the minimum
   int steps = 0;       // walked beyond the best sample's neighbours
+  // The shapes of MetricObjects at the lowest point walked, log-scale shapes_x (found only).
+  std::vector<std::vector<Eigen::Vector3d>> shapes;
+  double shapes_x = 0;
 };
 ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& camera,
                                    const ReconstructionOptions& o, const FocalSample& sampled,
@@ -267,11 +285,7 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
     std::vector<double> costs(metric.size(), 0), weights(metric.size(), 0);
     tbb::parallel_for(size_t{0}, metric.size(), [&](size_t m) {
       if (from.shapes[m].empty()) return;
-      std::vector<Eigen::Vector3d> start = from.shapes[m];
-      double mean_z = 0;
-      for (const auto& v : start) mean_z += v.z();
-      mean_z /= static_cast<double>(start.size());
-      for (auto& v : start) v.z() += mean_z * std::expm1(x - from.x);
+      const std::vector<Eigen::Vector3d> start = MovedWithFocal(from.shapes[m], from.x, x);
       ReconstructionOptions object = profile;
       object.start_shape = &start;
       ObjectReconstruction r =
@@ -297,7 +311,7 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   // refined from one state, stopped the walks short where the basin is shallow (focal set
   // 8002: 24 of 28 within 3% against 27, the sheets at 1.9x the width left 4-11% long).
   Point at = evaluate(start, start.x);
-  if (!std::isfinite(at.cost)) return {false, 0, 0};
+  if (!std::isfinite(at.cost)) return {false, 0, 0, {}, 0};
   Point before = evaluate(at, at.x - kProfileStep);
   Point next = evaluate(at, at.x + kProfileStep);
   const bool up = next.cost < before.cost;  // towards the lower neighbour
@@ -313,17 +327,28 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   // Still falling after max_steps: a profile that flat (a near-flat sheet seen nearly
   // square, 8002 r019: walked 24% away and still falling) does not place its minimum better
   // than the samples did.
-  if (next.cost < at.cost) return {false, 0, steps + 1};
-  if (!std::isfinite(before.cost) || !std::isfinite(next.cost)) return {true, at.x, steps};
-  // A parabola through the three, equally spaced with `at` lowest.
-  const double below = up ? before.cost : next.cost, above = up ? next.cost : before.cost;
-  return {true, at.x + ParabolaVertex(below, at.cost, above) * kProfileStep, steps};
+  if (next.cost < at.cost) return {false, 0, steps + 1, {}, 0};
+  double x = at.x;
+  if (std::isfinite(before.cost) && std::isfinite(next.cost)) {
+    // A parabola through the three, equally spaced with `at` lowest.
+    const double below = up ? before.cost : next.cost, above = up ? next.cost : before.cost;
+    x += ParabolaVertex(below, at.cost, above) * kProfileStep;
+  }
+  return {true, x, steps, std::move(at.shapes), at.x};
 }
 
-// A photo without calibration: the focal length sampled (SampleFocalScale), then each object
-// estimates it with its shape from there (`jobs` then hold those first reconstructions) and
-// `camera` takes the inlier-weighted median. Returns the camera's new source note, empty
-// when the focal length stays.
+// A photo without calibration: the focal length sampled (SampleFocalScale), its profile walked
+// down from there (FocalProfileMinimum), then every object refined with the focal length free
+// from the profile's minimum, and `camera` takes the inlier-weighted median of their
+// estimates (`jobs` then hold those reconstructions). The metric objects continue from the
+// profile's shapes with its bending energy: the refinement minimises the profile's own cost
+// jointly in the shapes and the focal length (RefineVertices' depth-scaled coordinates), in
+// the basin the walk found. Against refining each object afresh there (before 2026-12-23),
+// on seven focal sets: 156 against 155 of 161 photos within 3%, objects under 2% 0.826 against
+// 0.794. A profile that found no minimum leaves the sampled value: freed there, the focal
+// length wanders down the flat valley (8002 r019, a near-flat sheet seen nearly square, went
+// to -76%). Without a profile (--focal-profile-steps 0) each object is refined afresh from
+// the sample. Returns the camera's new source note, empty when the focal length stays.
 std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
                                 const PhotoReconstructionOptions& o,
                                 std::optional<FocalEstimate>* estimate) {
@@ -334,27 +359,42 @@ std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
   std::optional<ProfileMinimum> profile;
   if (sampled && o.focal_profile_steps > 0)
     profile = FocalProfileMinimum(jobs, camera, o.reconstruction, *sampled, o.focal_profile_steps);
+  const bool profile_minimum = profile && profile->found;
   const double sampled_fx = sampled ? default_fx * sampled->scale : default_fx;
-  const double start_fx =
-      profile && profile->found ? default_fx * std::exp(profile->x) : sampled_fx;
+  const double start_fx = profile_minimum ? default_fx * std::exp(profile->x) : sampled_fx;
   camera.K.topRows<2>().leftCols<2>() *= start_fx / default_fx;
-  ReconstructionOptions free_focal = o.reconstruction;
-  free_focal.refine_options.refine_focal = true;
-  ReconstructAll(jobs, camera, free_focal);
-  const std::optional<double> scale = InlierWeightedMedianFocalScale(jobs);
+  std::optional<double> scale;
+  if (!profile || profile_minimum) {
+    ReconstructionOptions free_focal = o.reconstruction;
+    free_focal.refine_options.refine_focal = true;
+    std::vector<std::vector<Eigen::Vector3d>> moved;
+    StartShapes starts(jobs.size(), nullptr);
+    if (profile_minimum) {
+      free_focal.refine_options.bending_weight = kProfileBending;
+      const std::vector<const Job*> metric = MetricObjects(jobs);
+      moved.resize(metric.size());
+      for (size_t m = 0; m < metric.size(); ++m) {
+        if (profile->shapes[m].empty()) continue;
+        moved[m] = MovedWithFocal(profile->shapes[m], profile->shapes_x, profile->x);
+        starts[static_cast<size_t>(metric[m] - jobs.data())] = &moved[m];
+      }
+    }
+    ReconstructAll(jobs, camera, free_focal, &starts);
+    scale = InlierWeightedMedianFocalScale(jobs);
+  }
   if (!scale && !sampled) return "";
   if (scale) camera.K.topRows<2>().leftCols<2>() *= *scale;
   if (sampled) {
     *estimate = FocalEstimate{default_fx, sampled_fx, sampled->spread, camera.fx()};
-    if (profile && profile->found)
+    if (profile_minimum)
       (*estimate)->profile_px = start_fx, (*estimate)->profile_steps = profile->steps;
   }
   char note[200];
   if (sampled && profile && !profile->found)
     std::snprintf(note, sizeof(note),
-                  "default, focal length sampled to %.1f px (x/ %.3f), its profile still falling "
-                  "after %d steps, refined to %.1f px",
-                  sampled_fx, sampled->spread, profile->steps, camera.fx());
+                  "default, focal length sampled to %.1f px (x/ %.3f), kept: its profile was "
+                  "still falling after %d steps",
+                  sampled_fx, sampled->spread, profile->steps);
   else if (sampled && profile)
     std::snprintf(note, sizeof(note),
                   "default, focal length sampled to %.1f px (x/ %.3f), profile minimum %.1f px "

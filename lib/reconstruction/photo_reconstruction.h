@@ -38,7 +38,8 @@ struct PhotoReconstructionOptions {
   int focal_samples = 41;
   // Then the focal length's profile (the cost minimised over the shapes at each focal length)
   // walked downhill from the best sample in steps of 2%, each shape started from the last
-  // one's, at most this many steps (FocalProfileMinimum); 0: the best sample is the estimate.
+  // one's, at most this many steps (FocalProfileMinimum); the refinement then continues from
+  // its minimum's shapes. 0: the refinement starts afresh from the best sample.
   int focal_profile_steps = 12;
   // A photo without calibration whose sampled focal length is less certain than this
   // (FocalEstimate::spread_factor) has every object doubtful, whatever its own confidence:

@@ -7,7 +7,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
+#include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "util/option_check.h"
 
@@ -127,6 +131,97 @@ class EdgeLengthCost : public ceres::SizedCostFunction<1, 3, 3> {
   double length_, weight_;
 };
 
+// A term of the refinement with the focal length free, in depth-scaled coordinates: each
+// vertex block holds (X, Y, Z / s) of the camera-frame point (X, Y, Z) at focal scale s, so
+// that s moves every point along the ray of its pixel (its image fixed) and the cost changes
+// with s only through the shape. In camera coordinates the focal length and the depth form a
+// curved valley (a longer focal length needs every point further away) that Levenberg-
+// Marquardt follows in small steps; in these it is along one axis. `inner` is the term in
+// camera coordinates; its blocks are kept, with s appended when it does not take it.
+class DepthScaledCost : public ceres::CostFunction {
+ public:
+  using Block = TermBlock;
+  DepthScaledCost(const ceres::CostFunction* inner, std::vector<Block> blocks)
+      : inner_(inner), blocks_(std::move(blocks)) {
+    set_num_residuals(inner->num_residuals());
+    *mutable_parameter_block_sizes() = inner->parameter_block_sizes();
+    focal_ = static_cast<int>(std::find(blocks_.begin(), blocks_.end(), Block::kFocal) -
+                              blocks_.begin());
+    if (focal_ == static_cast<int>(blocks_.size())) mutable_parameter_block_sizes()->push_back(1);
+  }
+  bool Evaluate(double const* const* y, double* r, double** jac) const override {
+    const size_t n = blocks_.size();
+    const double s = y[focal_][0];
+    std::vector<Eigen::Vector3d> points(n);
+    std::vector<const double*> x(n);
+    for (size_t k = 0; k < n; ++k) {
+      x[k] = y[k];
+      if (blocks_[k] != Block::kVertex) continue;
+      points[k] = Eigen::Vector3d(y[k][0], y[k][1], s * y[k][2]);
+      x[k] = points[k].data();
+    }
+    if (!jac) return inner_->Evaluate(x.data(), r, nullptr);
+    // The inner Jacobians of the vertices and s, which s's gathers; the others' as asked.
+    const int m = num_residuals();
+    std::vector<std::vector<double>> own(n);
+    std::vector<double*> inner_jac(n);
+    for (size_t k = 0; k < n; ++k) {
+      inner_jac[k] = jac[k];
+      if (blocks_[k] == Block::kOther) continue;
+      own[k].assign(static_cast<size_t>(m * parameter_block_sizes()[k]), 0.0);
+      inner_jac[k] = own[k].data();
+    }
+    if (!inner_->Evaluate(x.data(), r, inner_jac.data())) return false;
+    double* ds = jac[focal_];
+    if (ds) std::fill(ds, ds + m, 0.0);
+    for (size_t k = 0; k < n; ++k) {
+      if (blocks_[k] == Block::kFocal && ds)
+        for (int i = 0; i < m; ++i) ds[i] += own[k][i];
+      if (blocks_[k] != Block::kVertex) continue;
+      for (int i = 0; i < m; ++i) {
+        if (ds) ds[i] += own[k][3 * i + 2] * y[k][2];
+        own[k][3 * i + 2] *= s;
+      }
+      if (jac[k]) std::copy(own[k].begin(), own[k].end(), jac[k]);
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<const ceres::CostFunction> inner_;
+  std::vector<Block> blocks_;
+  int focal_ = 0;  // the index of s's block
+};
+
+// `terms`' residual blocks (which it does not own) added to `problem` in depth-scaled
+// coordinates over the same blocks, `vertices` and `focal` (DepthScaledCost).
+void AddDepthScaled(const ceres::Problem& terms, std::vector<Eigen::Vector3d>& vertices,
+                    double* focal, ceres::Problem& problem) {
+  for (auto& v : vertices) problem.AddParameterBlock(v.data(), 3);
+  problem.AddParameterBlock(focal, 1);
+  const double* first = vertices.empty() ? nullptr : vertices.front().data();
+  const double* last = vertices.empty() ? nullptr : vertices.back().data();
+  std::vector<ceres::ResidualBlockId> ids;
+  terms.GetResidualBlocks(&ids);
+  for (const ceres::ResidualBlockId id : ids) {
+    std::vector<double*> blocks;
+    terms.GetParameterBlocksForResidualBlock(id, &blocks);
+    std::vector<TermBlock> kinds;
+    for (double* b : blocks)
+      kinds.push_back(b == focal ? TermBlock::kFocal
+                      : std::less_equal<const double*>()(first, b) &&
+                              std::less_equal<const double*>()(b, last)
+                          ? TermBlock::kVertex
+                          : TermBlock::kOther);
+    if (std::find(kinds.begin(), kinds.end(), TermBlock::kFocal) == kinds.end())
+      blocks.push_back(focal);
+    // Ceres hands the loss back const; `problem` owns it from here.
+    problem.AddResidualBlock(
+        new DepthScaledCost(terms.GetCostFunctionForResidualBlock(id), std::move(kinds)),
+        const_cast<ceres::LossFunction*>(terms.GetLossFunctionForResidualBlock(id)), blocks);
+  }
+}
+
 }  // namespace
 
 ceres::CostFunction* NewReprojectionCost(const Eigen::Vector3d& barycentric,
@@ -136,6 +231,11 @@ ceres::CostFunction* NewReprojectionCost(const Eigen::Vector3d& barycentric,
 
 ceres::CostFunction* NewEdgeLengthCost(double length, double weight) {
   return new EdgeLengthCost(length, weight);
+}
+
+ceres::CostFunction* NewDepthScaledCost(const ceres::CostFunction* inner,
+                                        std::vector<TermBlock> blocks) {
+  return new DepthScaledCost(inner, std::move(blocks));
 }
 
 Eigen::Vector3d PointOn(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& v, int face,
@@ -221,12 +321,19 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
   options.Check();
   const auto start = std::chrono::steady_clock::now();
   std::vector<Eigen::Vector3d> x = initial;
-  ceres::Problem::Options problem_options;
-  problem_options.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  for (auto& v : x) problem.AddParameterBlock(v.data(), 3);
+  ceres::Problem::Options owning;
+  owning.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  // With the focal length free, the terms are built in camera coordinates in `terms`, which
+  // lends them to `scaled`, in depth-scaled ones (AddDepthScaled); `scaled` outlives it.
+  const bool depth_scaled = options.refine_focal;
+  ceres::Problem scaled(owning);
+  ceres::Problem::Options lending;
+  lending.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  lending.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem terms(depth_scaled ? lending : owning);
+  for (auto& v : x) terms.AddParameterBlock(v.data(), 3);
   double focal_scale = 1.0;
-  problem.AddParameterBlock(&focal_scale, 1);
+  terms.AddParameterBlock(&focal_scale, 1);
 
   // Residual weights are per term, so the balance does not change with mesh density: each
   // family is normalised by its count relative to the number of observations.
@@ -236,12 +343,12 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
 
   for (const MeshObservation& o : observations) {
     const auto& f = mesh.faces[o.face];
-    problem.AddResidualBlock(NewReprojectionCost(o.barycentric, o.pixel, K),
-                             new ceres::HuberLoss(options.huber_px), x[f[0]].data(), x[f[1]].data(),
-                             x[f[2]].data(), &focal_scale);
+    terms.AddResidualBlock(NewReprojectionCost(o.barycentric, o.pixel, K),
+                           new ceres::HuberLoss(options.huber_px), x[f[0]].data(), x[f[1]].data(),
+                           x[f[2]].data(), &focal_scale);
   }
-  energy(x, n_obs, problem);
-  if (options.extra_energy) options.extra_energy(x, n_obs, problem);
+  energy(x, n_obs, terms);
+  if (options.extra_energy) options.extra_energy(x, n_obs, terms);
   const double mean_edge = MeanEdgeLength(mesh, edges);
   const std::vector<std::vector<int>> neighbours = VertexNeighbours(mesh.vertices.size(), edges);
   if (options.bending_weight > 0 && mean_edge > 0) {
@@ -252,21 +359,23 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
       const double rest_norm = rest.norm() < 1e-6 * mean_edge ? 0.0 : rest.norm();
       std::vector<double*> blocks = {x[i].data()};
       for (int j : neighbours[i]) blocks.push_back(x[j].data());
-      problem.AddResidualBlock(new LaplacianCost(static_cast<int>(neighbours[i].size()), rest_norm,
-                                                 options.bending_weight * vertex_scale / mean_edge),
-                               nullptr, blocks);
+      terms.AddResidualBlock(new LaplacianCost(static_cast<int>(neighbours[i].size()), rest_norm,
+                                               options.bending_weight * vertex_scale / mean_edge),
+                             nullptr, blocks);
     }
   }
 
+  if (depth_scaled) AddDepthScaled(terms, x, &focal_scale, scaled);
+  ceres::Problem& solved = depth_scaled ? scaled : terms;
   if (options.refine_focal) {
     // A weak prior keeps the focal length where the data say nothing (near-affine views).
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FocalPriorCost, 1, 1>(
-                                 new FocalPriorCost(options.focal_prior_weight)),
-                             nullptr, &focal_scale);
-    problem.SetParameterLowerBound(&focal_scale, 0, 0.25);
-    problem.SetParameterUpperBound(&focal_scale, 0, 4.0);
+    solved.AddResidualBlock(new ceres::AutoDiffCostFunction<FocalPriorCost, 1, 1>(
+                                new FocalPriorCost(options.focal_prior_weight)),
+                            nullptr, &focal_scale);
+    solved.SetParameterLowerBound(&focal_scale, 0, 0.25);
+    solved.SetParameterUpperBound(&focal_scale, 0, 4.0);
   } else {
-    problem.SetParameterBlockConstant(&focal_scale);
+    solved.SetParameterBlockConstant(&focal_scale);
   }
 
   ceres::Solver::Options solver;
@@ -286,7 +395,9 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
   ceres::Solver::Summary summary;
   RefineReport r;
   r.initial_reprojection_rms_px = ReprojectionRms(mesh, initial, observations, K);
-  ceres::Solve(solver, &problem, &summary);
+  ceres::Solve(solver, &solved, &summary);
+  if (depth_scaled)
+    for (auto& v : x) v.z() *= focal_scale;
   if (std::getenv("DEFRECON_CERES_REPORT"))
     std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
   r.iterations = static_cast<int>(summary.iterations.size());

@@ -49,6 +49,9 @@ struct RefineOptions {
   double function_tolerance = 1e-3;
   // Photos without calibration (default camera): refine the focal length with the shape.
   // Isometry and perspective determine it; a weak log prior holds it in near-affine views.
+  // Solved in depth-scaled coordinates: each vertex block holds (X, Y, Z / s) of the camera-
+  // frame point at focal scale s, so that s alone moves the shape along the rays, its image
+  // kept, and the focal length's valley with the depth lies along one axis.
   bool refine_focal = false;
   double focal_prior_weight = 1.0;
   // Further terms beside the model's (the photometric one), on the same vertex blocks.
@@ -96,6 +99,14 @@ double IsometryRms(const TriMesh& mesh, const std::vector<Eigen::Vector3d>& vert
 ceres::CostFunction* NewReprojectionCost(const Eigen::Vector3d& barycentric,
                                          const Eigen::Vector2d& pixel, const Eigen::Matrix3d& K);
 ceres::CostFunction* NewEdgeLengthCost(double length, double weight);
+
+// A term over vertex blocks (camera frame), the focal scale and other blocks, in the depth-
+// scaled coordinates of RefineVertices with the focal length free: its blocks are the same,
+// a vertex's holding (X, Y, Z / s), with the focal scale s appended last when `inner` does not
+// take it. Takes ownership of `inner`.
+enum class TermBlock { kOther, kVertex, kFocal };
+ceres::CostFunction* NewDepthScaledCost(const ceres::CostFunction* inner,
+                                        std::vector<TermBlock> blocks);
 
 // (|Xa - Xb| - Lab) / Lab on every edge, times `weight`, Lab from the template T.
 void AddEdgeStrainEnergy(const TriMesh& mesh, std::vector<Eigen::Vector3d>& x, double weight,

@@ -275,6 +275,57 @@ TEST(Refinement, HandMadeJacobiansMatchAutomaticDifferentiation) {
   }
 }
 
+// The depth-scaled form of a term: the camera-frame point (y0, y1, s y2) into the term,
+// differentiated automatically; its reprojection does not depend on s.
+struct AutoDepthScaledReprojection {
+  AutoReprojection inner;
+  template <typename T>
+  bool operator()(const T* y0, const T* y1, const T* y2, const T* s, T* r) const {
+    const T* y[3] = {y0, y1, y2};
+    T x[3][3];
+    for (int k = 0; k < 3; ++k) x[k][0] = y[k][0], x[k][1] = y[k][1], x[k][2] = s[0] * y[k][2];
+    return inner(x[0], x[1], x[2], s, r);
+  }
+};
+struct AutoDepthScaledEdge {
+  AutoEdgeStrain inner;
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* s, T* r) const {
+    const T x[2][3] = {{a[0], a[1], s[0] * a[2]}, {b[0], b[1], s[0] * b[2]}};
+    return inner(x[0], x[1], r);
+  }
+};
+
+TEST(Refinement, DepthScaledTermsMatchAutomaticDifferentiation) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::Matrix3d K;
+  K << 1100, 3, 640, 0, 1050, 360, 0, 0, 1;
+  using B = TermBlock;
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<std::vector<double>> blocks;
+    for (int k = 0; k < 3; ++k) blocks.push_back({100 * u(rng), 100 * u(rng), 600 + 200 * u(rng)});
+    blocks.push_back({1 + 0.3 * u(rng)});
+    Eigen::Vector3d b(0.2 + 0.1 * u(rng), 0.3 + 0.1 * u(rng), 0);
+    b[2] = 1 - b[0] - b[1];
+    const Eigen::Vector2d pixel(640 + 300 * u(rng), 360 + 200 * u(rng));
+    const std::unique_ptr<ceres::CostFunction> cost(NewDepthScaledCost(
+        NewReprojectionCost(b, pixel, K), {B::kVertex, B::kVertex, B::kVertex, B::kFocal}));
+    ceres::AutoDiffCostFunction<AutoDepthScaledReprojection, 2, 3, 3, 3, 1> reference(
+        new AutoDepthScaledReprojection{{b, pixel, K}});
+    ExpectSameDerivatives(*cost, reference, blocks, 1e-9);
+
+    // A term without the focal scale has it appended.
+    const double length = 5 + 10 * (1 + u(rng)), weight = 1000 * (1 + u(rng));
+    const std::unique_ptr<ceres::CostFunction> edge(
+        NewDepthScaledCost(NewEdgeLengthCost(length, weight), {B::kVertex, B::kVertex}));
+    ASSERT_EQ(edge->parameter_block_sizes(), (std::vector<int32_t>{3, 3, 1}));
+    ceres::AutoDiffCostFunction<AutoDepthScaledEdge, 1, 3, 3, 1> edge_reference(
+        new AutoDepthScaledEdge{{length, weight}});
+    ExpectSameDerivatives(*edge, edge_reference, {blocks[0], blocks[1], blocks[3]}, 1e-9);
+  }
+}
+
 TEST(Refinement, DoesNotWorsenAnExactSolution) {
   const Scene sc = CylinderScene(0.0, 1);
   RefineReport report;
@@ -325,6 +376,43 @@ TEST(Refinement, RecoversFromAPerturbedStart) {
   // sigma = 1 px per axis: the RMS of a pure-noise residual vector is sqrt(2) px.
   EXPECT_LT(report.reprojection_rms_px, 1.45);
   EXPECT_LT(report.isometry_rms, 0.01);
+}
+
+// A photo without calibration, its focal length guessed 10% short, and a start that explains
+// the photo with it (the true shape moved along its rays: depth times 0.9). The refinement
+// with the focal length free finds it, near (the sheet at 480 mm, f 1000 px) and far (at
+// `distance` times that depth and focal length: a near-affine view), in 6 iterations (in
+// camera coordinates, before the depth-scaled ones, the far one took 9).
+TEST(Refinement, FindsTheFocalLengthFromAStartThatExplainsTheWrongOne) {
+  for (const double distance : {1.0, 4.0}) {
+    Scene sc = CylinderScene(0.0, 3);
+    sc.K.topRows<2>().leftCols<2>() *= distance;
+    for (auto& v : sc.truth) v.z() += (distance - 1) * 480;
+    for (auto& o : sc.observations) {
+      const Eigen::Vector3d x = sc.K * PointOn(sc.mesh, sc.truth, o);
+      o.pixel = x.head<2>() / x.z();
+    }
+    const double guess = 0.9;
+    Eigen::Matrix3d K = sc.K;
+    K.topRows<2>().leftCols<2>() *= guess;
+    std::vector<Eigen::Vector3d> start = sc.truth;
+    for (auto& v : start) v.z() *= guess;
+    RefineOptions options;
+    options.refine_focal = true;
+    options.isometry_weight = 100;  // ReconstructionOptions::uncalibrated_isometry_weight
+    options.function_tolerance = 1e-4;
+    RefineReport report;
+    const auto refined = RefineShape(sc.mesh, start, sc.observations, K, options, &report);
+    const double error = guess * report.focal_scale - 1;
+    std::printf(
+        "at %.0fx the distance: focal error %+.2f%% from %+.1f%%, RMSE %.1f -> %.2f mm, "
+        "%d iterations\n",
+        distance, 100 * error, 100 * (guess - 1), RmsDistance(start, sc.truth),
+        RmsDistance(refined, sc.truth), report.iterations);
+    EXPECT_LT(std::abs(error), 0.005);
+    EXPECT_LT(RmsDistance(refined, sc.truth), 0.05 * RmsDistance(start, sc.truth));
+    EXPECT_LT(report.reprojection_rms_px, 0.5);
+  }
 }
 
 TEST(RollTemplate, RollsTheSheetIsometricallyByTheGivenBend) {
