@@ -401,6 +401,18 @@ TEST(ReconstructTool, AReliefObjectAloneSelfCalibratesTheFocalLength) {
   EXPECT_LT(std::abs(error), 0.03);
 }
 
+// The common options' checks say what was expected (CLI11's own printed a range up to the
+// largest double).
+TEST(ReconstructTool, ANegativeThreadCountIsAUsageErrorThatSaysWhy) {
+  for (const std::string value : {"-1", "two"}) {
+    const testing::CommandResult r = testing::RunTool("reconstruct", "-j " + value + " some/photo");
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_NE(r.err.find("--threads: expected 0 or more, got '" + value + "'"), std::string::npos)
+        << r.err;
+    EXPECT_LT(r.err.size(), 200u) << r.err;
+  }
+}
+
 TEST(ReconstructTool, AnUnknownContinuationIsAUsageError) {
   const testing::CommandResult r =
       testing::RunTool("reconstruct", "--continuation flat some/photo");

@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
                        "Non-developable: interior vertices this many median offsets off their "
                        "neighbours' plane move to their centroid (0: keep them)")
             ->capture_default_str()
-            ->check(CLI::NonNegativeNumber);
+            ->check(kAtLeastZero);
       },
       [&]() {
         o.entry.Check();

@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
         app.add_option("--truth-spacing-mm", truth_spacing,
                        "Vertex spacing of the --truth-results meshes")
             ->capture_default_str()
-            ->check(CLI::PositiveNumber);
+            ->check(kAboveZero);
         images->needs(gt);
         gt->needs(images);
         app.add_option("--only", only, "Render only these objects / photo stems")->delimiter(',');

@@ -2,7 +2,10 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
+#include <functional>
 #include <opencv2/core/utility.hpp>
+#include <string>
 
 #include "util/error.h"
 #include "util/parallel.h"
@@ -10,6 +13,30 @@
 #include "util/version.h"
 
 namespace defrecon {
+namespace {
+
+// A check that the option's value is a number for which `ok` holds, else "expected <what>,
+// got '<value>'".
+CLI::Validator NumberCheck(const std::function<bool(double)>& ok, const std::string& what) {
+  return CLI::Validator(
+      [ok, what](std::string& value) -> std::string {
+        double number = 0;
+        size_t used = 0;
+        try {
+          number = std::stod(value, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == value.size() && used > 0 && ok(number)) return "";
+        return "expected " + what + ", got '" + value + "'";
+      },
+      what);
+}
+
+}  // namespace
+
+const CLI::Validator kAtLeastZero = NumberCheck([](double v) { return v >= 0; }, "0 or more");
+const CLI::Validator kAboveZero = NumberCheck([](double v) { return v > 0; }, "more than 0");
 
 int RunTool(const std::string& name, const std::string& description, int argc, char** argv,
             const std::function<void(CLI::App&)>& define, const std::function<int()>& run) {
@@ -19,7 +46,7 @@ int RunTool(const std::string& name, const std::string& description, int argc, c
   app.add_flag("-q,--quiet", common.quiet, "Only errors on stderr (for scripts)");
   app.add_option("-j,--threads", common.threads,
                  "Worker threads (default: $DEFRECON_THREADS, else all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kAtLeastZero);
   define(app);
   try {
     app.parse(argc, argv);

@@ -24,6 +24,11 @@ int RunTool(const std::string& name, const std::string& description, int argc, c
 int ReportBatch(const std::string& tool, const std::vector<std::string>& errors,
                 const std::string& noun);
 
+// Checks of numeric options whose failure says what was expected (CLI11's NonNegativeNumber
+// and PositiveNumber print the range up to the largest double).
+extern const CLI::Validator kAtLeastZero;
+extern const CLI::Validator kAboveZero;
+
 // The options a tool that reads images shares with the others that do.
 struct SiftCliOptions {
   int max_features = 8000;
