@@ -260,6 +260,8 @@ struct ProfileMinimum {
   // The shapes of MetricObjects at the lowest point walked, log-scale shapes_x (found only).
   std::vector<std::vector<Eigen::Vector3d>> shapes;
   double shapes_x = 0;
+  // The minimum's 1-sigma uncertainty in log-scale (FocalEstimate::sigma_factor), 0: unknown.
+  double sigma = 0;
 };
 ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& camera,
                                    const ReconstructionOptions& o, const FocalSample& sampled,
@@ -311,7 +313,7 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   // refined from one state, stopped the walks short where the basin is shallow (focal set
   // 8002: 24 of 28 within 3% against 27, the sheets at 1.9x the width left 4-11% long).
   Point at = evaluate(start, start.x);
-  if (!std::isfinite(at.cost)) return {false, 0, 0, {}, 0};
+  if (!std::isfinite(at.cost)) return {false, 0, 0, {}, 0, 0};
   Point before = evaluate(at, at.x - kProfileStep);
   Point next = evaluate(at, at.x + kProfileStep);
   const bool up = next.cost < before.cost;  // towards the lower neighbour
@@ -327,14 +329,20 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   // Still falling after max_steps: a profile that flat (a near-flat sheet seen nearly
   // square, 8002 r019: walked 24% away and still falling) does not place its minimum better
   // than the samples did.
-  if (next.cost < at.cost) return {false, 0, steps + 1, {}, 0};
-  double x = at.x;
+  if (next.cost < at.cost) return {false, 0, steps + 1, {}, 0, 0};
+  double x = at.x, sigma = 0;
   if (std::isfinite(before.cost) && std::isfinite(next.cost)) {
     // A parabola through the three, equally spaced with `at` lowest.
     const double below = up ? before.cost : next.cost, above = up ? next.cost : before.cost;
     x += ParabolaVertex(below, at.cost, above) * kProfileStep;
+    // The cost per inlier is the reprojection's variance, so the total's curvature n a over
+    // it is the inverse variance of log f (Gauss-Newton).
+    const double curvature = (below - 2 * at.cost + above) / (kProfileStep * kProfileStep);
+    double inliers = 0;
+    for (const Job* j : metric) inliers += static_cast<double>(j->warp->inliers.size());
+    if (curvature > 0 && inliers > 0) sigma = std::sqrt(at.cost / (inliers * curvature));
   }
-  return {true, x, steps, std::move(at.shapes), at.x};
+  return {true, x, steps, std::move(at.shapes), at.x, sigma};
 }
 
 // A photo without calibration: the focal length sampled (SampleFocalScale), its profile walked
@@ -386,8 +394,10 @@ std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
   if (scale) camera.K.topRows<2>().leftCols<2>() *= *scale;
   if (sampled) {
     *estimate = FocalEstimate{default_fx, sampled_fx, sampled->spread, camera.fx()};
-    if (profile_minimum)
+    if (profile_minimum) {
       (*estimate)->profile_px = start_fx, (*estimate)->profile_steps = profile->steps;
+      if (profile->sigma > 0) (*estimate)->sigma_factor = std::exp(profile->sigma);
+    }
   }
   char note[200];
   if (sampled && profile && !profile->found)

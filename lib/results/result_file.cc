@@ -74,6 +74,8 @@ Json ResultToJson(const ImageResult& r) {
   if (r.focal_estimate && r.focal_estimate->profile_px > 0)
     out["focal_estimate"].update({{"profile_px", r.focal_estimate->profile_px},
                                   {"profile_steps", r.focal_estimate->profile_steps}});
+  if (r.focal_estimate && r.focal_estimate->sigma_factor > 0)
+    out["focal_estimate"]["sigma_factor"] = r.focal_estimate->sigma_factor;
   return out;
 }
 
@@ -137,6 +139,11 @@ ImageResult ResultFromJson(const Json& j, const std::string& where) {
       r.focal_estimate->profile_steps =
           RequireCount(RequireField(f, "profile_steps", where + ": focal_estimate"), where,
                        "focal_estimate.profile_steps");
+    }
+    if (f.contains("sigma_factor")) {
+      r.focal_estimate->sigma_factor = px("sigma_factor");
+      if (r.focal_estimate->sigma_factor < 1)
+        Fail(where, "focal_estimate.sigma_factor", "expected a factor of at least 1");
     }
   }
   const Json& timings = RequireField(j, "timings_ms", where);

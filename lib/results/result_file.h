@@ -44,6 +44,10 @@ struct FocalEstimate {
   // steps; 0 / 0 when it was not walked.
   double profile_px = 0;
   int profile_steps = 0;
+  // The profile minimum's 1-sigma uncertainty as a factor (the truth within x/ it about two
+  // times in three), from the profile's curvature there against the reprojection noise; 0
+  // when unknown (no profile, or no convex parabola).
+  double sigma_factor = 0;
 };
 
 struct ImageResult {

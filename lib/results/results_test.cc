@@ -406,6 +406,15 @@ TEST(ResultFile, RoundTripKeepsExtraFieldsAndRejectsBadOnes) {
   const ImageResult walked = ResultFromJson(ResultToJson(r), "a/result.json");
   EXPECT_EQ(walked.focal_estimate->profile_px, 2475.5);
   EXPECT_EQ(walked.focal_estimate->profile_steps, 3);
+  EXPECT_EQ(walked.focal_estimate->sigma_factor, 0);  // unknown: none written
+  EXPECT_FALSE(ResultToJson(r)["focal_estimate"].contains("sigma_factor"));
+  r.focal_estimate->sigma_factor = 1.0041;
+  EXPECT_EQ(ResultFromJson(ResultToJson(r), "a/result.json").focal_estimate->sigma_factor, 1.0041);
+  j = ResultToJson(r);
+  j["focal_estimate"]["sigma_factor"] = 0.99;
+  testing::ExpectError(
+      [&] { ResultFromJson(j, "a/result.json"); },
+      "a/result.json: focal_estimate.sigma_factor: expected a factor of at least 1");
   j = ResultToJson(r);
   j["focal_estimate"]["profile_steps"] = -1;
   testing::ExpectError([&] { ResultFromJson(j, "a/result.json"); },
