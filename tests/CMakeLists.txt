@@ -62,7 +62,7 @@ set_tests_properties(FocalSelfCalibration.SyntheticPhotos PROPERTIES PROCESSORS 
 # image width, whose best sample is 7.9% long, must come within 3% with its three neighbours. The
 # walk down the focal length's profile brings it to 2.3%, and so does the refinement with the
 # focal length free in depth-scaled coordinates alone (RECONSTRUCT_FLAGS=--focal-profile-steps=0);
-# before those coordinates, that stayed at +7.96% and failed.
+# at ab4e66d, before those coordinates, that stayed at +7.96% and failed.
 add_test(NAME FocalSelfCalibration.NearAffineView
          COMMAND ${CMAKE_COMMAND} -E env MIN_SHARE_WITHIN_3=1
                  ${PROJECT_SOURCE_DIR}/bench/focal_set.sh ${CMAKE_BINARY_DIR}/tests/focal_affine

@@ -257,9 +257,8 @@ struct ProfileMinimum {
   bool found = false;  // false: no minimum (still falling after the steps allowed): keep the sample
   double x = 0;        // log focal scale of the minimum
   int steps = 0;       // walked beyond the best sample's neighbours
-  // The shapes of MetricObjects at the lowest point walked, log-scale shapes_x (found only).
+  // The shapes of MetricObjects at the lowest point walked, moved to x (found only).
   std::vector<std::vector<Eigen::Vector3d>> shapes;
-  double shapes_x = 0;
   // The minimum's 1-sigma uncertainty in log-scale (FocalEstimate::sigma_factor), 0: unknown.
   double sigma = 0;
 };
@@ -276,6 +275,7 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   const bool report = std::getenv("DEFRECON_FOCAL_REPORT") != nullptr;
   struct Point {
     double x = 0, cost = std::numeric_limits<double>::infinity();
+    double inliers = 0;  // of the objects with a shape, the cost's weight
     std::vector<std::vector<Eigen::Vector3d>> shapes;
   };
   // The point at log-scale x, each object from `from`'s shape moved to x.
@@ -298,9 +298,9 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
       weights[m] = static_cast<double>(metric[m]->warp->inliers.size());
       p.shapes[m] = std::move(r.shape_before_texture);
     });
-    double cost = 0, weight = 0;
-    for (size_t m = 0; m < metric.size(); ++m) cost += costs[m], weight += weights[m];
-    if (weight > 0) p.cost = cost / weight;
+    double cost = 0;
+    for (size_t m = 0; m < metric.size(); ++m) cost += costs[m], p.inliers += weights[m];
+    if (p.inliers > 0) p.cost = cost / p.inliers;
     if (report) std::fprintf(stderr, "focal profile: %.1f px, cost %.6f\n", c.fx(), p.cost);
     return p;
   };
@@ -313,7 +313,7 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   // refined from one state, stopped the walks short where the basin is shallow (focal set
   // 8002: 24 of 28 within 3% against 27, the sheets at 1.9x the width left 4-11% long).
   Point at = evaluate(start, start.x);
-  if (!std::isfinite(at.cost)) return {false, 0, 0, {}, 0, 0};
+  if (!std::isfinite(at.cost)) return {false, 0, 0, {}, 0};
   Point before = evaluate(at, at.x - kProfileStep);
   Point next = evaluate(at, at.x + kProfileStep);
   const bool up = next.cost < before.cost;  // towards the lower neighbour
@@ -329,7 +329,7 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
   // Still falling after max_steps: a profile that flat (a near-flat sheet seen nearly
   // square, 8002 r019: walked 24% away and still falling) does not place its minimum better
   // than the samples did.
-  if (next.cost < at.cost) return {false, 0, steps + 1, {}, 0, 0};
+  if (next.cost < at.cost) return {false, 0, steps + 1, {}, 0};
   double x = at.x, sigma = 0;
   if (std::isfinite(before.cost) && std::isfinite(next.cost)) {
     // A parabola through the three, equally spaced with `at` lowest.
@@ -338,11 +338,11 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
     // The cost per inlier is the reprojection's variance, so the total's curvature n a over
     // it is the inverse variance of log f (Gauss-Newton).
     const double curvature = (below - 2 * at.cost + above) / (kProfileStep * kProfileStep);
-    double inliers = 0;
-    for (const Job* j : metric) inliers += static_cast<double>(j->warp->inliers.size());
-    if (curvature > 0 && inliers > 0) sigma = std::sqrt(at.cost / (inliers * curvature));
+    if (curvature > 0) sigma = std::sqrt(at.cost / (at.inliers * curvature));
   }
-  return {true, x, steps, std::move(at.shapes), at.x, sigma};
+  for (auto& shape : at.shapes)
+    if (!shape.empty()) shape = MovedWithFocal(std::move(shape), at.x, x);
+  return {true, x, steps, std::move(at.shapes), sigma};
 }
 
 // A photo without calibration: the focal length sampled (SampleFocalScale), its profile walked
@@ -351,12 +351,13 @@ ProfileMinimum FocalProfileMinimum(const std::vector<Job>& jobs, const Camera& c
 // estimates (`jobs` then hold those reconstructions). The metric objects continue from the
 // profile's shapes with its bending energy: the refinement minimises the profile's own cost
 // jointly in the shapes and the focal length (RefineVertices' depth-scaled coordinates), in
-// the basin the walk found. Against refining each object afresh there (before 2026-12-23),
-// on seven focal sets: 156 against 155 of 161 photos within 3%, objects under 2% 0.826 against
-// 0.794. A profile that found no minimum leaves the sampled value: freed there, the focal
-// length wanders down the flat valley (8002 r019, a near-flat sheet seen nearly square, went
-// to -76%). Without a profile (--focal-profile-steps 0) each object is refined afresh from
-// the sample. Returns the camera's new source note, empty when the focal length stays.
+// the basin the walk found. Against refining each object afresh there (as at ab4e66d), on
+// seven focal sets (README, "The refinement after the profile"): 156 against 155 of 161
+// photos within 3%, objects under 2% 0.826 against 0.794. A profile that found no minimum
+// leaves the sampled value: freed there, the focal length wanders down the flat valley (in a
+// trial while writing a3094f7, 8002 r019, a near-flat sheet seen nearly square, went to
+// -76%). Without a profile (--focal-profile-steps 0) each object is refined afresh from the
+// sample. Returns the camera's new source note, empty when the focal length stays.
 std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
                                 const PhotoReconstructionOptions& o,
                                 std::optional<FocalEstimate>* estimate) {
@@ -375,17 +376,13 @@ std::string EstimateFocalLength(std::vector<Job>& jobs, Camera& camera,
   if (!profile || profile_minimum) {
     ReconstructionOptions free_focal = o.reconstruction;
     free_focal.refine_options.refine_focal = true;
-    std::vector<std::vector<Eigen::Vector3d>> moved;
     StartShapes starts(jobs.size(), nullptr);
     if (profile_minimum) {
       free_focal.refine_options.bending_weight = kProfileBending;
       const std::vector<const Job*> metric = MetricObjects(jobs);
-      moved.resize(metric.size());
-      for (size_t m = 0; m < metric.size(); ++m) {
-        if (profile->shapes[m].empty()) continue;
-        moved[m] = MovedWithFocal(profile->shapes[m], profile->shapes_x, profile->x);
-        starts[static_cast<size_t>(metric[m] - jobs.data())] = &moved[m];
-      }
+      for (size_t m = 0; m < metric.size(); ++m)
+        if (!profile->shapes[m].empty())
+          starts[static_cast<size_t>(metric[m] - jobs.data())] = &profile->shapes[m];
     }
     ReconstructAll(jobs, camera, free_focal, &starts);
     scale = InlierWeightedMedianFocalScale(jobs);

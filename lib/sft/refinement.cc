@@ -193,12 +193,11 @@ class DepthScaledCost : public ceres::CostFunction {
   int focal_ = 0;  // the index of s's block
 };
 
-// `terms`' residual blocks (which it does not own) added to `problem` in depth-scaled
-// coordinates over the same blocks, `vertices` and `focal` (DepthScaledCost).
-void AddDepthScaled(const ceres::Problem& terms, std::vector<Eigen::Vector3d>& vertices,
+// `terms`' residual blocks (which it does not own) added to `problem`, which has the
+// `vertices` and `focal` blocks, in depth-scaled coordinates over the same blocks
+// (DepthScaledCost).
+void AddDepthScaled(const ceres::Problem& terms, const std::vector<Eigen::Vector3d>& vertices,
                     double* focal, ceres::Problem& problem) {
-  for (auto& v : vertices) problem.AddParameterBlock(v.data(), 3);
-  problem.AddParameterBlock(focal, 1);
   const double* first = vertices.empty() ? nullptr : vertices.front().data();
   const double* last = vertices.empty() ? nullptr : vertices.back().data();
   std::vector<ceres::ResidualBlockId> ids;
@@ -323,17 +322,22 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
   std::vector<Eigen::Vector3d> x = initial;
   ceres::Problem::Options owning;
   owning.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-  // With the focal length free, the terms are built in camera coordinates in `terms`, which
-  // lends them to `scaled`, in depth-scaled ones (AddDepthScaled); `scaled` outlives it.
+  // With the focal length free, the model's terms are built in camera coordinates in `terms`,
+  // which lends them to `scaled`, in depth-scaled ones (AddDepthScaled); `scaled` outlives it.
   const bool depth_scaled = options.refine_focal;
   ceres::Problem scaled(owning);
   ceres::Problem::Options lending;
   lending.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   lending.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem terms(depth_scaled ? lending : owning);
-  for (auto& v : x) terms.AddParameterBlock(v.data(), 3);
+  ceres::Problem& solved = depth_scaled ? scaled : terms;
+  for (auto& v : x) solved.AddParameterBlock(v.data(), 3);
   double focal_scale = 1.0;
-  terms.AddParameterBlock(&focal_scale, 1);
+  solved.AddParameterBlock(&focal_scale, 1);
+  // In depth-scaled coordinates the reprojection does not depend on s (its point's pixel is
+  // fixed): it is the camera-frame one of the blocks at a constant unit scale, not wrapped.
+  double unit_scale = 1.0;
+  double* reprojection_scale = depth_scaled ? &unit_scale : &focal_scale;
 
   // Residual weights are per term, so the balance does not change with mesh density: each
   // family is normalised by its count relative to the number of observations.
@@ -343,9 +347,14 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
 
   for (const MeshObservation& o : observations) {
     const auto& f = mesh.faces[o.face];
-    terms.AddResidualBlock(NewReprojectionCost(o.barycentric, o.pixel, K),
-                           new ceres::HuberLoss(options.huber_px), x[f[0]].data(), x[f[1]].data(),
-                           x[f[2]].data(), &focal_scale);
+    solved.AddResidualBlock(NewReprojectionCost(o.barycentric, o.pixel, K),
+                            new ceres::HuberLoss(options.huber_px), x[f[0]].data(), x[f[1]].data(),
+                            x[f[2]].data(), reprojection_scale);
+  }
+  if (depth_scaled && !observations.empty()) solved.SetParameterBlockConstant(&unit_scale);
+  if (depth_scaled) {
+    for (auto& v : x) terms.AddParameterBlock(v.data(), 3);
+    terms.AddParameterBlock(&focal_scale, 1);
   }
   energy(x, n_obs, terms);
   if (options.extra_energy) options.extra_energy(x, n_obs, terms);
@@ -366,7 +375,6 @@ std::vector<Eigen::Vector3d> RefineVertices(const TriMesh& mesh,
   }
 
   if (depth_scaled) AddDepthScaled(terms, x, &focal_scale, scaled);
-  ceres::Problem& solved = depth_scaled ? scaled : terms;
   if (options.refine_focal) {
     // A weak prior keeps the focal length where the data say nothing (near-affine views).
     solved.AddResidualBlock(new ceres::AutoDiffCostFunction<FocalPriorCost, 1, 1>(

@@ -381,8 +381,8 @@ TEST(Refinement, RecoversFromAPerturbedStart) {
 // A photo without calibration, its focal length guessed 10% short, and a start that explains
 // the photo with it (the true shape moved along its rays: depth times 0.9). The refinement
 // with the focal length free finds it, near (the sheet at 480 mm, f 1000 px) and far (at
-// `distance` times that depth and focal length: a near-affine view), in 6 iterations (in
-// camera coordinates, before the depth-scaled ones, the far one took 9).
+// `distance` times that depth and focal length: a near-affine view), in 6 iterations (at
+// ab4e66d, in camera coordinates, the far one took 9).
 TEST(Refinement, FindsTheFocalLengthFromAStartThatExplainsTheWrongOne) {
   for (const double distance : {1.0, 4.0}) {
     Scene sc = CylinderScene(0.0, 3);
